@@ -1,0 +1,96 @@
+"""The ``potgame`` command line: ``potgame solve SCENARIO.yaml [...]``.
+
+Errors in the input (bad YAML, bad fields, a non-potential game) print one
+line to stderr and exit with status 2; a solve that fails or is not certified
+when ``--certify`` is given exits with status 1, after writing what it has.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from . import __version__
+from .potential import NotAPotentialGameError
+from .scenario import ScenarioError, load_scenario
+from .settings import BACKENDS
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="potgame", description=(
+        "Plan constrained multi-agent trajectories as a dynamic potential game: one OCP "
+        "whose cost is the sum of the agents' costs (Bhatt, Jia, Mehr)."))
+    p.add_argument("--version", action="version", version=f"potgame {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+    s = sub.add_parser("solve", help="solve one scenario file")
+    s.add_argument("scenario", help="scenario YAML (see config/scenarios/)")
+    s.add_argument("--backend", choices=BACKENDS, help="override solver.backend")
+    s.add_argument("--json", metavar="OUT.json", help="write trajectories and diagnostics")
+    s.add_argument("--plot", metavar="OUT.png", help="draw paths with separation discs")
+    s.add_argument("--certify", action="store_true",
+                   help="solve every agent's best response and report the Nash gap")
+    s.add_argument("--tol", type=float, default=1e-4,
+                   help="relative Nash-gap tolerance of the certificate (default 1e-4)")
+    s.set_defaults(func=cmd_solve)
+    return p
+
+
+def _fail(msg: str) -> int:
+    print(f"potgame: error: {msg}", file=sys.stderr)
+    return EXIT_USAGE
+
+
+def cmd_solve(args) -> int:
+    from .certificate import EquilibriumCertifier, solve_certified
+    from .ocp import PotentialOCP
+
+    if not args.tol > 0:
+        return _fail(f"--tol must be positive, got {args.tol}")
+    try:
+        spec = load_scenario(args.scenario)
+        if args.backend:
+            spec.solver.backend = args.backend
+        game = spec.game()
+        ocp = PotentialOCP(game, spec.solver)
+    except (ScenarioError, NotAPotentialGameError) as e:
+        return _fail(str(e))
+    except ValueError as e:
+        return _fail(f"{args.scenario}: {e}")
+    print(f"potgame: {spec.name}: {len(game.agents)} agents, T = {game.horizon} x "
+          f"{game.dt:g} s, backend {spec.solver.backend} (built in {ocp.build_time_s:.2f} s)")
+    if args.certify:
+        certifier = EquilibriumCertifier(game, spec.solver, tol=args.tol)
+        sol = solve_certified(ocp, certifier, spec.x0, spec.goals,
+                              log=lambda m: print(f"potgame: {m}"))
+    else:
+        sol = ocp.solve(spec.x0, spec.goals)
+    print(sol.summary())
+    if sol.certificate is not None:
+        print(sol.certificate.summary())
+    if args.json:
+        out = Path(args.json)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        data = {"scenario": spec.name, **sol.to_dict()}
+        out.write_text(json.dumps(data, indent=1))
+        print(f"potgame: wrote {out}")
+    if args.plot:
+        from .plotting import plot_paths
+        title = f"{spec.name}: {sol.status}, {1e3 * sol.solve_time_s:.0f} ms ({sol.backend})"
+        print(f"potgame: wrote {plot_paths(game, sol.states, args.plot, title)}")
+    if not sol.success:
+        return EXIT_FAILED
+    if args.certify and not sol.certificate.certified:
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,235 @@
+"""Individual and shared constraints of a game.
+
+Sign convention (the only one in this project)
+----------------------------------------------
+Inequalities are ``g(z) <= 0`` and equalities ``h(z) = 0``, as in the paper.
+Distance-type constraints are written in a smooth "squared, rescaled" form,
+e.g. ``g = (d_min^2 - |p_i - p_j|^2) / (2 d_min)``: it has no square root
+(so no singular gradient when two agents coincide) and near the boundary it
+equals ``d_min - |p_i - p_j|`` to first order, so violations read in metres.
+
+Where a constraint holds
+------------------------
+State constraints hold at steps ``1..T`` (``x_0`` is given and may already
+violate them); input constraints at steps ``0..T-1``.
+
+A constraint that involves one agent is *individual*; one that involves two
+or more is *shared*: every agent involved has it in its own problem (the
+generalized Nash equilibrium of the paper).  Box bounds on an agent's own
+inputs and states live on :class:`potgame_planner.game.Agent`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping, Sequence, Tuple
+
+import casadi as ca
+import numpy as np
+
+STATE, INPUT = "state", "input"
+
+
+def _diff(x: Mapping[str, ca.SX], a: str, b: str, dims_a, dims_b):
+    return ca.vertcat(*[x[a][i] for i in dims_a]) - ca.vertcat(*[x[b][j] for j in dims_b])
+
+
+def _as_tuple(dims) -> Tuple[int, ...]:
+    return tuple(int(d) for d in dims)
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """Base record; subclasses set the fields and implement :meth:`expr`.
+
+    Attributes
+    ----------
+    agents : tuple of str
+        Names of the agents the constraint involves.
+    equality : bool
+        ``True`` for ``h = 0``, ``False`` for ``g <= 0``.
+    stage : str
+        ``"state"`` (steps 1..T) or ``"input"`` (steps 0..T-1).
+    """
+
+    def expr(self, x: Mapping[str, ca.SX], u: Mapping[str, ca.SX] | None) -> ca.SX:
+        raise NotImplementedError
+
+    @property
+    def shared(self) -> bool:
+        return len(set(self.agents)) > 1
+
+    def label(self) -> str:
+        return f"{type(self).__name__}({', '.join(self.agents)})"
+
+    def distance(self, x: Mapping[str, np.ndarray]) -> float | None:
+        """The physical distance (m) this constraint bounds, for reports; else None."""
+        return None
+
+
+@dataclass(frozen=True)
+class MinDistance(Constraint):
+    """Collision avoidance ``|p_a - p_b| >= distance`` over state components ``dims``."""
+
+    a: str
+    b: str
+    min_distance: float
+    dims: Tuple[int, ...] = (0, 1)
+    equality: bool = False
+    stage: str = STATE
+
+    @property
+    def agents(self):
+        return (self.a, self.b)
+
+    def expr(self, x, u=None):
+        d = _diff(x, self.a, self.b, self.dims, self.dims)
+        return (self.min_distance ** 2 - ca.sumsqr(d)) / (2 * self.min_distance)
+
+    def distance(self, x):
+        return float(np.linalg.norm(x[self.a][list(self.dims)] - x[self.b][list(self.dims)]))
+
+    def label(self):
+        return f"min_distance({self.a}, {self.b}) >= {self.min_distance:g} m"
+
+
+@dataclass(frozen=True)
+class FixedDistance(Constraint):
+    """Rigid link ``|p_a - p_b| = distance`` (the rod carried by two drones)."""
+
+    a: str
+    b: str
+    length: float
+    dims: Tuple[int, ...] = (0, 1, 2)
+    equality: bool = True
+    stage: str = STATE
+
+    @property
+    def agents(self):
+        return (self.a, self.b)
+
+    def expr(self, x, u=None):
+        d = _diff(x, self.a, self.b, self.dims, self.dims)
+        return (ca.sumsqr(d) - self.length ** 2) / (2 * self.length)
+
+    def distance(self, x):
+        return float(np.linalg.norm(x[self.a][list(self.dims)] - x[self.b][list(self.dims)]))
+
+    def label(self):
+        return f"fixed_distance({self.a}, {self.b}) = {self.length:g} m"
+
+
+@dataclass(frozen=True)
+class CylinderClearance(Constraint):
+    """Keep agent ``a`` out of a vertical cylinder around agent ``around``.
+
+    ``|p_a,xy - p_around,xy| >= radius``.  The cylinder's ``height`` (m) is
+    kept for display and monitoring only: a drone flying above it is *not*
+    exempted (the paper's constraint is horizontal).
+    """
+
+    a: str
+    around: str
+    radius: float
+    height: float
+    dims_a: Tuple[int, ...] = (0, 1)
+    dims_around: Tuple[int, ...] = (0, 1)
+    equality: bool = False
+    stage: str = STATE
+
+    @property
+    def agents(self):
+        return (self.a, self.around)
+
+    def expr(self, x, u=None):
+        d = _diff(x, self.a, self.around, self.dims_a, self.dims_around)
+        return (self.radius ** 2 - ca.sumsqr(d)) / (2 * self.radius)
+
+    def distance(self, x):
+        return float(np.linalg.norm(x[self.a][list(self.dims_a)]
+                                    - x[self.around][list(self.dims_around)]))
+
+    def label(self):
+        return f"cylinder_clearance({self.a} around {self.around}) >= {self.radius:g} m"
+
+
+@dataclass(frozen=True)
+class SphereObstacle(Constraint):
+    """Static sphere: ``|p_a - center| >= radius`` over state components ``dims``."""
+
+    a: str
+    center: Tuple[float, ...]
+    radius: float
+    dims: Tuple[int, ...] = (0, 1, 2)
+    equality: bool = False
+    stage: str = STATE
+
+    @property
+    def agents(self):
+        return (self.a,)
+
+    def expr(self, x, u=None):
+        d = ca.vertcat(*[x[self.a][i] for i in self.dims]) - ca.DM(list(self.center))
+        return (self.radius ** 2 - ca.sumsqr(d)) / (2 * self.radius)
+
+    def distance(self, x):
+        return float(np.linalg.norm(x[self.a][list(self.dims)] - np.asarray(self.center)))
+
+    def label(self):
+        return f"sphere_obstacle({self.a}) >= {self.radius:g} m"
+
+
+@dataclass(frozen=True)
+class CylinderObstacle(Constraint):
+    """Static vertical cylinder: ``|p_a,xy - center_xy| >= radius`` (height not exempted)."""
+
+    a: str
+    center: Tuple[float, float]
+    radius: float
+    height: float = float("inf")
+    dims: Tuple[int, ...] = (0, 1)
+    equality: bool = False
+    stage: str = STATE
+
+    @property
+    def agents(self):
+        return (self.a,)
+
+    def expr(self, x, u=None):
+        d = ca.vertcat(*[x[self.a][i] for i in self.dims]) - ca.DM(list(self.center))
+        return (self.radius ** 2 - ca.sumsqr(d)) / (2 * self.radius)
+
+    def distance(self, x):
+        return float(np.linalg.norm(x[self.a][list(self.dims)] - np.asarray(self.center)))
+
+    def label(self):
+        return f"cylinder_obstacle({self.a}) >= {self.radius:g} m"
+
+
+@dataclass(frozen=True)
+class MaxSpeed(Constraint):
+    """Individual input constraint ``|u_a[dims]| <= speed`` (Euclidean norm)."""
+
+    a: str
+    speed: float
+    dims: Tuple[int, ...] = (0, 1, 2)
+    equality: bool = False
+    stage: str = INPUT
+
+    @property
+    def agents(self):
+        return (self.a,)
+
+    def expr(self, x, u):
+        v = ca.vertcat(*[u[self.a][i] for i in self.dims])
+        return (ca.sumsqr(v) - self.speed ** 2) / (2 * self.speed)
+
+    def label(self):
+        return f"max_speed({self.a}) <= {self.speed:g}"
+
+
+def pairwise_min_distance(names: Sequence[str], distance: float,
+                          dims: Sequence[int] = (0, 1)) -> list[MinDistance]:
+    """One :class:`MinDistance` for every unordered pair of ``names``."""
+    names = list(names)
+    return [MinDistance(a, b, float(distance), _as_tuple(dims))
+            for i, a in enumerate(names) for b in names[i + 1:]]

@@ -1,0 +1,376 @@
+"""The constrained trajectory OCP, built once and solved many times.
+
+:class:`TrajectoryOCP` optimises the trajectories of a subset of *free* agents
+while the others' trajectories are run-time parameters.  With every agent free
+and the summed cost it is the potential OCP of Theorem 2
+(:class:`PotentialOCP`); with one agent free and that agent's own cost it is
+the agent's best-response problem used by the equilibrium certificate.
+
+Transcription: multiple shooting.  Decision variables and constraints are
+ordered stage by stage, which FATROP's structure detection requires::
+
+    w = [X_0, U_0, X_1, U_1, ..., X_{T-1}, U_{T-1}, X_T]
+    g = [dyn_0, path_0, dyn_1, path_1, ..., dyn_{T-1}, path_{T-1}, path_T]
+
+``dyn_k = X_{k+1} - f(X_k, U_k)`` (the gap-closing equality leads each stage)
+and ``path_k`` holds ``X_0 - x0`` at stage 0, the input constraints at
+``U_k`` and the state constraints at ``X_k`` for ``k >= 1``.  Box bounds on
+``U_k`` and on ``X_k`` (k >= 1) are variable bounds.
+
+Run-time parameters: the joint initial state ``x0`` (n,), the joint goal
+(n,), and the fixed agents' states (T+1 rows) and inputs (T rows).
+"""
+from __future__ import annotations
+
+import time
+from typing import Dict, Mapping, Sequence, Tuple
+
+import casadi as ca
+import numpy as np
+
+from .constraints import INPUT, STATE
+from .game import Game
+from .initial_guess import straight_bowed_guess
+from .potential import build_potential
+from .settings import SolverSettings
+from .solution import Solution, evaluate_costs, min_distances
+
+_IPOPT_STATUS = {
+    "Solve_Succeeded": "solved",
+    "Solved_To_Acceptable_Level": "acceptable",
+    "Infeasible_Problem_Detected": "infeasible",
+    "Maximum_Iterations_Exceeded": "max_iter",
+    "Maximum_CpuTime_Exceeded": "timeout",
+    "Maximum_WallTime_Exceeded": "timeout",
+    "Restoration_Failed": "restoration_failed",
+    "Search_Direction_Becomes_Too_Small": "tiny_step",
+}
+
+
+class TrajectoryOCP:
+    """Parametric multiple-shooting OCP over the free agents' trajectories.
+
+    Parameters
+    ----------
+    game : Game
+    settings : SolverSettings, optional
+    free : sequence of str, optional
+        Agents whose trajectories are decision variables (default: all).
+    check_structure : bool
+        Run the potential-game structure check (Theorem 2 premise).
+    """
+
+    def __init__(self, game: Game, settings: SolverSettings | None = None,
+                 free: Sequence[str] | None = None, check_structure: bool = True):
+        self.game = game
+        self.settings = settings if settings is not None else SolverSettings()
+        self.settings.validate()
+        self.potential = build_potential(game, check=check_structure)
+        names = game.names
+        free = names if free is None else tuple(free)
+        for n in free:
+            if n not in names:
+                raise ValueError(f"unknown agent {n!r}")
+        self.free = tuple(n for n in names if n in free)
+        self.fixed = tuple(n for n in names if n not in free)
+        t0 = time.perf_counter()
+        self._build()
+        self.build_time_s = time.perf_counter() - t0
+
+    # ---------------------------------------------------------------- build
+    def _build(self):
+        game, T = self.game, self.game.horizon
+        agents = {a.name: a for a in game.agents}
+        n, m = game.state_dim, game.input_dim
+        nf = sum(agents[a].dynamics.state_dim for a in self.free)
+        mf = sum(agents[a].dynamics.input_dim for a in self.free)
+        nfix = n - nf
+        mfix = m - mf
+        self._nf, self._mf = nf, mf
+
+        x0 = ca.SX.sym("x0", n)
+        goal = ca.SX.sym("goal", n)
+        Xfix = ca.SX.sym("Xfix", nfix, T + 1)
+        Ufix = ca.SX.sym("Ufix", mfix, T)
+        p = ca.vertcat(x0, goal, ca.vec(Xfix), ca.vec(Ufix))
+        self._np = p.numel()
+
+        X = [ca.SX.sym(f"X{k}", nf) for k in range(T + 1)]
+        U = [ca.SX.sym(f"U{k}", mf) for k in range(T)]
+
+        def joint(free_vec, fixed_vec, kind):
+            parts, fi, xi = [], 0, 0
+            for a in game.agents:
+                d = a.dynamics.state_dim if kind == "state" else a.dynamics.input_dim
+                if a.name in self.free:
+                    parts.append(free_vec[fi:fi + d])
+                    fi += d
+                else:
+                    parts.append(fixed_vec[xi:xi + d])
+                    xi += d
+            return ca.vertcat(*parts)
+
+        xj = [joint(X[k], Xfix[:, k], "state") for k in range(T + 1)]
+        uj = [joint(U[k], Ufix[:, k], "input") for k in range(T)]
+
+        # Only constraints that involve a free agent matter here.
+        cons = [c for c in game.constraints if any(a in self.free for a in c.agents)]
+        state_cons = [c for c in cons if c.stage == STATE]
+        input_cons = [c for c in cons if c.stage == INPUT]
+
+        # Per-agent step functions for the free agents (own dynamics only).
+        steps = {a: agents[a].dynamics.discrete(game.dt) for a in self.free}
+        xs_slices, us_slices = self._free_slices(agents)
+
+        g, lbg, ubg, eq, stage_of_row = [], [], [], [], []
+
+        def add(expr, is_eq, k):
+            expr = ca.vec(expr)
+            g.append(expr)
+            size = expr.numel()
+            lbg.append(np.zeros(size) if is_eq else np.full(size, -np.inf))
+            ubg.append(np.zeros(size))
+            eq.extend([is_eq] * size)
+            stage_of_row.extend([k] * size)
+
+        def add_path(k):
+            if k == 0:
+                free_x0 = joint_to_free(x0)
+                add(X[0] - free_x0, True, 0)
+            if k < T:
+                for c in input_cons:
+                    add(c.expr(game.split_state(xj[k]), game.split_input(uj[k])), c.equality, k)
+            if k >= 1:
+                for c in state_cons:
+                    add(c.expr(game.split_state(xj[k]), None), c.equality, k)
+
+        def joint_to_free(vec):
+            sl = game.state_slices()
+            return ca.vertcat(*[vec[sl[a]] for a in self.free])
+
+        for k in range(T):
+            nxt = [steps[a](X[k][xs_slices[a]], U[k][us_slices[a]]) for a in self.free]
+            add(X[k + 1] - ca.vertcat(*nxt), True, k)
+            add_path(k)
+        add_path(T)
+
+        # Cost: the summed running/terminal costs of the free agents.  With all
+        # agents free this is the potential P, R of Theorem 2.
+        L = sum(self.potential.agent_running[a](xj[k], uj[k], goal)
+                for a in self.free for k in range(T))
+        S = sum(self.potential.agent_terminal[a](xj[T], goal) for a in self.free)
+        f = L + S
+
+        w_parts = []
+        for k in range(T):
+            w_parts += [X[k], U[k]]
+        w_parts.append(X[T])
+        w = ca.vertcat(*w_parts)
+
+        # Variable bounds: inputs at 0..T-1, states at 1..T.
+        xlo = np.concatenate([agents[a].state_bounds()[0] for a in self.free])
+        xhi = np.concatenate([agents[a].state_bounds()[1] for a in self.free])
+        ulo = np.concatenate([agents[a].input_bounds()[0] for a in self.free])
+        uhi = np.concatenate([agents[a].input_bounds()[1] for a in self.free])
+        lbx, ubx = [], []
+        for k in range(T + 1):
+            lbx.append(np.full(nf, -np.inf) if k == 0 else xlo)
+            ubx.append(np.full(nf, np.inf) if k == 0 else xhi)
+            if k < T:
+                lbx.append(ulo)
+                ubx.append(uhi)
+        self._lbx, self._ubx = np.concatenate(lbx), np.concatenate(ubx)
+
+        gg = ca.vertcat(*g)
+        self._lbg, self._ubg = np.concatenate(lbg), np.concatenate(ubg)
+        self._equality = eq
+        self._stage_of_row = np.asarray(stage_of_row)
+        self._w, self._p, self._g, self._f = w, p, gg, f
+        self._nw = w.numel()
+        self._g_fun = ca.Function("g", [w, p], [gg])
+        self._f_fun = ca.Function("f", [w, p], [f])
+        lam_g = ca.SX.sym("lam_g", gg.numel())
+        lam_x = ca.SX.sym("lam_x", self._nw)
+        lag = f + ca.dot(lam_g, gg) + ca.dot(lam_x, w)
+        self._grad_lag = ca.Function("grad_lag", [w, p, lam_g, lam_x], [ca.gradient(lag, w)])
+        self._solver = self._make_solver({"x": w, "p": p, "f": f, "g": gg})
+        self._index_maps(agents)
+
+    def _free_slices(self, agents):
+        xs, us, i, j = {}, {}, 0, 0
+        for a in self.free:
+            d = agents[a].dynamics
+            xs[a] = slice(i, i + d.state_dim)
+            us[a] = slice(j, j + d.input_dim)
+            i += d.state_dim
+            j += d.input_dim
+        return xs, us
+
+    def _index_maps(self, agents):
+        """Index arrays into ``w`` for each free agent's states and inputs."""
+        T, nf, mf = self.game.horizon, self._nf, self._mf
+        xs, us = self._free_slices(agents)
+        stride = nf + mf
+        self._x_idx, self._u_idx = {}, {}
+        for a in self.free:
+            self._x_idx[a] = np.array([[k * stride + i for i in range(xs[a].start, xs[a].stop)]
+                                       for k in range(T + 1)])
+            self._u_idx[a] = np.array([[k * stride + nf + i for i in range(us[a].start, us[a].stop)]
+                                       for k in range(T)])
+
+    def _make_solver(self, nlp):
+        s = self.settings
+        if s.backend == "ipopt":
+            ipopt = {"tol": s.tol, "max_iter": s.max_iter, "print_level": s.print_level,
+                     "sb": "yes", "constr_viol_tol": s.feasibility_tol / 10,
+                     "mu_strategy": "adaptive"}
+            if s.max_cpu_time > 0:
+                ipopt["max_wall_time"] = float(s.max_cpu_time)
+            if s.warm_start_duals:
+                ipopt["warm_start_init_point"] = "yes"
+            opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
+            return ca.nlpsol("potgame_ipopt", "ipopt", nlp, opts)
+        fatrop = {"tol": s.tol, "max_iter": s.max_iter, "print_level": s.print_level,
+                  "constr_viol_tol": s.feasibility_tol / 10, "mu_init": 1e-1}
+        if s.print_level == 0:
+            fatrop["print_level"] = 0
+        opts = {"structure_detection": "auto", "equality": self._equality,
+                "fatrop": fatrop, "print_time": False, "error_on_fail": False,
+                "expand": True}
+        if s.print_level == 0:
+            opts["verbose"] = False
+        return ca.nlpsol("potgame_fatrop", "fatrop", nlp, opts)
+
+    # ------------------------------------------------------------ numerics
+    def pack(self, states: Mapping[str, np.ndarray], inputs: Mapping[str, np.ndarray]):
+        """Free agents' trajectories -> decision vector ``w``."""
+        w = np.zeros(self._nw)
+        for a in self.free:
+            w[self._x_idx[a]] = np.asarray(states[a], float)
+            w[self._u_idx[a]] = np.asarray(inputs[a], float)
+        return w
+
+    def unpack(self, w) -> Tuple[Dict[str, np.ndarray], Dict[str, np.ndarray]]:
+        w = np.asarray(w, float).reshape(-1)
+        return ({a: w[self._x_idx[a]] for a in self.free},
+                {a: w[self._u_idx[a]] for a in self.free})
+
+    def params(self, x0: Mapping[str, np.ndarray], goals: Mapping[str, np.ndarray],
+               fixed_states: Mapping[str, np.ndarray] | None = None,
+               fixed_inputs: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
+        game, T = self.game, self.game.horizon
+        parts = [game.stack(x0), game.stack(goals)]
+        if self.fixed:
+            if fixed_states is None or fixed_inputs is None:
+                raise ValueError(f"trajectories of the fixed agents {self.fixed} are needed")
+            Xf = np.vstack([np.asarray(fixed_states[a], float).reshape(T + 1, -1).T
+                            for a in self.fixed])
+            Uf = np.vstack([np.asarray(fixed_inputs[a], float).reshape(T, -1).T
+                            for a in self.fixed])
+            parts += [Xf.reshape(-1, order="F"), Uf.reshape(-1, order="F")]
+        p = np.concatenate(parts)
+        if not np.all(np.isfinite(p)):
+            raise ValueError("initial states, goals and fixed trajectories must be finite")
+        return p
+
+    def violation(self, w, p) -> float:
+        """Largest violation of dynamics, constraints and bounds at ``w`` (>= 0)."""
+        g = np.asarray(self._g_fun(w, p)).reshape(-1)
+        w = np.asarray(w, float).reshape(-1)
+        v = [np.max(np.maximum(self._lbg - g, g - self._ubg), initial=0.0),
+             np.max(np.maximum(self._lbx - w, w - self._ubx), initial=0.0)]
+        return float(max(0.0, *v))
+
+    def kkt_residual(self, w, p, lam_g, lam_x) -> Dict[str, float]:
+        """Infinity norm of the Lagrangian gradient over each free agent's variables.
+
+        With the shared multipliers of the joint solve, agent ``i``'s block is
+        exactly the stationarity residual of agent ``i``'s own KKT system
+        (its cost differs from the potential by terms free of its variables).
+        """
+        grad = np.asarray(self._grad_lag(w, p, lam_g, lam_x)).reshape(-1)
+        return {a: float(np.max(np.abs(np.concatenate([grad[self._x_idx[a]].ravel(),
+                                                         grad[self._u_idx[a]].ravel()]))))
+                for a in self.free}
+
+    def solve(self, x0: Mapping[str, np.ndarray], goals: Mapping[str, np.ndarray],
+              initial: Tuple[Mapping, Mapping] | None = None,
+              warm_start: "Solution | None" = None,
+              fixed_states: Mapping[str, np.ndarray] | None = None,
+              fixed_inputs: Mapping[str, np.ndarray] | None = None) -> Solution:
+        """Solve from initial states ``x0`` toward ``goals``.
+
+        Parameters
+        ----------
+        x0, goals : mapping name -> ndarray (n_i,)
+            For every agent of the game (fixed ones too).
+        initial : (states, inputs), optional
+            Initial guess per free agent, arrays (T+1, n_i) and (T, m_i).
+        warm_start : Solution, optional
+            A previous solution of this OCP (its primal point, and duals when
+            ``warm_start_duals``); overrides ``initial``.
+        fixed_states, fixed_inputs : mapping, optional
+            Trajectories of the fixed agents (required if any).
+
+        Returns
+        -------
+        Solution
+            ``status == "solved"`` only if the solver converged *and* the
+            largest violation is at most ``settings.feasibility_tol``.
+        """
+        p = self.params(x0, goals, fixed_states, fixed_inputs)
+        args = {"p": p, "lbx": self._lbx, "ubx": self._ubx, "lbg": self._lbg, "ubg": self._ubg}
+        if warm_start is not None:
+            args["x0"] = warm_start.w
+            if self.settings.warm_start_duals and warm_start.lam_g is not None:
+                args["lam_g0"] = warm_start.lam_g
+                args["lam_x0"] = warm_start.lam_x
+        else:
+            if initial is None:
+                initial = straight_bowed_guess(self.game, x0, goals, self.settings.init_bow)
+            args["x0"] = self.pack(*initial)
+        t0 = time.perf_counter()
+        res = self._solver(**args)
+        elapsed = time.perf_counter() - t0
+        stats = self._solver.stats()
+        return self._solution(res, stats, p, elapsed, goals, fixed_states, fixed_inputs)
+
+    def _solution(self, res, stats, p, elapsed, goals, fixed_states, fixed_inputs):
+        w = np.asarray(res["x"]).reshape(-1)
+        lam_g = np.asarray(res["lam_g"]).reshape(-1)
+        lam_x = np.asarray(res["lam_x"]).reshape(-1)
+        viol = self.violation(w, p)
+        raw = str(stats.get("return_status", ""))
+        ok = bool(stats.get("success", False))
+        if self.settings.backend == "ipopt":
+            status = _IPOPT_STATUS.get(raw, raw.lower() or "failed")
+        else:
+            status = "solved" if ok else (raw.lower() or "failed")
+        if status in ("solved", "acceptable") and viol > self.settings.feasibility_tol:
+            status = "infeasible"
+        elif status == "acceptable" and viol <= self.settings.feasibility_tol:
+            status = "solved"
+        states, inputs = self.unpack(w)
+        all_states = dict(states)
+        all_inputs = dict(inputs)
+        for a in self.fixed:
+            all_states[a] = np.asarray(fixed_states[a], float)
+            all_inputs[a] = np.asarray(fixed_inputs[a], float)
+        costs = evaluate_costs(self.game, self.potential, all_states, all_inputs, goals)
+        iters = int(stats.get("iter_count", stats.get("iterations", -1)) or -1)
+        return Solution(
+            status=status, solver_status=raw, iterations=iters, solve_time_s=elapsed,
+            backend=self.settings.backend, states=all_states, inputs=all_inputs, costs=costs,
+            objective=float(res["f"]), max_violation=viol,
+            min_distances=min_distances(self.game, all_states), w=w, lam_g=lam_g, lam_x=lam_x,
+            free=self.free)
+
+
+class PotentialOCP(TrajectoryOCP):
+    """The single OCP of Theorem 2: every agent free, cost = sum of agents' costs.
+
+    Refuses games whose costs couple agents (:class:`NotAPotentialGameError`).
+    """
+
+    def __init__(self, game: Game, settings: SolverSettings | None = None):
+        super().__init__(game, settings, free=None, check_structure=True)

@@ -1,0 +1,438 @@
+"""Scenario files: YAML -> validated :class:`ScenarioSpec` -> :class:`Game`.
+
+Schema (``config/scenarios/*.yaml``)::
+
+    name: four_unicycles
+    dt: 0.1                  # step h (s), default 0.1
+    horizon: 50              # steps T, default 50
+    agents:
+      - name: a1
+        dynamics: unicycle   # unicycle | integrator | human
+        dim: 6               # integrator only
+        height: 1.0          # human only: body-centre height r (m); x0/goal may omit r
+        x0: [0.0, 0.0, 0.785]
+        goal: [3.0, 3.0, 0.0]
+        Q: [1, 1, 0]         # diagonals; default 1 on positions, 0 elsewhere
+        R: [1, 1]            # default 1
+        Qf: [100, 100, 0]    # default 100 on positions, 0 elsewhere
+        u_min: [-3, -3]      # optional box bounds (.inf allowed)
+        u_max: [3, 3]
+        x_min: [...]         # optional state bounds, steps 1..T
+        x_max: [...]
+    constraints:
+      - {type: min_distance, agents: all, distance: 0.3, dims: [0, 1]}
+      - {type: fixed_distance, agents: [cf1, cf2], distance: 0.5, dims: [0, 1, 2]}
+      - {type: cylinder_clearance, agents: [cf1, cf2], around: [h1, h2], radius: 0.632, height: 2.0}
+      - {type: sphere_obstacle, agents: [a1], center: [1, 1, 1], radius: 0.2, dims: [0, 1, 2]}
+      - {type: cylinder_obstacle, agents: all, center: [1, 1], radius: 0.2, height: 2.0}
+      - {type: max_speed, agents: [cf1], speed: 1.2, dims: [0, 1, 2]}   # on inputs
+    solver: {backend: ipopt, tol: 1.0e-6, max_iter: 500}
+    bench: {...}             # benchmark settings, read by ``potgame bench``
+
+``agents: all`` means every agent (for ``min_distance``: every pair).  Every
+error names the file and the field, e.g. ``agents[1].x0: expected 3 numbers,
+got 2``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Dict, List
+
+import numpy as np
+import yaml
+
+from . import constraints as C
+from .costs import QuadraticCost
+from .dynamics import DYNAMICS_KINDS, make_dynamics
+from .game import Agent, Game
+from .settings import SolverSettings
+
+CONSTRAINT_TYPES = ("min_distance", "fixed_distance", "cylinder_clearance", "sphere_obstacle",
+                    "cylinder_obstacle", "max_speed")
+_TOP_KEYS = {"name", "dt", "horizon", "agents", "constraints", "solver", "bench", "description"}
+_AGENT_KEYS = {"name", "dynamics", "dim", "height", "x0", "goal", "Q", "R", "Qf",
+               "u_min", "u_max", "x_min", "x_max"}
+_CONSTRAINT_KEYS = {
+    "min_distance": {"agents", "distance", "dims"},
+    "fixed_distance": {"agents", "distance", "dims"},
+    "cylinder_clearance": {"agents", "around", "radius", "height"},
+    "sphere_obstacle": {"agents", "center", "radius", "dims"},
+    "cylinder_obstacle": {"agents", "center", "radius", "height"},
+    "max_speed": {"agents", "speed", "dims"},
+}
+
+
+class ScenarioError(ValueError):
+    """A scenario file is not valid; the message names the file and field."""
+
+
+@dataclass
+class AgentSpec:
+    """One agent as written in the scenario (validated, full-length vectors)."""
+
+    name: str
+    dynamics: str
+    x0: List[float]
+    goal: List[float]
+    Q: List[float]
+    R: List[float]
+    Qf: List[float]
+    dim: int | None = None
+    height: float | None = None
+    u_min: List[float] | None = None
+    u_max: List[float] | None = None
+    x_min: List[float] | None = None
+    x_max: List[float] | None = None
+
+
+@dataclass
+class ConstraintSpec:
+    """One constraint entry; ``agents`` and ``around`` are expanded name lists."""
+
+    type: str
+    agents: List[str]
+    distance: float | None = None
+    dims: List[int] | None = None
+    around: List[str] | None = None
+    radius: float | None = None
+    height: float | None = None
+    center: List[float] | None = None
+    speed: float | None = None
+
+
+@dataclass
+class ScenarioSpec:
+    """A validated scenario file."""
+
+    name: str
+    dt: float
+    horizon: int
+    agents: List[AgentSpec]
+    constraints: List[ConstraintSpec]
+    solver: SolverSettings
+    bench: Dict[str, Any] = field(default_factory=dict)
+    source: str = "<dict>"
+
+    def agent(self, name: str) -> AgentSpec:
+        for a in self.agents:
+            if a.name == name:
+                return a
+        raise KeyError(name)
+
+    @property
+    def x0(self) -> Dict[str, np.ndarray]:
+        return {a.name: np.asarray(a.x0, float) for a in self.agents}
+
+    @property
+    def goals(self) -> Dict[str, np.ndarray]:
+        return {a.name: np.asarray(a.goal, float) for a in self.agents}
+
+    def game(self, horizon: int | None = None, dt: float | None = None) -> Game:
+        """Build the :class:`Game` (optionally with another horizon/step)."""
+        return build_game(self, horizon=horizon, dt=dt)
+
+
+# ---------------------------------------------------------------- helpers
+class _Ctx:
+    def __init__(self, source):
+        self.source = source
+
+    def fail(self, where: str, msg: str):
+        raise ScenarioError(f"{self.source}: {where}: {msg}")
+
+
+def _number(ctx, where, v, positive=False, nonneg=False, allow_inf=False):
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        ctx.fail(where, f"expected a number, got {v!r}")
+    v = float(v)
+    if math.isnan(v):
+        ctx.fail(where, "is NaN")
+    if math.isinf(v) and not allow_inf:
+        ctx.fail(where, "must be finite")
+    if positive and not v > 0:
+        ctx.fail(where, f"must be positive, got {v:g}")
+    if nonneg and v < 0:
+        ctx.fail(where, f"must be non-negative, got {v:g}")
+    return v
+
+
+def _vector(ctx, where, v, size=None, allow_inf=False, nonneg=False):
+    if not isinstance(v, (list, tuple)):
+        ctx.fail(where, f"expected a list of numbers, got {v!r}")
+    out = [_number(ctx, f"{where}[{i}]", e, allow_inf=allow_inf, nonneg=nonneg)
+           for i, e in enumerate(v)]
+    if size is not None and len(out) != size:
+        ctx.fail(where, f"expected {size} numbers, got {len(out)}")
+    return out
+
+
+def _int(ctx, where, v, minimum=None):
+    if isinstance(v, bool) or not isinstance(v, int):
+        ctx.fail(where, f"expected an integer, got {v!r}")
+    if minimum is not None and v < minimum:
+        ctx.fail(where, f"must be >= {minimum}, got {v}")
+    return v
+
+
+def _unknown(ctx, where, mapping, allowed):
+    extra = sorted(set(mapping) - set(allowed))
+    if extra:
+        ctx.fail(where, f"unknown field(s) {', '.join(map(str, extra))} "
+                        f"(allowed: {', '.join(sorted(allowed))})")
+
+
+def _required(ctx, where, mapping, key):
+    if key not in mapping or mapping[key] is None:
+        ctx.fail(f"{where}.{key}" if where else key, "is missing")
+    return mapping[key]
+
+
+# ------------------------------------------------------------------ parse
+def load_scenario(path) -> ScenarioSpec:
+    """Read and validate a scenario YAML file.
+
+    Raises
+    ------
+    ScenarioError
+        With a one-line message naming the file and the offending field.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise ScenarioError(f"{path}: cannot read: {e.strerror or e}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ScenarioError(f"{path}: not valid YAML{where}: "
+                            f"{getattr(e, 'problem', None) or e}") from None
+    return parse_scenario(data, source=str(path))
+
+
+def parse_scenario(data: Any, source: str = "<dict>") -> ScenarioSpec:
+    """Validate an already-parsed scenario mapping (see module docstring)."""
+    ctx = _Ctx(source)
+    if not isinstance(data, dict):
+        ctx.fail("top level", "expected a mapping with name, agents, constraints, ...")
+    _unknown(ctx, "top level", data, _TOP_KEYS)
+    name = _required(ctx, "", data, "name")
+    if not isinstance(name, str) or not name:
+        ctx.fail("name", "expected a non-empty string")
+    dt = _number(ctx, "dt", data.get("dt", 0.1), positive=True)
+    horizon = _int(ctx, "horizon", data.get("horizon", 50), minimum=1)
+
+    raw_agents = _required(ctx, "", data, "agents")
+    if not isinstance(raw_agents, list) or not raw_agents:
+        ctx.fail("agents", "expected a non-empty list")
+    agents = [_agent(ctx, f"agents[{i}]", a) for i, a in enumerate(raw_agents)]
+    names = [a.name for a in agents]
+    for i, n in enumerate(names):
+        if n in names[:i]:
+            ctx.fail(f"agents[{i}].name", f"{n!r} is used twice")
+
+    raw_cons = data.get("constraints", []) or []
+    if not isinstance(raw_cons, list):
+        ctx.fail("constraints", "expected a list")
+    agent_map = {a.name: a for a in agents}
+    cons = [_constraint(ctx, f"constraints[{i}]", c, agent_map)
+            for i, c in enumerate(raw_cons)]
+
+    raw_solver = data.get("solver", {}) or {}
+    if not isinstance(raw_solver, dict):
+        ctx.fail("solver", "expected a mapping")
+    _unknown(ctx, "solver", raw_solver, SolverSettings.field_names())
+    try:
+        solver = SolverSettings(**raw_solver)
+    except (TypeError, ValueError) as e:
+        ctx.fail("solver", str(e))
+    bench = data.get("bench", {}) or {}
+    if not isinstance(bench, dict):
+        ctx.fail("bench", "expected a mapping")
+    return ScenarioSpec(name, dt, horizon, agents, cons, solver, bench, source)
+
+
+def _agent(ctx, where, raw) -> AgentSpec:
+    if not isinstance(raw, dict):
+        ctx.fail(where, "expected a mapping")
+    _unknown(ctx, where, raw, _AGENT_KEYS)
+    name = _required(ctx, where, raw, "name")
+    if not isinstance(name, str) or not name or "/" in name or " " in name:
+        ctx.fail(f"{where}.name", f"expected a name without spaces or '/', got {name!r}")
+    where = f"{where} ({name})"
+    kind = _required(ctx, where, raw, "dynamics")
+    if kind not in DYNAMICS_KINDS:
+        ctx.fail(f"{where}.dynamics", f"unknown dynamics {kind!r} "
+                                      f"(expected one of {', '.join(DYNAMICS_KINDS)})")
+    dim = height = None
+    if kind == "integrator":
+        dim = _int(ctx, f"{where}.dim", _required(ctx, where, raw, "dim"), minimum=1)
+    elif "dim" in raw:
+        ctx.fail(f"{where}.dim", "only integrator dynamics take 'dim'")
+    if kind == "human":
+        height = _number(ctx, f"{where}.height", raw.get("height", 1.0), positive=True)
+    elif "height" in raw:
+        ctx.fail(f"{where}.height", "only human dynamics take 'height'")
+    dyn = make_dynamics(kind, dim)
+    n, m = dyn.state_dim, dyn.input_dim
+
+    def state_vec(key):
+        v = _required(ctx, where, raw, key)
+        if kind == "human" and isinstance(v, list) and len(v) == 3:
+            v = [v[0], v[1], height, v[2]]      # [px, py, theta] -> [px, py, r, theta]
+        v = _vector(ctx, f"{where}.{key}", v, n)
+        if kind == "human" and "height" in raw and abs(v[2] - height) > 1e-12:
+            ctx.fail(f"{where}.{key}[2]", f"r = {v[2]:g} disagrees with height {height:g}")
+        return v
+
+    x0, goal = state_vec("x0"), state_vec("goal")
+    pos = set(dyn.position_indices)
+    Q = _vector(ctx, f"{where}.Q", raw.get("Q", [1.0 if i in pos else 0.0 for i in range(n)]),
+                n, nonneg=True)
+    R = _vector(ctx, f"{where}.R", raw.get("R", [1.0] * m), m, nonneg=True)
+    Qf = _vector(ctx, f"{where}.Qf",
+                 raw.get("Qf", [100.0 if i in pos else 0.0 for i in range(n)]), n, nonneg=True)
+    bounds = {}
+    for key, size in (("u_min", m), ("u_max", m), ("x_min", n), ("x_max", n)):
+        bounds[key] = (_vector(ctx, f"{where}.{key}", raw[key], size, allow_inf=True)
+                       if raw.get(key) is not None else None)
+    for lo, hi in (("u_min", "u_max"), ("x_min", "x_max")):
+        if bounds[lo] is not None and bounds[hi] is not None:
+            for i, (a, b) in enumerate(zip(bounds[lo], bounds[hi])):
+                if a > b:
+                    ctx.fail(f"{where}.{lo}[{i}]", f"{a:g} exceeds {hi}[{i}] = {b:g}")
+    if bounds["u_min"] is not None or bounds["u_max"] is not None:
+        lo = bounds["u_min"] or [-math.inf] * m
+        hi = bounds["u_max"] or [math.inf] * m
+        if any(not a <= 0.0 <= b for a, b in zip(lo, hi)):
+            ctx.fail(f"{where}.u_min/u_max", "the box must contain zero input (standing still)")
+    return AgentSpec(name, kind, x0, goal, Q, R, Qf, dim, height, **bounds)
+
+
+def _names(ctx, where, raw, agent_map, min_count=1):
+    if raw == "all":
+        return list(agent_map)
+    if isinstance(raw, str):
+        raw = [raw]
+    if not isinstance(raw, list) or len(raw) < min_count:
+        ctx.fail(where, f"expected 'all' or a list of at least {min_count} agent name(s)")
+    for i, n in enumerate(raw):
+        if n not in agent_map:
+            ctx.fail(f"{where}[{i}]", f"unknown agent {n!r} (agents: {', '.join(agent_map)})")
+    if len(set(raw)) != len(raw):
+        ctx.fail(where, "names an agent twice")
+    return list(raw)
+
+
+def _dims(ctx, where, raw, default, agents, agent_map, stage="state"):
+    dims = raw if raw is not None else default
+    if not isinstance(dims, list) or not dims:
+        ctx.fail(where, "expected a non-empty list of component indices")
+    for i, d in enumerate(dims):
+        _int(ctx, f"{where}[{i}]", d, minimum=0)
+    for n in agents:
+        dyn = make_dynamics(agent_map[n].dynamics, agent_map[n].dim)
+        size = dyn.state_dim if stage == "state" else dyn.input_dim
+        if max(dims) >= size:
+            ctx.fail(where, f"index {max(dims)} out of range for agent {n!r} "
+                            f"({stage} has {size} components)")
+    return list(dims)
+
+
+def _constraint(ctx, where, raw, agent_map) -> ConstraintSpec:
+    if not isinstance(raw, dict):
+        ctx.fail(where, "expected a mapping with a 'type'")
+    kind = _required(ctx, where, raw, "type")
+    if kind not in CONSTRAINT_TYPES:
+        ctx.fail(f"{where}.type", f"unknown constraint type {kind!r} "
+                                  f"(expected one of {', '.join(CONSTRAINT_TYPES)})")
+    where = f"{where} ({kind})"
+    _unknown(ctx, where, {k: v for k, v in raw.items() if k != "type"}, _CONSTRAINT_KEYS[kind])
+    pairwise = kind in ("min_distance", "fixed_distance")
+    agents = _names(ctx, f"{where}.agents", _required(ctx, where, raw, "agents"), agent_map,
+                    min_count=2 if pairwise else 1)
+    spec = ConstraintSpec(kind, agents)
+    if kind == "fixed_distance" and len(agents) != 2:
+        ctx.fail(f"{where}.agents", "a fixed distance joins exactly two agents")
+    if pairwise:
+        spec.distance = _number(ctx, f"{where}.distance", _required(ctx, where, raw, "distance"),
+                                positive=True)
+        spec.dims = _dims(ctx, f"{where}.dims", raw.get("dims"),
+                          [0, 1] if kind == "min_distance" else [0, 1, 2], agents, agent_map)
+        for n in agents:
+            pos = make_dynamics(agent_map[n].dynamics, agent_map[n].dim).position_indices
+            if not set(spec.dims) <= set(pos):
+                ctx.fail(f"{where}.dims", f"{spec.dims} are not all position components of "
+                                          f"agent {n!r} (positions: {list(pos)})")
+    elif kind == "cylinder_clearance":
+        spec.around = _names(ctx, f"{where}.around", _required(ctx, where, raw, "around"),
+                             agent_map)
+        both = set(spec.agents) & set(spec.around)
+        if both:
+            ctx.fail(f"{where}.around", f"{sorted(both)} cannot keep out of their own cylinder")
+        spec.radius = _number(ctx, f"{where}.radius", _required(ctx, where, raw, "radius"),
+                              positive=True)
+        spec.height = _number(ctx, f"{where}.height", raw.get("height", 2.0), positive=True)
+        for n in spec.agents + spec.around:
+            if len(make_dynamics(agent_map[n].dynamics, agent_map[n].dim).position_indices) < 2:
+                ctx.fail(f"{where}", f"agent {n!r} has no planar position")
+    elif kind in ("sphere_obstacle", "cylinder_obstacle"):
+        size = 2 if kind == "cylinder_obstacle" else None
+        spec.center = _vector(ctx, f"{where}.center", _required(ctx, where, raw, "center"), size)
+        spec.radius = _number(ctx, f"{where}.radius", _required(ctx, where, raw, "radius"),
+                              positive=True)
+        if kind == "sphere_obstacle":
+            spec.dims = _dims(ctx, f"{where}.dims", raw.get("dims"),
+                              list(range(len(spec.center))), agents, agent_map)
+            if len(spec.dims) != len(spec.center):
+                ctx.fail(f"{where}.center", f"has {len(spec.center)} numbers but dims "
+                                            f"has {len(spec.dims)}")
+        else:
+            spec.height = _number(ctx, f"{where}.height", raw.get("height", 2.0), positive=True)
+    elif kind == "max_speed":
+        spec.speed = _number(ctx, f"{where}.speed", _required(ctx, where, raw, "speed"),
+                             positive=True)
+        # Default: the linear-velocity inputs (integrator) or the forward speed v.
+        default = [0, 1, 2] if all(agent_map[n].dynamics == "integrator"
+                                   and (agent_map[n].dim or 0) >= 3 for n in agents) else [0]
+        spec.dims = _dims(ctx, f"{where}.dims", raw.get("dims"), default, agents, agent_map,
+                          stage="input")
+    return spec
+
+
+# ------------------------------------------------------------------ build
+def build_game(spec: ScenarioSpec, horizon: int | None = None, dt: float | None = None) -> Game:
+    """Turn a validated spec into a :class:`Game`."""
+    agents = []
+    for a in spec.agents:
+        agents.append(Agent(a.name, make_dynamics(a.dynamics, a.dim),
+                            QuadraticCost(a.Q, a.R, a.Qf), u_min=a.u_min, u_max=a.u_max,
+                            x_min=a.x_min, x_max=a.x_max))
+    cons: list = []
+    by_name = {a.name: a for a in agents}
+    for c in spec.constraints:
+        if c.type == "min_distance":
+            cons += C.pairwise_min_distance(c.agents, c.distance, c.dims)
+        elif c.type == "fixed_distance":
+            cons.append(C.FixedDistance(c.agents[0], c.agents[1], c.distance, tuple(c.dims)))
+        elif c.type == "cylinder_clearance":
+            for a in c.agents:
+                for h in c.around:
+                    cons.append(C.CylinderClearance(
+                        a, h, c.radius, c.height,
+                        dims_a=by_name[a].dynamics.position_indices[:2],
+                        dims_around=by_name[h].dynamics.position_indices[:2]))
+        elif c.type == "sphere_obstacle":
+            cons += [C.SphereObstacle(a, tuple(c.center), c.radius, tuple(c.dims))
+                     for a in c.agents]
+        elif c.type == "cylinder_obstacle":
+            cons += [C.CylinderObstacle(a, tuple(c.center), c.radius, c.height,
+                                        by_name[a].dynamics.position_indices[:2])
+                     for a in c.agents]
+        elif c.type == "max_speed":
+            cons += [C.MaxSpeed(a, c.speed, tuple(c.dims)) for a in c.agents]
+    return Game(agents, cons, dt=spec.dt if dt is None else dt,
+                horizon=spec.horizon if horizon is None else horizon)
