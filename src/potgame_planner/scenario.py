@@ -258,11 +258,11 @@ def parse_scenario(data: Any, source: str = "<dict>") -> ScenarioSpec:
 def _agent(ctx, where, raw) -> AgentSpec:
     if not isinstance(raw, dict):
         ctx.fail(where, "expected a mapping")
-    _unknown(ctx, where, raw, _AGENT_KEYS)
     name = _required(ctx, where, raw, "name")
     if not isinstance(name, str) or not name or "/" in name or " " in name:
         ctx.fail(f"{where}.name", f"expected a name without spaces or '/', got {name!r}")
     where = f"{where} ({name})"
+    _unknown(ctx, where, raw, _AGENT_KEYS)
     kind = _required(ctx, where, raw, "dynamics")
     if kind not in DYNAMICS_KINDS:
         ctx.fail(f"{where}.dynamics", f"unknown dynamics {kind!r} "

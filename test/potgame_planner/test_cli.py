@@ -1,0 +1,92 @@
+"""`potgame solve`: JSON contents, plots, exit codes and one-line errors."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from potgame_planner import cli
+
+SRC = Path(__file__).resolve().parents[2] / "src"
+
+
+@pytest.mark.parametrize("backend", ["ipopt", "fatrop"])
+def test_solve_four_unicycles_certified_json(scenario_dir, tmp_path, backend):
+    out = tmp_path / "out.json"
+    png = tmp_path / "paths.png"
+    rc = cli.main(["solve", str(scenario_dir / "four_unicycles.yaml"), "--backend", backend,
+                   "--certify", "--json", str(out), "--plot", str(png)])
+    assert rc == 0
+    data = json.loads(out.read_text())
+    assert data["status"] == "solved" and data["backend"] == backend
+    assert data["nash_gap"] <= 1e-4 and data["certified"] is True
+    assert set(data["nash_gap_per_agent"]) == {"a1", "a2", "a3", "a4"}
+    assert set(data["best_response_cost_per_agent"]) == {"a1", "a2", "a3", "a4"}
+    assert all(v >= 0.3 - 1e-4 for v in data["min_distance"].values())
+    for name, agent in data["agents"].items():
+        assert len(agent["x"]) == 51 and len(agent["u"]) == 50
+        assert all(abs(v) <= 3 + 1e-6 for row in agent["u"] for v in row)
+    assert data["solve_time_s"] > 0 and data["iterations"] > 0
+    assert png.stat().st_size > 10_000
+
+
+def test_solve_rod_scenario_holds_rod_length(scenario_dir, tmp_path):
+    out = tmp_path / "rod.json"
+    assert cli.main(["solve", str(scenario_dir / "rod_two_humans.yaml"), "--certify",
+                     "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    cf1 = data["agents"]["cf1"]["x"]
+    cf2 = data["agents"]["cf2"]["x"]
+    for a, b in zip(cf1[1:], cf2[1:]):
+        d = sum((p - q) ** 2 for p, q in zip(a[:3], b[:3])) ** 0.5
+        assert abs(d - 0.5) <= 1e-4
+    assert data["nash_gap"] <= 1e-4
+
+
+def _run(args, cwd):
+    env = {"PYTHONPATH": str(SRC), "PATH": "/usr/bin:/bin"}
+    return subprocess.run([sys.executable, "-m", "potgame_planner.cli", *args], cwd=cwd,
+                          env=env, capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.parametrize("content, fragment", [
+    ("name: [unclosed\n", "not valid YAML"),
+    (yaml.safe_dump({"name": "x", "agents": [{"name": "a", "dynamics": "warp",
+                                              "x0": [0], "goal": [0]}]}), "unknown dynamics"),
+])
+def test_bad_input_is_one_line_no_traceback(tmp_path, content, fragment):
+    p = tmp_path / "bad.yaml"
+    p.write_text(content)
+    r = _run(["solve", str(p)], tmp_path)
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and fragment in lines[0] and lines[0].startswith("potgame: error:")
+
+
+def test_non_potential_game_is_an_input_error(tmp_path, monkeypatch):
+    from potgame_planner import potential
+    def refuse(game, check=True):
+        raise potential.NotAPotentialGameError("agent 'a' depends on agent 'b'")
+    monkeypatch.setattr("potgame_planner.ocp.build_potential", refuse)
+    scen = Path(__file__).resolve().parents[2] / "config" / "scenarios" / "four_unicycles.yaml"
+    assert cli.main(["solve", str(scen)]) == 2
+
+
+def test_failed_solve_exits_nonzero_and_says_so(tmp_path, capsys):
+    data = {"name": "stuck", "dt": 0.1, "horizon": 3,
+            "agents": [{"name": n, "dynamics": "integrator", "dim": 2, "x0": x, "goal": x,
+                        "u_min": [-0.1, -0.1], "u_max": [0.1, 0.1]}
+                       for n, x in (("p", [0, 0]), ("q", [3, 0]))],
+            "constraints": [{"type": "fixed_distance", "agents": ["p", "q"], "distance": 1.0,
+                             "dims": [0, 1]}],
+            "solver": {"max_iter": 50}}
+    p = tmp_path / "stuck.yaml"
+    p.write_text(yaml.safe_dump(data))
+    out = tmp_path / "stuck.json"
+    assert cli.main(["solve", str(p), "--json", str(out)]) == 1
+    result = json.loads(out.read_text())
+    assert result["status"] != "solved" and result["max_violation"] > 0.1
+    assert "status" in capsys.readouterr().out

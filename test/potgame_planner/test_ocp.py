@@ -1,0 +1,152 @@
+"""The potential OCP: constraints hold at the solution, for both backends."""
+import copy
+
+import numpy as np
+import pytest
+
+from potgame_planner import (Agent, FixedDistance, Game, MinDistance, PotentialOCP, QuadraticCost,
+                             SolverSettings, integrator)
+from potgame_planner.constraints import CylinderClearance
+
+BACKENDS = ["ipopt", "fatrop"]
+
+
+def _settings(spec, backend):
+    s = copy.deepcopy(spec.solver)
+    s.backend = backend
+    return s
+
+
+@pytest.fixture(scope="module", params=BACKENDS)
+def unicycle_solution(request, four_unicycles):
+    game = four_unicycles.game()
+    ocp = PotentialOCP(game, _settings(four_unicycles, request.param))
+    return game, ocp, ocp.solve(four_unicycles.x0, four_unicycles.goals)
+
+
+def test_four_unicycles_solved_with_constraints_held(unicycle_solution, four_unicycles):
+    game, ocp, sol = unicycle_solution
+    assert sol.status == "solved", sol.summary()
+    assert sol.max_violation <= 1e-5
+    names = game.names
+    for k in range(1, game.horizon + 1):
+        for i, a in enumerate(names):
+            for b in names[i + 1:]:
+                d = np.linalg.norm(sol.states[a][k, :2] - sol.states[b][k, :2])
+                assert d >= 0.3 - 1e-4, (a, b, k, d)
+    for a in names:
+        assert np.all(np.abs(sol.inputs[a]) <= 3 + 1e-6)
+        assert np.allclose(sol.states[a][0], four_unicycles.x0[a])
+        # Goal reached (the terminal weight is 100): within 10 cm.
+        assert np.linalg.norm(sol.states[a][-1, :2] - four_unicycles.goals[a][:2]) < 0.1
+    # Some collision constraint is active: the agents really interact.
+    assert min(sol.min_distances.values()) == pytest.approx(0.3, abs=1e-3)
+
+
+def test_trajectories_follow_the_dynamics(unicycle_solution):
+    game, ocp, sol = unicycle_solution
+    for a in game.agents:
+        f = a.dynamics.discrete(game.dt)
+        X, U = sol.states[a.name], sol.inputs[a.name]
+        for k in range(game.horizon):
+            assert np.allclose(np.asarray(f(X[k], U[k])).ravel(), X[k + 1], atol=1e-6)
+
+
+def test_warm_start_from_previous_solution_converges_faster(unicycle_solution, four_unicycles):
+    game, ocp, sol = unicycle_solution
+    again = ocp.solve(four_unicycles.x0, four_unicycles.goals, warm_start=sol)
+    assert again.status == "solved"
+    assert again.iterations < sol.iterations
+    assert again.objective == pytest.approx(sol.objective, rel=1e-5)
+
+
+def test_build_once_solve_many_with_new_initial_states(unicycle_solution, four_unicycles):
+    game, ocp, sol = unicycle_solution
+    x0 = {n: v + np.array([0.1, -0.1, 0.0]) for n, v in four_unicycles.x0.items()}
+    other = ocp.solve(x0, four_unicycles.goals)
+    assert other.status == "solved"
+    for n in game.names:
+        assert np.allclose(other.states[n][0], x0[n])
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_rod_scenario_keeps_rod_length_and_clearance(rod_two_humans, backend):
+    game = rod_two_humans.game()
+    sol = PotentialOCP(game, _settings(rod_two_humans, backend)).solve(rod_two_humans.x0,
+                                                                       rod_two_humans.goals)
+    assert sol.status == "solved", sol.summary()
+    for k in range(1, game.horizon + 1):
+        d = np.linalg.norm(sol.states["cf1"][k, :3] - sol.states["cf2"][k, :3])
+        assert abs(d - 0.5) <= 1e-4
+        for drone in ("cf1", "cf2"):
+            assert np.linalg.norm(sol.inputs[drone][k - 1, :3]) <= 1.2 + 1e-6
+    for c in game.constraints:
+        if isinstance(c, CylinderClearance):
+            assert sol.min_distances[c.label()] >= c.radius - 1e-4
+
+
+def _crossing_game(T=8):
+    """Two planar integrators that would collide head-on without the constraint."""
+    agents = [Agent(n, integrator(2), QuadraticCost([1, 1], [1, 1], [50, 50]),
+                    u_min=[-2, -2], u_max=[2, 2]) for n in ("p", "q")]
+    return Game(agents, [MinDistance("p", "q", 0.5)], dt=0.1, horizon=T)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_fatrop_stage_structure_and_ipopt_agree(backend):
+    game = _crossing_game()
+    ocp = PotentialOCP(game, SolverSettings(backend=backend))
+    # Offsets make the passing side unambiguous, so both backends find the
+    # same local solution.
+    x0 = {"p": [0.0, -0.1], "q": [1.0, 0.1]}
+    goals = {"p": [1.0, -0.1], "q": [0.0, 0.1]}
+    sol = ocp.solve(x0, goals)
+    assert sol.status == "solved"
+    if backend == "fatrop":
+        stats = ocp._solver.stats()
+        T, n, m = game.horizon, game.state_dim, game.input_dim
+        # FATROP must see the OCP stage by stage: N stages, n states, m inputs.
+        assert stats["N"] == T
+        assert list(stats["nx"]) == [n] * (T + 1)
+        assert list(stats["nu"]) == [m] * T + [0]
+        ref = PotentialOCP(game, SolverSettings(backend="ipopt")).solve(x0, goals)
+        assert sol.objective == pytest.approx(ref.objective, rel=1e-5)
+
+
+def test_stage_wise_variable_order():
+    game = _crossing_game(T=3)
+    ocp = PotentialOCP(game)
+    states = {n: np.full((4, 2), 10.0 * i + 1) for i, n in enumerate(game.names)}
+    inputs = {n: np.full((3, 2), 10.0 * i + 2) for i, n in enumerate(game.names)}
+    w = ocp.pack(states, inputs)
+    # w = [X0(p,q), U0(p,q), X1, U1, ...]
+    assert list(w[:8]) == [1, 1, 11, 11, 2, 2, 12, 12]
+    back_x, back_u = ocp.unpack(w)
+    assert np.array_equal(back_x["q"], states["q"]) and np.array_equal(back_u["p"], inputs["p"])
+
+
+def test_infeasible_problem_is_reported_not_solved():
+    agents = [Agent(n, integrator(2), QuadraticCost([1, 1], [1, 1], [1, 1]),
+                    u_min=[-0.1, -0.1], u_max=[0.1, 0.1]) for n in ("p", "q")]
+    # A 1 m rod between agents that start 3 m apart and can move 1 cm per step.
+    game = Game(agents, [FixedDistance("p", "q", 1.0, (0, 1))], dt=0.1, horizon=3)
+    sol = PotentialOCP(game, SolverSettings(max_iter=100)).solve(
+        {"p": [0, 0], "q": [3, 0]}, {"p": [0, 0], "q": [3, 0]})
+    assert sol.status != "solved"
+    assert not sol.success
+    assert sol.max_violation > 0.1
+
+
+@pytest.mark.parametrize("field, value", [("backend", "altro9"), ("tol", -1.0),
+                                          ("max_iter", 0), ("feasibility_tol", 0.0)])
+def test_bad_solver_settings_rejected(field, value):
+    with pytest.raises(ValueError, match=field):
+        SolverSettings(**{field: value})
+
+
+def test_missing_initial_state_is_a_clear_error(four_unicycles):
+    ocp = PotentialOCP(four_unicycles.game())
+    x0 = dict(four_unicycles.x0)
+    del x0["a2"]
+    with pytest.raises(ValueError, match="a2"):
+        ocp.solve(x0, four_unicycles.goals)
