@@ -1,0 +1,44 @@
+# potgame: the two commands a new user types are `make demo` and `make test`.
+SHELL := /bin/bash
+PYTHON ?= python3.11
+
+.PHONY: help setup build test demo clean distclean lock
+
+help:
+	@echo "make setup     .venv + pinned requirements + editable install + colcon build"
+	@echo "make build     colcon build only (after setup)"
+	@echo "make test      set up, then colcon test + colcon test-result (what CI runs)"
+	@echo "make demo      set up, then solve config/scenarios/four_unicycles.yaml into out/demo/"
+	@echo "make clean     remove build/ install/ log/ out/ (keeps .venv)"
+	@echo "make distclean clean, and remove .venv too"
+	@echo "make lock      regenerate requirements-lock.txt from requirements.txt in a scratch venv"
+
+setup:
+	bash scripts/setup.sh
+
+build:
+	bash scripts/setup.sh --build-only
+
+test:
+	bash scripts/test.sh
+
+demo:
+	bash scripts/demo.sh
+
+clean:
+	rm -rf build install log out
+
+distclean: clean
+	rm -rf .venv
+
+# Resolve requirements.txt afresh (no constraints) and freeze every package,
+# so that transitive versions are pinned too.  pip itself is left out.
+lock:
+	@set -euo pipefail; tmp="$$(mktemp -d)"; trap 'rm -rf "$$tmp"' EXIT; \
+	$(PYTHON) -m venv "$$tmp/venv"; \
+	"$$tmp/venv/bin/python" -m pip install -q --disable-pip-version-check -r requirements.txt; \
+	{ echo "# Full lock of the venv made from requirements.txt (make lock); used by"; \
+	  echo "# scripts/setup.sh as: pip install -r requirements.txt -c requirements-lock.txt"; \
+	  "$$tmp/venv/bin/python" -m pip freeze --all --exclude-editable \
+	    --disable-pip-version-check | grep -v -i '^pip=='; } > requirements-lock.txt; \
+	echo "[lock] wrote requirements-lock.txt ($$(grep -vc '^#' requirements-lock.txt) packages)"
