@@ -1,0 +1,28 @@
+# Parameters of sim_node (potgame_sim.ros.sim_node), loaded with
+#   ros2 run potgame sim_node --ros-args --params-file config/sim.yaml
+# The values below are the code defaults (potgame_sim.config dataclasses);
+# edit a copy to override.  All are read-only after start.
+sim_node:
+  ros__parameters:
+    # Scenario YAML (drones, humans, rod, keep-out cylinders: the planner's
+    # world).  Empty = share/potgame/config/scenarios/rod_two_humans.yaml
+    # (or config/scenarios/ in a source checkout).
+    scenario: ""
+    gui: false
+    # Sim seconds per wall second; 0 = as fast as possible.  The planner
+    # replans every 0.1 s of sim time and needs ~10-50 ms of wall time per
+    # solve: above ~1-2 it falls behind and the drones' watchdogs hold them.
+    real_time_factor: 1.0
+    physics_rate_hz: 480.0      # >= 240, an integer multiple of control_rate_hz
+    control_rate_hz: 240.0      # onboard controller; /clock published at this rate
+    pose_rate_hz: 100.0         # /<name>/pose rate (sim time)
+    monitor_rate_hz: 5.0        # /sim/monitor rate (sim time)
+    timeout_s: 60.0             # sim-time limit; exit 1 when reached without arrival
+    goal_tolerance_m: 0.1       # arrival: every drone within this of its goal ...
+    arrival_dwell_s: 0.5        # ... for this long (sim time) -> exit 0
+    exit_on_arrival: true
+    human_speed_mps: 1.0        # all humans (<= 1.5); per human: humans.<name>.speed_mps
+    human_start_delay_s: 0.0    # humans wait this long before walking
+    rod_mass_kg: 0.01
+    watchdog_timeout_s: 0.5     # firmware-like: no setpoint -> hover in place
+    summary_path: ""            # JSON run summary written at exit (empty = none)

@@ -1,0 +1,342 @@
+"""Plain-Python configuration of a simulated world.
+
+The dataclass defaults are the one source of truth; the ROS node fills a
+:class:`WorldConfig` from the scenario file (see
+:mod:`potgame_sim.scenario_adapter`) and its own parameters, then calls
+:meth:`WorldConfig.validate`. Bad values raise :class:`ConfigError`, whose
+message starts with the dotted name of the offending field.
+
+All positions are in the world frame (ENU, m), angles in rad.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+MAX_HUMAN_SPEED = 1.5
+"""Upper bound on a scripted human's walking speed in m/s (the paper's)."""
+
+MIN_PHYSICS_RATE = 240.0
+"""Lowest accepted physics rate in Hz (rod constraints get soft below it)."""
+
+
+class ConfigError(ValueError):
+    """Invalid simulator configuration.
+
+    Attributes
+    ----------
+    field : str
+        Dotted path of the offending field, e.g. ``humans[1].speed_mps``.
+    """
+
+    def __init__(self, field_name: str, message: str) -> None:
+        super().__init__(f"{field_name}: {message}")
+        self.field = field_name
+
+
+def _check_vec(name: str, value, length: int) -> None:
+    try:
+        values = [float(v) for v in value]
+    except (TypeError, ValueError):
+        raise ConfigError(name, f"expected {length} numbers, got {value!r}") from None
+    if len(values) != length:
+        raise ConfigError(name, f"expected {length} numbers, got {len(values)}")
+    if not all(math.isfinite(v) for v in values):
+        raise ConfigError(name, f"must be finite, got {value!r}")
+
+
+def _check_positive(name: str, value) -> None:
+    if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        raise ConfigError(name, f"must be a positive finite number, got {value!r}")
+
+
+@dataclass
+class DroneConfig:
+    """One Crazyflie.
+
+    Attributes
+    ----------
+    name : str
+        Namespace, e.g. ``cf1``.
+    start : tuple of float, shape (3,)
+        Spawn (and initial hover) position in m.
+    yaw : float
+        Initial yaw in rad.
+    goal : tuple of float, shape (3,), optional
+        Goal position in m used by the arrival monitor; ``None`` = no goal.
+    goal_yaw : float
+        Goal yaw in rad (informational).
+    """
+
+    name: str
+    start: tuple = (0.0, 0.0, 1.0)
+    yaw: float = 0.0
+    goal: tuple | None = None
+    goal_yaw: float = 0.0
+
+    def validate(self, prefix: str) -> None:
+        """Raise :class:`ConfigError` on a bad field (``prefix`` names self)."""
+        if not isinstance(self.name, str) or not self.name.isidentifier():
+            raise ConfigError(f"{prefix}.name", f"must be an identifier, got {self.name!r}")
+        _check_vec(f"{prefix}.start", self.start, 3)
+        if self.start[2] <= 0.05:
+            raise ConfigError(f"{prefix}.start", "drones start hovering: z must be > 0.05 m")
+        if not math.isfinite(self.yaw):
+            raise ConfigError(f"{prefix}.yaw", "must be finite")
+        if self.goal is not None:
+            _check_vec(f"{prefix}.goal", self.goal, 3)
+
+
+@dataclass
+class HumanConfig:
+    """A scripted, kinematic human: a vertical cylinder standing on the ground.
+
+    The human walks at constant ``speed_mps`` from ``start`` through the
+    ``waypoints`` to ``goal`` and then stands still. It does not react to the
+    drones.
+
+    Attributes
+    ----------
+    name : str
+        Namespace, e.g. ``h1``.
+    start, goal : tuple of float, shape (2,)
+        Horizontal positions in m.
+    waypoints : tuple of tuple, each shape (2,)
+        Intermediate horizontal positions in m, visited in order.
+    speed_mps : float
+        Walking speed in m/s, in ``(0, 1.5]``.
+    radius : float
+        Cylinder radius in m (also the keep-out radius of the monitor).
+    height : float
+        Cylinder height in m; the body centre is at ``height / 2``.
+    start_delay_s : float
+        Sim time in s the human waits at ``start`` before walking.
+    """
+
+    name: str
+    start: tuple = (0.0, 0.0)
+    goal: tuple = (0.0, 0.0)
+    waypoints: tuple = ()
+    speed_mps: float = 1.0
+    radius: float = math.sqrt(0.4)
+    height: float = 2.0
+    start_delay_s: float = 0.0
+
+    def validate(self, prefix: str) -> None:
+        """Raise :class:`ConfigError` on a bad field (``prefix`` names self)."""
+        if not isinstance(self.name, str) or not self.name.isidentifier():
+            raise ConfigError(f"{prefix}.name", f"must be an identifier, got {self.name!r}")
+        _check_vec(f"{prefix}.start", self.start, 2)
+        _check_vec(f"{prefix}.goal", self.goal, 2)
+        for k, wp in enumerate(self.waypoints):
+            _check_vec(f"{prefix}.waypoints[{k}]", wp, 2)
+        _check_positive(f"{prefix}.speed_mps", self.speed_mps)
+        if self.speed_mps > MAX_HUMAN_SPEED:
+            raise ConfigError(f"{prefix}.speed_mps",
+                              f"{self.speed_mps} m/s exceeds the limit {MAX_HUMAN_SPEED} m/s")
+        _check_positive(f"{prefix}.radius", self.radius)
+        _check_positive(f"{prefix}.height", self.height)
+        if not math.isfinite(self.start_delay_s) or self.start_delay_s < 0:
+            raise ConfigError(f"{prefix}.start_delay_s", "must be >= 0")
+
+
+@dataclass
+class RodConfig:
+    """A rigid rod carried by two drones, joined by ball joints.
+
+    Attributes
+    ----------
+    drones : tuple of str, shape (2,)
+        Names of the two carrying drones.
+    length : float
+        Distance between the two attachment points in m.
+    mass : float
+        Rod mass in kg (split equally between the drones' feed-forward).
+    radius : float
+        Capsule radius in m.
+    attach_offset_z : float
+        Attachment point below each drone's centre in m (0 = at the centre,
+        so the rod exerts no torque on the drones).
+    max_force : float
+        ``maxForce`` of each point-to-point constraint in N.
+    """
+
+    drones: tuple = ("cf1", "cf2")
+    length: float = 0.5
+    mass: float = 0.010
+    radius: float = 0.005
+    attach_offset_z: float = 0.0
+    max_force: float = 1000.0
+
+    def validate(self, prefix: str) -> None:
+        """Raise :class:`ConfigError` on a bad field (``prefix`` names self)."""
+        if len(self.drones) != 2 or self.drones[0] == self.drones[1]:
+            raise ConfigError(f"{prefix}.drones", f"need two distinct drones, got {self.drones!r}")
+        _check_positive(f"{prefix}.length", self.length)
+        _check_positive(f"{prefix}.mass", self.mass)
+        if self.mass > 0.03:
+            raise ConfigError(f"{prefix}.mass",
+                              f"{self.mass} kg exceeds the two drones' payload budget (0.03 kg)")
+        _check_positive(f"{prefix}.radius", self.radius)
+        if not math.isfinite(self.attach_offset_z) or self.attach_offset_z < 0:
+            raise ConfigError(f"{prefix}.attach_offset_z", "must be >= 0")
+        _check_positive(f"{prefix}.max_force", self.max_force)
+
+
+@dataclass
+class RatesConfig:
+    """Loop rates.
+
+    Attributes
+    ----------
+    physics_rate_hz : float
+        PyBullet step rate in Hz, >= 240.
+    control_rate_hz : float
+        Onboard controller rate in Hz; ``physics_rate_hz`` must be an
+        integer multiple of it.
+    """
+
+    physics_rate_hz: float = 480.0
+    control_rate_hz: float = 240.0
+
+    def validate(self, prefix: str) -> None:
+        """Raise :class:`ConfigError` on a bad field (``prefix`` names self)."""
+        _check_positive(f"{prefix}.physics_rate_hz", self.physics_rate_hz)
+        _check_positive(f"{prefix}.control_rate_hz", self.control_rate_hz)
+        if self.physics_rate_hz < MIN_PHYSICS_RATE:
+            raise ConfigError(f"{prefix}.physics_rate_hz",
+                              f"must be >= {MIN_PHYSICS_RATE} Hz, got {self.physics_rate_hz}")
+        ratio = self.physics_rate_hz / self.control_rate_hz
+        if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:
+            raise ConfigError(f"{prefix}.physics_rate_hz",
+                              f"{self.physics_rate_hz} Hz is not an integer multiple of "
+                              f"control_rate_hz {self.control_rate_hz} Hz")
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control step."""
+        return int(round(self.physics_rate_hz / self.control_rate_hz))
+
+    @property
+    def physics_dt(self) -> float:
+        """Physics step in s."""
+        return 1.0 / self.physics_rate_hz
+
+    @property
+    def control_dt(self) -> float:
+        """Control period in s."""
+        return 1.0 / self.control_rate_hz
+
+
+@dataclass
+class MonitorConfig:
+    """Thresholds of the safety monitor.
+
+    Attributes
+    ----------
+    goal_tolerance_m : float
+        A drone has arrived when its centre is within this distance of its goal.
+    arrival_dwell_s : float
+        All drones must stay within tolerance this long (sim time) to count
+        as arrived.
+    crash_height_m : float
+        A drone centre below this height (m above the ground) is a crash.
+    crash_tilt_rad : float
+        A tilt above this angle is a crash (default 80 deg).
+    rod_break_m : float
+        The rod counts as broken when an attachment point on the rod and the
+        matching point on the drone separate by more than this (m).
+    """
+
+    goal_tolerance_m: float = 0.1
+    arrival_dwell_s: float = 0.5
+    crash_height_m: float = 0.03
+    crash_tilt_rad: float = math.radians(80.0)
+    rod_break_m: float = 0.03
+
+    def validate(self, prefix: str) -> None:
+        """Raise :class:`ConfigError` on a bad field (``prefix`` names self)."""
+        _check_positive(f"{prefix}.goal_tolerance_m", self.goal_tolerance_m)
+        if not math.isfinite(self.arrival_dwell_s) or self.arrival_dwell_s < 0:
+            raise ConfigError(f"{prefix}.arrival_dwell_s", "must be >= 0")
+        _check_positive(f"{prefix}.crash_height_m", self.crash_height_m)
+        if not 0 < self.crash_tilt_rad < math.pi:
+            raise ConfigError(f"{prefix}.crash_tilt_rad", "must be in (0, pi)")
+        _check_positive(f"{prefix}.rod_break_m", self.rod_break_m)
+
+
+@dataclass
+class WorldConfig:
+    """Everything the simulator needs to build and run a world.
+
+    Attributes
+    ----------
+    drones : list of DroneConfig
+        At least one drone; names unique.
+    humans : list of HumanConfig
+        Scripted humans (may be empty).
+    rod : RodConfig or None
+        The carried rod, or ``None``.
+    rates : RatesConfig
+        Physics and control rates.
+    monitor : MonitorConfig
+        Safety-monitor thresholds.
+    gui : bool
+        Open the PyBullet GUI instead of DIRECT mode.
+    rod_start_tolerance_m : float
+        The rod drones' start distance may differ from the rod length by at
+        most this much (m).
+    """
+
+    drones: list = field(default_factory=list)
+    humans: list = field(default_factory=list)
+    rod: RodConfig | None = None
+    rates: RatesConfig = field(default_factory=RatesConfig)
+    monitor: MonitorConfig = field(default_factory=MonitorConfig)
+    gui: bool = False
+    rod_start_tolerance_m: float = 0.02
+
+    def validate(self) -> "WorldConfig":
+        """Check every field; raise :class:`ConfigError` naming the bad one.
+
+        Returns
+        -------
+        WorldConfig
+            ``self``, for chaining.
+        """
+        if not self.drones:
+            raise ConfigError("drones", "need at least one drone")
+        names: set = set()
+        for k, drone in enumerate(self.drones):
+            drone.validate(f"drones[{k}]")
+            if drone.name in names:
+                raise ConfigError(f"drones[{k}].name", f"duplicate name {drone.name!r}")
+            names.add(drone.name)
+        for k, human in enumerate(self.humans):
+            human.validate(f"humans[{k}]")
+            if human.name in names:
+                raise ConfigError(f"humans[{k}].name", f"duplicate name {human.name!r}")
+            names.add(human.name)
+        self.rates.validate("rates")
+        self.monitor.validate("monitor")
+        if self.rod is not None:
+            self.rod.validate("rod")
+            drones = {d.name: d for d in self.drones}
+            for name in self.rod.drones:
+                if name not in drones:
+                    raise ConfigError("rod.drones", f"unknown drone {name!r}")
+            a, b = (drones[n].start for n in self.rod.drones)
+            gap = math.dist(a, b)
+            if abs(gap - self.rod.length) > self.rod_start_tolerance_m:
+                raise ConfigError("rod.length",
+                                  f"rod length {self.rod.length} m but the drones start "
+                                  f"{gap:.3f} m apart")
+        return self
+
+    def drone(self, name: str) -> DroneConfig:
+        """The drone called ``name`` (``KeyError`` if absent)."""
+        for d in self.drones:
+            if d.name == name:
+                return d
+        raise KeyError(name)

@@ -1,0 +1,74 @@
+"""ROS message conversions and setpoint validation (messages only, no DDS)."""
+
+import math
+
+import pytest
+
+pytest.importorskip("rclpy")
+
+from geometry_msgs.msg import PoseStamped, Transform, Twist  # noqa: E402
+from trajectory_msgs.msg import (MultiDOFJointTrajectory,  # noqa: E402
+                                 MultiDOFJointTrajectoryPoint)
+
+from potgame_sim.ros.conversions import (pose_msg, setpoint_from_full_state,  # noqa: E402
+                                         setpoint_from_pose, stamp_seconds, time_msg)
+from potgame_sim.rotations import yaw_to_quat  # noqa: E402
+
+
+def _full(pos=(1.0, 2.0, 3.0), vel=(0.1, 0.2, 0.3), acc=(0.0, 0.0, -1.0), yaw=0.5,
+          frame="world"):
+    msg = MultiDOFJointTrajectory()
+    msg.header.frame_id = frame
+    msg.header.stamp = time_msg(12.5)
+    tf = Transform()
+    tf.translation.x, tf.translation.y, tf.translation.z = pos
+    q = yaw_to_quat(yaw)
+    tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w = q
+    tw, ta = Twist(), Twist()
+    tw.linear.x, tw.linear.y, tw.linear.z = vel
+    ta.linear.x, ta.linear.y, ta.linear.z = acc
+    msg.points = [MultiDOFJointTrajectoryPoint(transforms=[tf], velocities=[tw],
+                                               accelerations=[ta])]
+    return msg
+
+
+def test_full_state_round_trip():
+    sp, err = setpoint_from_full_state(_full())
+    assert err is None
+    assert sp.position.tolist() == [1, 2, 3] and sp.velocity.tolist() == [0.1, 0.2, 0.3]
+    assert sp.acceleration.tolist() == [0, 0, -1]
+    assert sp.yaw == pytest.approx(0.5) and sp.stamp == pytest.approx(12.5)
+
+
+def test_full_state_without_derivatives_is_position_only():
+    msg = _full()
+    msg.points[0].velocities = []
+    msg.points[0].accelerations = []
+    sp, err = setpoint_from_full_state(msg)
+    assert err is None and not sp.velocity.any() and not sp.acceleration.any()
+
+
+@pytest.mark.parametrize("msg, reason", [
+    (_full(pos=(math.nan, 0, 1)), "non-finite position"),
+    (_full(vel=(0, math.inf, 0)), "non-finite velocity"),
+    (_full(frame="map"), "frame_id"),
+    (_full(frame=""), "frame_id"),
+    (MultiDOFJointTrajectory(header=_full().header), "no trajectory point"),
+])
+def test_full_state_rejections(msg, reason):
+    sp, err = setpoint_from_full_state(msg)
+    assert sp is None and reason in err
+
+
+def test_pose_setpoint_and_pose_msg():
+    msg = pose_msg(3.25, (1.0, -2.0, 0.5), yaw_to_quat(-1.0))
+    assert msg.header.frame_id == "world" and stamp_seconds(msg.header.stamp) == 3.25
+    sp, err = setpoint_from_pose(msg)
+    assert err is None and sp.position.tolist() == [1, -2, 0.5]
+    assert sp.yaw == pytest.approx(-1.0) and not sp.velocity.any()
+    bad = PoseStamped()
+    bad.header.frame_id = "world"
+    bad.pose.orientation.w = 0.0                      # all-zero quaternion
+    assert setpoint_from_pose(bad)[0] is None
+    msg.pose.position.z = math.nan
+    assert "non-finite" in setpoint_from_pose(msg)[1]

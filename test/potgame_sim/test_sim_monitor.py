@@ -1,0 +1,95 @@
+"""The safety monitor on hand-made samples (no physics)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from potgame_sim import MonitorConfig, SafetyMonitor
+
+LEVEL = np.eye(3)
+
+
+def _tilted(deg):
+    a = math.radians(deg)
+    return np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]])
+
+
+def _monitor(**kw):
+    return SafetyMonitor(MonitorConfig(**kw), ["cf1", "cf2"],
+                         {"cf1": (1, 0, 1), "cf2": (1, 0.5, 1)}, ["h1", "h2"],
+                         [0.6, 0.6], [2.0, 2.0], rod_length=0.5)
+
+
+def test_clearance_and_human_distance():
+    m = _monitor()
+    drones = np.array([[0, 0, 1], [0, 0.5, 1]])
+    humans = np.array([[0.0, 0.5 + 0.4, 1.0], [3, 0, 1]])
+    m.update(0.0, drones, [LEVEL, LEVEL], humans)
+    s = m.summary()
+    assert s.min_clearance_m == pytest.approx(0.4)
+    assert s.min_clearance_margin_m == pytest.approx(-0.2)
+    assert s.clearance_violated
+    assert s.min_human_distance_m == pytest.approx(math.hypot(3.0, 0.9))
+    # above the cylinder top is not a violation
+    m2 = _monitor()
+    m2.update(0.0, drones + [0, 0, 1.5], [LEVEL, LEVEL], humans)
+    assert not m2.summary().clearance_violated
+    assert m2.summary().min_clearance_m == pytest.approx(0.4)
+
+
+def test_rod_error_and_break():
+    m = _monitor(rod_break_m=0.03)
+    a, b = np.array([0, 0, 1.0]), np.array([0, 0.52, 1.0])
+    rod = np.array([[0, 0.01, 1.0], [0, 0.51, 1.0]])
+    m.update(0.0, np.array([a, b]), [LEVEL, LEVEL], None, (np.array([a, b]), rod))
+    assert m.rod_error == pytest.approx(0.02)
+    assert m.pivot_separation == pytest.approx(0.01)
+    assert not m.rod_broke
+    rod_far = np.array([[0, 0.05, 1.0], [0, 0.55, 1.0]])
+    m.update(0.1, np.array([a, b]), [LEVEL, LEVEL], None, (np.array([a, b]), rod_far))
+    assert m.rod_broke
+    m.update(0.2, np.array([a, a + [0, 0.5, 0]]), [LEVEL, LEVEL], None,
+             (np.array([a, a + [0, 0.5, 0]]), np.array([a, a + [0, 0.5, 0]])))
+    s = m.summary()
+    assert s.rod_broke and s.rod_error_m == pytest.approx(0.0)        # latched
+    assert s.max_rod_error_m == pytest.approx(0.02)
+
+
+def test_arrival_needs_dwell():
+    m = _monitor(goal_tolerance_m=0.1, arrival_dwell_s=0.5)
+    at_goal = np.array([[1.05, 0, 1], [1, 0.5, 1.05]])
+    m.update(0.0, np.array([[0, 0, 1], [0, 0.5, 1]]), [LEVEL, LEVEL])
+    m.update(1.0, at_goal, [LEVEL, LEVEL])
+    m.update(1.3, at_goal, [LEVEL, LEVEL])
+    m.update(1.4, at_goal + [0.2, 0, 0], [LEVEL, LEVEL])     # leaves: restart
+    assert not m.arrived
+    for t in (2.0, 2.3, 2.49):
+        m.update(t, at_goal, [LEVEL, LEVEL])
+    assert not m.arrived
+    m.update(2.5, at_goal, [LEVEL, LEVEL])
+    assert m.arrived and m.summary().arrival_time_s == pytest.approx(2.0)
+
+
+@pytest.mark.parametrize("z, deg, reason", [(0.01, 0, "below"), (1.0, 85, "tilted"),
+                                            (1.0, 70, None)])
+def test_crash_detection(z, deg, reason):
+    m = _monitor()
+    m.update(0.0, np.array([[0, 0, 1], [0, 0.5, z]]), [LEVEL, _tilted(deg)])
+    s = m.summary()
+    assert s.crashed == (reason is not None)
+    if reason:
+        assert reason in s.crash_reason and "cf2" in s.crash_reason
+
+
+def test_summary_dict_has_the_documented_keys():
+    m = _monitor()
+    m.update(0.0, np.array([[0, 0, 1], [0, 0.5, 1]]), [LEVEL, LEVEL],
+             np.array([[5, 5, 1], [6, 6, 1]]))
+    d = m.summary().to_dict()
+    for key in ("arrived", "arrival_time_s", "min_clearance_m", "min_human_distance_m",
+                "max_rod_error_m", "rod_broke", "crashed", "sim_time_s"):
+        assert key in d
+    import json
+    json.dumps(d)
+    json.dumps(m.snapshot())

@@ -1,0 +1,194 @@
+"""End-to-end test of ``sim_node`` as a subprocess, seen from a private rclpy context.
+
+The node runs ``python -m potgame_sim.ros.sim_node`` with a tiny scenario (two
+drones on a 0.5 m rod, one human) written to ``tmp_path``. DDS stays on
+loopback (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``) on a domain of its own.
+"""
+
+import json
+import math
+import os
+from pathlib import Path
+import subprocess
+import sys
+import time
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+pytest.importorskip("potgame_planner.scenario")
+
+from geometry_msgs.msg import PoseStamped, Transform, Twist  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.qos import (HistoryPolicy, QoSProfile, ReliabilityPolicy,  # noqa: E402
+                       qos_profile_sensor_data)
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from std_msgs.msg import String  # noqa: E402
+from trajectory_msgs.msg import (MultiDOFJointTrajectory,  # noqa: E402
+                                 MultiDOFJointTrajectoryPoint)
+
+SRC = Path(__file__).resolve().parents[2] / "src"
+DOMAIN_ID = 150 + os.getpid() % 50          # 150..199, not the conftest default range
+SCENARIO = """\
+name: sim_node_test
+dt: 0.1
+horizon: 5
+agents:
+  - {name: cf1, dynamics: integrator, dim: 6,
+     x0: [0.0, -0.25, 1.0, 0, 0, 0], goal: [0.3, -0.25, 1.0, 0, 0, 0]}
+  - {name: cf2, dynamics: integrator, dim: 6,
+     x0: [0.0, 0.25, 1.0, 0, 0, 0], goal: [0.3, 0.25, 1.0, 0, 0, 0]}
+  - {name: h1, dynamics: human, height: 1.0,
+     x0: [3.0, -2.0, 1.0, 1.57], goal: [3.0, 2.0, 1.0, 1.57]}
+constraints:
+  - {type: fixed_distance, agents: [cf1, cf2], distance: 0.5, dims: [0, 1, 2]}
+  - {type: cylinder_clearance, agents: [cf1, cf2], around: [h1], radius: 0.6, height: 2.0}
+"""
+GOALS = {"cf1": (0.3, -0.25, 1.0), "cf2": (0.3, 0.25, 1.0)}
+
+
+def _start_node(tmp_path, *params):
+    scenario = tmp_path / "scenario.yaml"
+    scenario.write_text(SCENARIO)
+    summary = tmp_path / "summary.json"
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               ROS_DOMAIN_ID=str(DOMAIN_ID), PYTHONUNBUFFERED="1",
+               PYTHONPATH=os.pathsep.join(filter(None, [str(SRC),
+                                                        os.environ.get("PYTHONPATH")])))
+    env.pop("ROS_STATIC_PEERS", None)
+    cmd = [sys.executable, "-m", "potgame_sim.ros.sim_node", "--ros-args",
+           "-p", f"scenario:={scenario}", "-p", f"summary_path:={summary}"]
+    for p in params:
+        cmd += ["-p", p]
+    out = open(tmp_path / "node.log", "w")
+    proc = subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT)
+    return proc, summary, tmp_path / "node.log"
+
+
+def _stop(proc):
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def _full_state(position, frame="world"):
+    msg = MultiDOFJointTrajectory()
+    msg.header.frame_id = frame
+    tf = Transform()
+    tf.translation.x, tf.translation.y, tf.translation.z = position
+    tf.rotation.w = 1.0
+    msg.points = [MultiDOFJointTrajectoryPoint(transforms=[tf], velocities=[Twist()],
+                                               accelerations=[Twist()])]
+    return msg
+
+
+def _position(position):
+    msg = PoseStamped()
+    msg.header.frame_id = "world"
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = position
+    msg.pose.orientation.w = 1.0
+    return msg
+
+
+@pytest.fixture
+def ros():
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=DOMAIN_ID)
+    node = rclpy.create_node("sim_node_test_client", context=ctx)
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(node)
+    yield node, executor
+    executor.shutdown()
+    node.destroy_node()
+    rclpy.try_shutdown(context=ctx)
+
+
+def test_streamed_setpoints_reach_the_goal(ros, tmp_path):
+    node, executor = ros
+    got = {"cf1": [], "cf2": [], "h1": [], "clock": [], "monitor": []}
+    for name in ("cf1", "cf2", "h1"):
+        node.create_subscription(PoseStamped, f"/{name}/pose",
+                                 lambda m, n=name: got[n].append(m), qos_profile_sensor_data)
+    node.create_subscription(Clock, "/clock", lambda m: got["clock"].append(m), 10)
+    node.create_subscription(String, "/sim/monitor",
+                             lambda m: got["monitor"].append(json.loads(m.data)), 10)
+    qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                     depth=1)
+    full = node.create_publisher(MultiDOFJointTrajectory, "/cf1/cmd_full_state", qos)
+    pos = node.create_publisher(PoseStamped, "/cf2/cmd_position", qos)
+
+    proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=2.0", "timeout_s:=30.0")
+    try:
+        deadline = time.monotonic() + 60.0
+        bad_left = 30         # first invalid setpoints only: rejected, start pose held
+        while proc.poll() is None and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.01)
+            matched = full.get_subscription_count() and pos.get_subscription_count()
+            if got["cf1"] and got["cf2"] and matched:
+                if bad_left > 0:
+                    bad_left -= 1
+                    full.publish(_full_state((math.nan, 0.0, 1.0)))
+                    pos.publish(_wrong_frame_pose())
+                    continue
+                full.publish(_full_state(GOALS["cf1"]))
+                pos.publish(_position(GOALS["cf2"]))
+        assert proc.poll() is not None, "sim_node did not finish in 60 s"
+        for _ in range(20):
+            executor.spin_once(timeout_sec=0.01)
+    finally:
+        _stop(proc)
+    text = log.read_text()
+    assert proc.returncode == 0, text
+    summary = json.loads(summary_path.read_text())
+    assert summary["arrived"] is True and summary["crashed"] is False
+    assert summary["max_rod_error_m"] < 0.03 and not summary["rod_broke"]
+    assert 0 < summary["arrival_time_s"] < summary["sim_time_s"] <= 30.0
+    assert summary["min_clearance_m"] > 2.0
+    assert "cf1: rejected setpoint (non-finite position)" in text
+    assert "cf2: rejected setpoint (frame_id 'map'" in text
+    assert "arrived" in text.splitlines()[-1] or "sim_node: arrived" in text
+    # poses: frame world, sim-time stamps, drones hovering at 1 m, human at r = 1 m
+    p = got["cf1"][0]
+    assert p.header.frame_id == "world"
+    assert abs(p.pose.position.z - 1.0) < 0.02
+    assert abs(got["h1"][-1].pose.position.z - 1.0) < 1e-6
+    clocks = [c.clock.sec + c.clock.nanosec * 1e-9 for c in got["clock"]]
+    assert len(clocks) > 20 and all(b >= a for a, b in zip(clocks, clocks[1:]))
+    stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in got["cf1"]]
+    assert stamps[-1] > stamps[0] and stamps[-1] <= clocks[-1] + 1e-9
+    assert got["monitor"] and "min_clearance_m" in got["monitor"][-1]
+    final = got["cf1"][-1].pose.position
+    assert math.dist((final.x, final.y, final.z), GOALS["cf1"]) < 0.1
+
+
+def _wrong_frame_pose():
+    msg = _position((0.0, 0.0, 1.0))
+    msg.header.frame_id = "map"
+    return msg
+
+
+def test_without_setpoints_it_times_out_non_zero(tmp_path):
+    proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=0.0", "timeout_s:=1.0")
+    try:
+        proc.wait(60)
+    finally:
+        _stop(proc)
+    assert proc.returncode == 1, log.read_text()
+    summary = json.loads(summary_path.read_text())
+    assert summary["arrived"] is False and summary["sim_time_s"] == pytest.approx(1.0)
+    assert summary["result"] == "timeout"
+    assert "timeout (exit 1)" in log.read_text()
+
+
+def test_bad_parameter_exits_2(tmp_path):
+    proc, _, log = _start_node(tmp_path, "physics_rate_hz:=500.0", "timeout_s:=1.0")
+    try:
+        proc.wait(60)
+    finally:
+        _stop(proc)
+    assert proc.returncode == 2
+    assert "rates.physics_rate_hz" in log.read_text()

@@ -1,0 +1,56 @@
+"""Scenario -> WorldConfig, against a stand-in of ScenarioSpec (no planner import)."""
+
+import math
+from types import SimpleNamespace as NS
+
+import pytest
+
+from potgame_sim import RodConfig, world_config_from_scenario
+
+
+def _spec(rod_dims=(0, 1, 2)):
+    agents = [
+        NS(name="cf1", dynamics="integrator", x0=[-2, -0.25, 1, 0, 0, 0.3],
+           goal=[2, -0.25, 1, 0, 0, 0]),
+        NS(name="cf2", dynamics="integrator", x0=[-2, 0.25, 1, 0, 0, 0],
+           goal=[2, 0.25, 1.2, 0, 0, 0]),
+        NS(name="h1", dynamics="human", height=1.0, x0=[0.3, -2.2, 1.0, 1.57],
+           goal=[0.3, 2.5, 1.0, 1.57]),
+        NS(name="h2", dynamics="human", height=1.0, x0=[-0.9, 2.4, 1.0, -1.57],
+           goal=[-0.9, -2.5, 1.0, -1.57]),
+        NS(name="u1", dynamics="unicycle", x0=[0, 0, 0], goal=[1, 1, 0]),
+    ]
+    constraints = [
+        NS(type="fixed_distance", agents=["cf1", "cf2"], distance=0.5, dims=list(rod_dims),
+           around=None, radius=None, height=None),
+        NS(type="cylinder_clearance", agents=["cf1", "cf2"], around=["h1"], radius=0.632,
+           dims=None, distance=None, height=2.0),
+        NS(type="min_distance", agents=["h1", "h2"], distance=0.3, dims=[0, 1], around=None,
+           radius=None, height=None),
+    ]
+    return NS(agents=agents, constraints=constraints)
+
+
+def test_adapter_maps_agents_rod_and_cylinders():
+    cfg = world_config_from_scenario(_spec(), human_speed_mps={"h1": 1.2},
+                                     rod=RodConfig(mass=0.012)).validate()
+    assert [d.name for d in cfg.drones] == ["cf1", "cf2"]
+    assert cfg.drones[0].start == (-2, -0.25, 1) and cfg.drones[0].yaw == pytest.approx(0.3)
+    assert cfg.drones[1].goal == (2, 0.25, 1.2)
+    h1, h2 = cfg.humans
+    assert (h1.start, h1.goal, h1.radius, h1.height, h1.speed_mps) == \
+        ((0.3, -2.2), (0.3, 2.5), 0.632, 2.0, 1.2)
+    # h2 is in no cylinder constraint: default radius, height 2 r
+    assert h2.radius == pytest.approx(math.sqrt(0.4)) and h2.height == 2.0
+    assert cfg.rod.drones == ("cf1", "cf2") and cfg.rod.length == 0.5 and cfg.rod.mass == 0.012
+
+
+def test_adapter_global_speed_and_waypoints():
+    cfg = world_config_from_scenario(_spec(), human_speed_mps=0.8,
+                                     human_waypoints={"h2": [(0.0, 0.0)]})
+    assert [h.speed_mps for h in cfg.humans] == [0.8, 0.8]
+    assert cfg.humans[1].waypoints == ((0.0, 0.0),)
+
+
+def test_planar_fixed_distance_is_not_a_rod():
+    assert world_config_from_scenario(_spec(rod_dims=(0, 1))).rod is None
