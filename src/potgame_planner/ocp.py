@@ -193,8 +193,8 @@ class TrajectoryOCP:
         lam_x = ca.SX.sym("lam_x", self._nw)
         lag = f + ca.dot(lam_g, gg) + ca.dot(lam_x, w)
         self._grad_lag = ca.Function("grad_lag", [w, p, lam_g, lam_x], [ca.gradient(lag, w)])
-        self._solver = self._make_solver({"x": w, "p": p, "f": f, "g": gg})
         self._index_maps(agents)
+        self._solver = self._make_solver({"x": w, "p": p, "f": f, "g": gg})
 
     def _free_slices(self, agents):
         xs, us, i, j = {}, {}, 0, 0
@@ -220,6 +220,9 @@ class TrajectoryOCP:
 
     def _make_solver(self, nlp):
         s = self.settings
+        if s.backend == "altro":
+            from .altro import AltroSolver
+            return AltroSolver(self)
         if s.backend == "ipopt":
             ipopt = {"tol": s.tol, "max_iter": s.max_iter, "print_level": s.print_level,
                      "sb": "yes", "constr_viol_tol": s.feasibility_tol / 10,
@@ -273,13 +276,47 @@ class TrajectoryOCP:
             raise ValueError("initial states, goals and fixed trajectories must be finite")
         return p
 
-    def violation(self, w, p) -> float:
-        """Largest violation of dynamics, constraints and bounds at ``w`` (>= 0)."""
+    def violation(self, w, p, bounds=None) -> float:
+        """Largest violation of dynamics, constraints and bounds at ``w`` (>= 0).
+
+        ``bounds``: optional ``(lbx, ubx)`` used instead of the built-in
+        variable bounds (see :meth:`variable_bounds`).
+        """
+        lbx, ubx = bounds if bounds is not None else (self._lbx, self._ubx)
         g = np.asarray(self._g_fun(w, p)).reshape(-1)
         w = np.asarray(w, float).reshape(-1)
         v = [np.max(np.maximum(self._lbg - g, g - self._ubg), initial=0.0),
-             np.max(np.maximum(self._lbx - w, w - self._ubx), initial=0.0)]
+             np.max(np.maximum(lbx - w, w - ubx), initial=0.0)]
         return float(max(0.0, *v))
+
+    def variable_bounds(self, input_bounds: Mapping[str, Tuple[np.ndarray, np.ndarray]]
+                        | None = None) -> Tuple[np.ndarray, np.ndarray]:
+        """Variable bounds ``(lbx, ubx)``, optionally with per-solve input boxes.
+
+        Parameters
+        ----------
+        input_bounds : mapping name -> (lo (m_i,), hi (m_i,)), optional
+            For the named free agents, this input box replaces the agent's
+            own input bounds at every step ``0..T-1`` of one solve (e.g. a
+            receding-horizon planner bounding a human's predicted speed
+            around its measured speed).
+        """
+        if not input_bounds:
+            return self._lbx, self._ubx
+        lbx, ubx = self._lbx.copy(), self._ubx.copy()
+        for name, (lo, hi) in input_bounds.items():
+            if name not in self._u_idx:
+                raise ValueError(f"input_bounds: {name!r} is not a free agent")
+            lo = np.asarray(lo, float).reshape(-1)
+            hi = np.asarray(hi, float).reshape(-1)
+            m = self._u_idx[name].shape[1]
+            if lo.size != m or hi.size != m or np.any(np.isnan(lo)) or np.any(np.isnan(hi)) \
+                    or np.any(lo > hi):
+                raise ValueError(f"input_bounds[{name!r}] must be two vectors of {m} "
+                                 f"numbers with lo <= hi")
+            lbx[self._u_idx[name]] = lo
+            ubx[self._u_idx[name]] = hi
+        return lbx, ubx
 
     def kkt_residual(self, w, p, lam_g, lam_x) -> Dict[str, float]:
         """Infinity norm of the Lagrangian gradient over each free agent's variables.
@@ -297,7 +334,9 @@ class TrajectoryOCP:
               initial: Tuple[Mapping, Mapping] | None = None,
               warm_start: "Solution | None" = None,
               fixed_states: Mapping[str, np.ndarray] | None = None,
-              fixed_inputs: Mapping[str, np.ndarray] | None = None) -> Solution:
+              fixed_inputs: Mapping[str, np.ndarray] | None = None,
+              input_bounds: Mapping[str, Tuple[np.ndarray, np.ndarray]] | None = None
+              ) -> Solution:
         """Solve from initial states ``x0`` toward ``goals``.
 
         Parameters
@@ -311,6 +350,9 @@ class TrajectoryOCP:
             ``warm_start_duals``); overrides ``initial``.
         fixed_states, fixed_inputs : mapping, optional
             Trajectories of the fixed agents (required if any).
+        input_bounds : mapping name -> (lo, hi), optional
+            Per-solve input boxes of some free agents (see
+            :meth:`variable_bounds`); ``status`` checks feasibility against them.
 
         Returns
         -------
@@ -319,7 +361,11 @@ class TrajectoryOCP:
             largest violation is at most ``settings.feasibility_tol``.
         """
         p = self.params(x0, goals, fixed_states, fixed_inputs)
-        args = {"p": p, "lbx": self._lbx, "ubx": self._ubx, "lbg": self._lbg, "ubg": self._ubg}
+        lbx, ubx = self.variable_bounds(input_bounds)
+        if self.settings.backend == "altro":
+            return self._solver.solve(p, (lbx, ubx), x0, goals, initial, warm_start,
+                                      fixed_states, fixed_inputs)
+        args = {"p": p, "lbx": lbx, "ubx": ubx, "lbg": self._lbg, "ubg": self._ubg}
         if warm_start is not None:
             args["x0"] = warm_start.w
             if self.settings.warm_start_duals and warm_start.lam_g is not None:
@@ -333,19 +379,25 @@ class TrajectoryOCP:
         res = self._solver(**args)
         elapsed = time.perf_counter() - t0
         stats = self._solver.stats()
-        return self._solution(res, stats, p, elapsed, goals, fixed_states, fixed_inputs)
+        return self._solution(res, stats, p, elapsed, goals, fixed_states, fixed_inputs,
+                              (lbx, ubx))
 
-    def _solution(self, res, stats, p, elapsed, goals, fixed_states, fixed_inputs):
+    def _solution(self, res, stats, p, elapsed, goals, fixed_states, fixed_inputs,
+                  bounds=None):
         w = np.asarray(res["x"]).reshape(-1)
         lam_g = np.asarray(res["lam_g"]).reshape(-1)
         lam_x = np.asarray(res["lam_x"]).reshape(-1)
-        viol = self.violation(w, p)
+        viol = self.violation(w, p, bounds)
         raw = str(stats.get("return_status", ""))
         ok = bool(stats.get("success", False))
         if self.settings.backend == "ipopt":
             status = _IPOPT_STATUS.get(raw, raw.lower() or "failed")
+        elif self.settings.backend == "altro":
+            status = "solved" if ok else (raw or "failed")
         else:
-            status = "solved" if ok else (raw.lower() or "failed")
+            # FATROP reports a numeric return code (0 = converged).
+            raw = f"fatrop return code {raw}"
+            status = "solved" if ok else "failed"
         if status in ("solved", "acceptable") and viol > self.settings.feasibility_tol:
             status = "infeasible"
         elif status == "acceptable" and viol <= self.settings.feasibility_tol:

@@ -1,0 +1,52 @@
+# Parameters of planner_node (potgame_planner.ros.planner_node), loaded with
+#   ros2 run potgame planner_node --ros-args --params-file config/planner.yaml \
+#       -p use_sim_time:=true
+# The values below are the code defaults (potgame_planner.receding.PlannerConfig,
+# the one source of truth; its docstring explains every field).  Bad values
+# stop the node with an error naming the parameter.  List parameters whose
+# default is empty ("take it from the scenario") are left commented out: an
+# empty list in a ROS params file is read as "not set".
+planner_node:
+  ros__parameters:
+    # Scenario YAML (the game: drones, humans, rod, keep-out cylinders,
+    # horizon T = 5 x 0.1 s).  Empty = share/potgame/config/scenarios/
+    # rod_two_humans.yaml (or config/scenarios/ in a source checkout).
+    scenario: ""
+    # drones: [cf1, cf2]          # default: every 6-D integrator agent
+    # humans: [h1, h2]            # default: every human agent
+    # rod: [cf1, cf2]             # default: the scenario's fixed_distance pair
+    # goals: [2.0, -0.25, 1.0, 0.0, 2.0, 0.25, 1.0, 0.0]   # x y z yaw per drone
+    period_s: 0.1                 # one solve per period (s)
+    setpoint_rate_hz: 20.0        # setpoint streaming rate (Hz, >= 10)
+    command: full_state           # full_state (cmd_full_state) | position (cmd_position)
+    pose_timeout_s: 0.3           # older poses are stale -> fallback (s)
+    keepout_margin_m: 0.15        # added to the keep-out radius in the planner (m)
+    backend: ipopt                # ipopt | fatrop; empty = the scenario's
+    fallback_backend: ""          # second attempt when backend fails (empty = none)
+    tol: 1.0e-4                   # KKT tolerance of each solve (0 = the scenario's)
+    max_iter: 0                   # 0 = the scenario's
+    max_solve_time_s: 0.25        # wall-time cap of one IPOPT call (s, 0 = none)
+    warm_start: true              # previous plan, shifted by the elapsed steps
+    solver_process: true          # solve in a worker process (CasADi re-acquires the GIL)
+    certify: false                # best-response Nash gap of every solve (costly)
+    certify_tol: 0.001
+    # Human model: "bounded" = players whose predicted speed stays in
+    # [estimate, estimate + human_speed_tol_mps] and turn rate within
+    # human_turn_rate_max (they keep walking, as people do); "game" = the
+    # paper's yielding humans with the scenario's bounds.
+    human_model: bounded
+    human_speed_tol_mps: 0.1
+    human_turn_rate_max: 0.0
+    # Swept keep-out: the drones stay out of where a person walks within the
+    # next human_lookahead_s (0 = the paper's constraints only).
+    human_lookahead_s: 4.0
+    human_lookahead_points: 8
+    human_lookahead_min_speed_mps: 1.0
+    # human_Q: [0.1, 0.1, 0.0, 0.0]   # cost overrides; default: the scenario's
+    # human_R: [1.0, 1.0]
+    # human_Qf: [1.0, 1.0, 0.0, 0.0]
+    human_filter_tau_s: 0.15      # velocity low-pass time constant (s)
+    human_min_speed_mps: 0.15     # slower = standing: heading held
+    max_setpoint_speed_mps: 1.2
+    max_setpoint_accel_mps2: 3.0
+    solve_delay_s: 0.0            # TEST HOOK: sleep in every solve (s); keep 0

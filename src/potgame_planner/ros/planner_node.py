@@ -1,0 +1,390 @@
+"""``planner_node``: the receding-horizon potential-game planner on ROS 2.
+
+A thin layer over :class:`potgame_planner.receding.RecedingPlanner` (all
+maths, fallbacks and bookkeeping are in the library).
+
+Parameters
+----------
+One ROS parameter per field of :class:`potgame_planner.receding.PlannerConfig`
+(same names, defaults and descriptions; ``config/planner.yaml`` lists them),
+plus the standard ``use_sim_time`` (set it when the simulator publishes
+``/clock``: the planning and streaming timers and all stamps then follow sim
+time).  Invalid values stop the node with a one-line error naming the
+parameter (exit status 2).
+
+Topics (Crazyswarm2 naming, frame ``world``)
+--------------------------------------------
+Subscribed:
+
+- ``/<cf>/pose``, ``/<human>/pose`` (``geometry_msgs/PoseStamped``,
+  sensor-data QoS).  A message is rejected (counted per body and reported in
+  the status with its reason) unless ``header.frame_id == "world"``, every
+  number is finite and the quaternion has norm 1 +- 0.05.  A body whose
+  latest message was rejected counts as an invalid input until a valid one
+  arrives: the planner falls back at once instead of planning on the
+  previous value.  Header stamps are the measurement times (0 = use the
+  reception time).
+- ``/<cf>/goal`` (``geometry_msgs/PoseStamped``, reliable, depth 1): a new
+  goal position and yaw for that drone (same validation).
+
+Published:
+
+- ``/<cf>/cmd_full_state`` (``trajectory_msgs/MultiDOFJointTrajectory``, one
+  point: ``transforms[0]`` position + yaw quaternion, ``velocities[0].linear``,
+  ``accelerations[0].linear``; ``joint_names = [cf]``; reliable, depth 1) or,
+  with ``command: position``, ``/<cf>/cmd_position`` (``geometry_msgs/PoseStamped``:
+  position + yaw quaternion, radians).  NOTE: the real Crazyswarm2
+  ``cmd_position`` (``crazyflie_interfaces/Position``) takes its yaw in
+  DEGREES; a hardware adapter must convert.  Setpoints stream at
+  ``setpoint_rate_hz`` (default 20 Hz, >= 10 Hz as Crazyflies require),
+  also while a solve runs and in every fallback mode; nothing is sent before
+  the first drone poses arrive (mode ``idle``).
+- ``/<cf>/plan`` (``nav_msgs/Path``): the drone's part of the active plan,
+  each pose stamped with its plan time.
+- ``/planner/markers`` (``visualization_msgs/MarkerArray``): drones, rod,
+  keep-out cylinders (physical and with margin), planned and predicted paths.
+- ``/planner/status`` (``std_msgs/String``, JSON), once per planning cycle:
+  ``mode`` (idle/plan/tail/hover) and ``reason``, ``solver_status``,
+  ``solve_time_s``, ``cycle_time_s``, ``iterations``, ``nash_gap`` (with
+  ``certify``), ``cycles``, ``deadline_misses``, ``fallbacks``, ``stale``,
+  ``invalid``, ``rejected`` (per body), solve-time statistics, ...
+
+Threads, executor and the solver process (measured, not assumed)
+----------------------------------------------------------------
+Two measurements decided the design:
+
+1. CasADi 3.8's Python binding releases the GIL while IPOPT runs (a Python
+   thread sleeping 1 ms at a time keeps ticking at ~890 Hz during an 11 s
+   solve, max gap 9 ms) but re-acquires it many times per solve (interrupt
+   checks, printing).  On this scenario's OCP: 2.7 ms per IPOPT iteration
+   alone, 7-24 ms per iteration while another thread of the same process
+   runs Python (as an executor receiving ~400 poses/s and a 240 Hz
+   ``/clock`` does), 3.9 ms when the busy work is in another process
+   (``test/potgame_planner/test_receding_gil.py`` repeats both measurements
+   on a 200-step version of the OCP and attaches them to the test report:
+   12.8 vs 32.5 ms per iteration on the development machine).  So the OCP
+   is built and solved in a
+   worker process (:mod:`potgame_planner.ros.solver_worker`,
+   ``solver_process: true``); the planning thread sends the request and
+   waits on a pipe, holding no GIL.
+2. rclpy 7.1's ``MultiThreadedExecutor`` (three mutually exclusive callback
+   groups, a planning timer blocked in a solve) used 64-78 % of a core for
+   400 poses/s and streamed setpoints at only 14.4 Hz with gaps up to
+   0.9 s (cf. ros2/rclpy#1223); a ``SingleThreadedExecutor`` with the same
+   traffic used 15 %.
+
+Hence: ROS callbacks (pose and goal subscriptions, the setpoint timer at
+``setpoint_rate_hz``, the ``/clock`` subscription of ``use_sim_time``) run
+in one ``SingleThreadedExecutor``; none of them blocks.  Planning runs in a
+dedicated thread paced by the node's clock (ROS time, i.e. ``/clock`` with
+``use_sim_time``): one cycle every ``period_s``; a cycle that overruns is
+followed immediately by the next one (missed periods are skipped, not
+queued).  The latest poses are shared under a lock; the planner guards its
+active plan.  Pose reception and setpoint streaming therefore never wait
+for a solve.
+
+Deadlines
+---------
+A cycle taking longer than ``period_s`` (wall time) is a deadline miss,
+counted in the status.  A late successful plan is still adopted (it is
+newer than the active one, and plans are time-indexed from their
+measurements, so the elapsed part is skipped); one later than the whole
+horizon is discarded.  ``solve_delay_s`` is a TEST HOOK that sleeps inside
+every solve to exercise this.
+"""
+from __future__ import annotations
+
+import json
+import sys
+import threading
+import traceback
+from dataclasses import MISSING, fields
+
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.clock import JumpThreshold
+from std_msgs.msg import String
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from ..potential import NotAPotentialGameError
+from ..receding import PlannerConfig, PlannerConfigError, RecedingPlanner
+from ..scenario import ScenarioError, load_scenario
+from .conversions import full_state_msg, path_msg, pose_from_msg, position_msg
+from .markers import planner_markers
+from .share import default_scenario_path
+from .solver_worker import WorkerSolver
+
+EXIT_OK, EXIT_CONFIG = 0, 2
+_RELIABLE_1 = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
+                         history=HistoryPolicy.KEEP_LAST, depth=1)
+_RELIABLE_10 = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
+                          history=HistoryPolicy.KEEP_LAST, depth=10)
+
+
+def _field_default(f):
+    return f.default if f.default is not MISSING else f.default_factory()
+
+
+class PlannerNode(Node):
+    """The planner node (see the module docstring).
+
+    Parameters
+    ----------
+    **kwargs
+        Passed to :class:`rclpy.node.Node` (``context``,
+        ``parameter_overrides``, ...).
+
+    Raises
+    ------
+    PlannerConfigError, ScenarioError, NotAPotentialGameError
+        Bad parameters or scenario (the message names the field).
+    """
+
+    def __init__(self, **kwargs):
+        super().__init__("planner_node", **kwargs)
+        self.config = self._read_config()
+        scenario = self.config.scenario or str(default_scenario_path())
+        spec = load_scenario(scenario)
+        cfg = self.config
+        factory = None
+        if cfg.solver_process:
+            timeout = 1.0 + 2.0 * (cfg.max_solve_time_s or 1.0) + cfg.solve_delay_s \
+                + (10.0 if cfg.certify else 0.0)
+            factory = lambda: WorkerSolver(spec, cfg, timeout_s=timeout)  # noqa: E731
+        self.planner = RecedingPlanner(spec, cfg, solver_factory=factory)
+        p = self.planner
+        self._lock = threading.Lock()
+        self._drone_poses, self._human_poses = {}, {}
+        self._latest_rejected = {}
+        self.rejected = {n: 0 for n in p.drones + p.humans}
+        self._rejected_reason = {}
+        self.goals_rejected = 0
+        self.setpoints_sent = 0
+        self.internal_errors = 0
+
+        self._subs = []
+        for name in p.drones + p.humans:
+            self._subs.append(self.create_subscription(
+                PoseStamped, f"/{name}/pose", lambda m, n=name: self._on_pose(n, m),
+                qos_profile_sensor_data))
+        for name in p.drones:
+            self._subs.append(self.create_subscription(
+                PoseStamped, f"/{name}/goal", lambda m, n=name: self._on_goal(n, m),
+                _RELIABLE_1))
+        if self.config.command == "full_state":
+            self._cmd_pubs = {n: self.create_publisher(MultiDOFJointTrajectory,
+                                                       f"/{n}/cmd_full_state", _RELIABLE_1)
+                              for n in p.drones}
+        else:
+            self._cmd_pubs = {n: self.create_publisher(PoseStamped, f"/{n}/cmd_position",
+                                                       _RELIABLE_1) for n in p.drones}
+        self._plan_pubs = {n: self.create_publisher(Path, f"/{n}/plan", _RELIABLE_1)
+                           for n in p.drones}
+        self._marker_pub = self.create_publisher(MarkerArray, "/planner/markers", _RELIABLE_1)
+        self._status_pub = self.create_publisher(String, "/planner/status", _RELIABLE_10)
+        self._stream_timer = self.create_timer(1.0 / self.config.setpoint_rate_hz,
+                                               self._on_stream_timer)
+        # Planning thread, paced by this node's clock (sim time with use_sim_time).
+        self._running = True
+        self._due = threading.Event()
+        self._due_ns = 0
+        self._jump_handle = self.get_clock().create_jump_callback(
+            JumpThreshold(min_forward=Duration(nanoseconds=1), min_backward=None,
+                          on_clock_change=True), post_callback=self._on_clock_jump)
+        self._plan_thread = threading.Thread(target=self._plan_loop, name="potgame-planning",
+                                             daemon=True)
+        self._plan_thread.start()
+        sim = self.get_parameter("use_sim_time").value
+        self.get_logger().info(
+            f"scenario {spec.name!r} ({scenario}): drones {list(p.drones)}, humans "
+            f"{list(p.humans)}, rod {list(p.rod) or 'none'}; T = {p.horizon} x {p.dt:g} s, "
+            f"backend {p.settings.backend}, period {self.config.period_s:g} s, setpoints "
+            f"{self.config.setpoint_rate_hz:g} Hz on {self.config.command}, human model "
+            f"{self.config.human_model}, keep-out margin {self.config.keepout_margin_m:g} m, "
+            f"use_sim_time {sim}; OCP built in {p.solver.build_time_s:.2f} s "
+            f"{'in worker process ' + str(p.solver.pid) if cfg.solver_process else 'in-process'}")
+
+    def destroy_node(self):
+        """Stop the planning thread and the solver worker, then destroy the ROS node."""
+        self._running = False
+        thread = getattr(self, "_plan_thread", None)
+        if thread is not None:
+            self._due.set()
+            thread.join(timeout=10.0)
+        planner = getattr(self, "planner", None)
+        if planner is not None:
+            planner.close()
+        super().destroy_node()
+
+    # ------------------------------------------------------------ params
+    def _read_config(self) -> PlannerConfig:
+        values = {}
+        for f in fields(PlannerConfig):
+            default = _field_default(f)
+            self.declare_parameter(f.name, default, ParameterDescriptor(
+                description=f.metadata["doc"], read_only=True, dynamic_typing=True))
+            value = self.get_parameter(f.name).value
+            # An empty list in a params file arrives as "not set".
+            values[f.name] = default if value is None else value
+        return PlannerConfig.from_dict(values)
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    # --------------------------------------------------------- callbacks
+    def _on_pose(self, name: str, msg: PoseStamped) -> None:
+        now = self._now()
+        sample, reason = pose_from_msg(msg, now)
+        with self._lock:
+            if sample is None:
+                self.rejected[name] += 1
+                self._rejected_reason[name] = reason
+                self._latest_rejected[name] = reason
+            else:
+                self._latest_rejected.pop(name, None)
+                (self._drone_poses if name in self.planner.drones
+                 else self._human_poses)[name] = sample
+        if sample is None:
+            self.get_logger().warning(f"{name}: rejected pose: {reason}",
+                                      throttle_duration_sec=1.0)
+
+    def _on_goal(self, name: str, msg: PoseStamped) -> None:
+        sample, reason = pose_from_msg(msg, self._now())
+        if sample is not None:
+            try:
+                self.planner.set_goal(name, sample.position, sample.yaw)
+                self.get_logger().info(f"{name}: new goal {sample.position.round(3).tolist()}, "
+                                       f"yaw {sample.yaw:.3f} rad")
+                return
+            except ValueError as e:
+                reason = str(e)
+        self.goals_rejected += 1
+        self.get_logger().warning(f"{name}: rejected goal: {reason}")
+
+    # ----------------------------------------------------- planning thread
+    def _on_clock_jump(self, jump) -> None:
+        # Runs for every /clock update (ROS time): wake the planning thread when due.
+        if self.get_clock().now().nanoseconds >= self._due_ns:
+            self._due.set()
+
+    def _wait_until(self, due_ns: int) -> bool:
+        """Block until the node clock reaches ``due_ns``; False when stopping."""
+        clock = self.get_clock()
+        self._due_ns = due_ns
+        period_ns = self.config.period_s * 1e9
+        while self._running and self.context.ok():
+            now = clock.now().nanoseconds
+            if now >= due_ns or due_ns - now > 2 * period_ns:   # due, or the clock went back
+                return True
+            self._due.clear()
+            # ROS time advances by /clock (the jump callback sets _due); system
+            # time by itself.  The wall-time bound keeps shutdown prompt.
+            remaining = 0.05 if clock.ros_time_is_active else min(0.05, (due_ns - now) * 1e-9)
+            self._due.wait(timeout=max(remaining, 1e-4))
+        return False
+
+    def _plan_loop(self) -> None:
+        period_ns = int(round(self.config.period_s * 1e9))
+        due = self.get_clock().now().nanoseconds + period_ns
+        while self._wait_until(due):
+            start = self.get_clock().now().nanoseconds
+            self._on_plan_tick()
+            # Next tick one period after this one was due, or, if this cycle
+            # began a period or more late (the clock jumped, e.g. at the first
+            # /clock), one period after it began.  A cycle that overran its
+            # period is followed at once (_wait_until returns immediately).
+            due += period_ns
+            if due <= start or due - start > 2 * period_ns:
+                due = start + period_ns
+
+    def _on_plan_tick(self) -> None:
+        if not self.context.ok():
+            return
+        now = self._now()
+        with self._lock:
+            drones, humans = dict(self._drone_poses), dict(self._human_poses)
+            rejected = dict(self._latest_rejected)
+        try:
+            self.planner.update(now, drones, humans, rejected)
+            self._publish_cycle(now, drones, humans)
+        except Exception as e:         # never let a bug stop the setpoint stream
+            if not self.context.ok():  # shutting down: publishers are gone
+                return
+            self.internal_errors += 1
+            self.get_logger().error(f"planning cycle failed: {e!r}\n{traceback.format_exc()}",
+                                    throttle_duration_sec=5.0)
+
+    def _on_stream_timer(self) -> None:
+        now = self._now()
+        try:
+            setpoints = self.planner.setpoint(now)
+        except Exception as e:
+            self.internal_errors += 1
+            self.get_logger().error(f"setpoint failed: {e!r}", throttle_duration_sec=5.0)
+            return
+        for name, sp in setpoints.items():
+            if self.config.command == "full_state":
+                self._cmd_pubs[name].publish(full_state_msg(name, sp, now))
+            else:
+                self._cmd_pubs[name].publish(position_msg(sp, now))
+            self.setpoints_sent += 1
+
+    # ------------------------------------------------------------ output
+    def _publish_cycle(self, now: float, drones, humans) -> None:
+        p = self.planner
+        plan = p.active_plan
+        hold = p.setpoint(now) if plan is None else {}
+        for name in p.drones:
+            self._plan_pubs[name].publish(path_msg(plan, name, now, hold.get(name)))
+        self._marker_pub.publish(planner_markers(now, drones, humans, plan, p.rod, p.keepout,
+                                                 self.config.keepout_margin_m,
+                                                 p.human_height))
+        self._status_pub.publish(String(data=json.dumps(self.status(now))))
+
+    def status(self, now: float) -> dict:
+        """The ``/planner/status`` content (JSON-ready)."""
+        out = self.planner.status()
+        out["solver_restarts"] = getattr(self.planner.solver, "restarts", 0)
+        with self._lock:
+            out.update(time=round(now, 4), rejected=dict(self.rejected),
+                       rejected_reasons=dict(self._rejected_reason),
+                       goals_rejected=self.goals_rejected,
+                       setpoints_sent=self.setpoints_sent,
+                       internal_errors=self.internal_errors)
+        return out
+
+
+def main(args=None) -> int:
+    """Run the planner until Ctrl-C / shutdown; exit status 0, or 2 on bad configuration."""
+    rclpy.init(args=args)
+    node = None
+    code = EXIT_OK
+    try:
+        node = PlannerNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        try:
+            executor.spin()
+        finally:
+            executor.shutdown(timeout_sec=5.0)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (PlannerConfigError, ScenarioError, NotAPotentialGameError) as e:
+        print(f"planner_node: bad configuration: {e}", file=sys.stderr)
+        code = EXIT_CONFIG
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
