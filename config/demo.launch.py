@@ -8,10 +8,11 @@ Both nodes read their parameter files from the package's share directory
 (``share/potgame/config/sim.yaml`` and ``planner.yaml``) and the same
 scenario; the planner runs on the simulator's clock (``use_sim_time``).  The
 planner starts first; the simulator starts ``sim_start_delay`` seconds
-later so that the planner has built its OCP and DDS discovery has had time
-to match the two (the simulator's clock starts running as soon as it is up),
-and the humans additionally stand still for ``human_start_delay`` seconds of
-sim time.  When the simulator exits (the drones arrived, a crash, or its
+later so that the planner has built its OCP, and then holds its clock at 0
+until every drone's setpoint topic has a publisher (``start_when_connected``
+in sim.yaml), so DDS discovery time is not simulated.  ``human_start_delay``
+lets the humans stand still for that many seconds of sim time (default 0:
+they walk from t = 0, as the scenario says).  When the simulator exits (the drones arrived, a crash, or its
 timeout) the whole launch shuts down.
 
 For headless runs with a summary (``summary.json``, ``paths.png``) use
@@ -44,7 +45,7 @@ def generate_launch_description():
                               description='open the PyBullet GUI'),
         DeclareLaunchArgument('real_time_factor', default_value='1.0',
                               description='sim seconds per wall second (the planner needs 1)'),
-        DeclareLaunchArgument('human_start_delay', default_value='3.0',
+        DeclareLaunchArgument('human_start_delay', default_value='0.0',
                               description='sim seconds the humans stand before walking'),
         DeclareLaunchArgument('sim_start_delay', default_value='3.0',
                               description='wall seconds between starting the planner and '

@@ -21,6 +21,12 @@ sim_node:
     goal_tolerance_m: 0.1       # arrival: every drone within this of its goal ...
     arrival_dwell_s: 0.5        # ... for this long (sim time) -> exit 0
     exit_on_arrival: true
+    # Hold sim time at 0 (poses and /clock published, no physics, humans standing)
+    # until every drone's /<cf>/cmd_full_state or /<cf>/cmd_position has a
+    # publisher (DDS discovery can take seconds); give up with exit 1 after
+    # connect_timeout_s of wall time.
+    start_when_connected: true
+    connect_timeout_s: 30.0
     human_speed_mps: 1.0        # all humans (<= 1.5); per human: humans.<name>.speed_mps
     human_start_delay_s: 0.0    # humans wait this long before walking
     rod_mass_kg: 0.01

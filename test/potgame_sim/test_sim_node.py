@@ -172,7 +172,9 @@ def _wrong_frame_pose():
 
 
 def test_without_setpoints_it_times_out_non_zero(tmp_path):
-    proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=0.0", "timeout_s:=1.0")
+    # not waiting for a setpoint publisher: the sim-time limit ends the run
+    proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=0.0", "timeout_s:=1.0",
+                                          "start_when_connected:=false")
     try:
         proc.wait(60)
     finally:
@@ -182,6 +184,71 @@ def test_without_setpoints_it_times_out_non_zero(tmp_path):
     assert summary["arrived"] is False and summary["sim_time_s"] == pytest.approx(1.0)
     assert summary["result"] == "timeout"
     assert "timeout (exit 1)" in log.read_text()
+
+
+def test_without_setpoint_publishers_it_holds_t0_and_gives_up(ros, tmp_path):
+    """start_when_connected (default): only cf1 has a publisher, so the run never starts."""
+    node, executor = ros
+    clocks, h1 = [], []
+    node.create_subscription(Clock, "/clock",
+                             lambda m: clocks.append(m.clock.sec + m.clock.nanosec * 1e-9), 10)
+    node.create_subscription(PoseStamped, "/h1/pose", h1.append, qos_profile_sensor_data)
+    qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                     depth=1)
+    node.create_publisher(MultiDOFJointTrajectory, "/cf1/cmd_full_state", qos)
+    proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=0.0", "timeout_s:=1.0",
+                                          "connect_timeout_s:=4.0")
+    try:
+        t0 = time.monotonic()
+        while proc.poll() is None and time.monotonic() - t0 < 60.0:
+            executor.spin_once(timeout_sec=0.01)
+        elapsed = time.monotonic() - t0
+    finally:
+        _stop(proc)
+    text = log.read_text()
+    assert proc.returncode == 1, text
+    assert elapsed >= 4.0, elapsed
+    summary = json.loads(summary_path.read_text())
+    assert summary["arrived"] is False and summary["sim_time_s"] == 0.0
+    assert summary["connect_wait_s"] is None
+    assert "no setpoint publisher for cf2 within connect_timeout_s 4 s" in summary["result"]
+    assert "no setpoint publisher for cf2" in text and "(exit 1)" in text
+    assert "run started" not in text
+    # the world was visible at t = 0 the whole time, and the human did not walk
+    assert len(clocks) > 10 and max(clocks) == 0.0
+    assert h1 and all(m.header.stamp.sec == 0 and m.header.stamp.nanosec == 0 for m in h1)
+    assert all(math.dist((m.pose.position.x, m.pose.position.y), (3.0, -2.0)) < 1e-9 for m in h1)
+
+
+def test_with_setpoint_publishers_the_run_starts_and_time_advances(ros, tmp_path):
+    node, executor = ros
+    clocks = []
+    node.create_subscription(Clock, "/clock",
+                             lambda m: clocks.append(m.clock.sec + m.clock.nanosec * 1e-9), 10)
+    qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                     depth=1)
+    # one drone on each setpoint topic; nothing is published, having publishers is enough
+    node.create_publisher(MultiDOFJointTrajectory, "/cf1/cmd_full_state", qos)
+    node.create_publisher(PoseStamped, "/cf2/cmd_position", qos)
+    proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=0.0", "timeout_s:=1.0",
+                                          "connect_timeout_s:=30.0")
+    try:
+        t0 = time.monotonic()
+        while proc.poll() is None and time.monotonic() - t0 < 60.0:
+            executor.spin_once(timeout_sec=0.01)
+        for _ in range(20):
+            executor.spin_once(timeout_sec=0.01)
+    finally:
+        _stop(proc)
+    text = log.read_text()
+    # no setpoints were sent: the run starts, then ends at the sim-time limit
+    assert proc.returncode == 1, text
+    summary = json.loads(summary_path.read_text())
+    assert summary["result"] == "timeout" and summary["sim_time_s"] == pytest.approx(1.0)
+    assert 0.0 <= summary["connect_wait_s"] < 30.0
+    assert text.count("run started") == 1
+    assert "every drone's setpoint topic has a publisher" in text
+    assert clocks and max(clocks) > 0.5
 
 
 def test_bad_parameter_exits_2(tmp_path):

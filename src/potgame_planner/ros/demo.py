@@ -12,8 +12,10 @@ install (a source checkout before ``colcon build``) it falls back to
 potgame_planner.ros.planner_node`` and ``config/*.yaml`` (development only).
 
 Sequence: start the planner; wait until it has built its OCP and advertises
-``/planner/status``; start the simulator (so the humans start walking when
-the planner is ready); record ``/planner/status``, ``/sim/monitor`` and all
+``/planner/status``; start the simulator, which holds its clock at t = 0
+(``start_when_connected``) until it has discovered the planner's setpoint
+publishers, so the humans start walking at t = 0 as the scenario says, with
+the planner connected; record ``/planner/status``, ``/sim/monitor`` and all
 poses with a private rclpy context; wait until the simulator exits (exit 0 =
 the drones arrived) or the time limit; stop the planner with SIGINT; write
 ``<out>/summary.json`` and ``<out>/paths.png`` and print a summary.
@@ -27,7 +29,9 @@ attachment points), ``rod_broke``, ``crashed``, ``solve_time_s`` {``p50``,
 ``deadline_misses``, ``deadline_met_fraction``, ``fallbacks``, ``modes``
 (cycles per mode), ``planner_exit_code``, ``sim_exit_code``, plus
 diagnostics (``recorded``: the same measures recomputed from the recorded
-poses; log file paths; the ROS domain id).
+poses; ``sim_connect_wait_s``: wall time the simulator held t = 0 until the
+planner's setpoint publishers were discovered; log file paths; the ROS
+domain id).
 """
 from __future__ import annotations
 
@@ -322,7 +326,7 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
              real_time_factor: float = 1.0, domain_id: Optional[int] = None,
              source: Optional[bool] = None, sim_params: Optional[dict] = None,
              planner_params: Optional[dict] = None, scenario: Optional[str] = None,
-             human_start_delay_s: float = 3.0, sim_nice: int = 5, plot: bool = True,
+             sim_nice: int = 5, plot: bool = True,
              ready_timeout_s: float = 90.0, log=print) -> dict:
     """Run the closed loop once and summarise it.
 
@@ -345,12 +349,6 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
         Extra ``-p name:=value`` overrides per node.
     scenario : str, optional
         Scenario file for both nodes (default: their default scenario).
-    human_start_delay_s : float
-        The humans stand this long (sim time) before walking.  The simulator
-        starts its clock as soon as it runs, and DDS discovery between two
-        freshly started processes takes up to ~3 s on a loaded machine; the
-        delay lets the planner see the humans' start.  (The planner copes
-        with standing people either way: it assumes they may start walking.)
     sim_nice : int
         Niceness increment of the simulator process (0 = none).  The
         simulator stands in for the physical world, which on hardware does
@@ -415,8 +413,7 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
         "--ros-args", "--params-file", str(config / "sim.yaml"),
         "-p", "gui:=false", "-p", f"real_time_factor:={float(real_time_factor)}",
         "-p", f"timeout_s:={float(timeout_s)}", "-p", f"summary_path:={sim_summary_path}",
-        "-p", f"scenario:={scenario_path}",
-        "-p", f"human_start_delay_s:={float(human_start_delay_s)}"]
+        "-p", f"scenario:={scenario_path}", "-p", "start_when_connected:=true"]
     for k, v in (sim_params or {}).items():
         sim_cmd += ["-p", f"{k}:={_param_text(v)}"]
 
@@ -486,7 +483,7 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
         "solve_time_s": _percentiles(s.get("solve_time_s") for s in status),
         "cycle_time_s": _percentiles(s.get("cycle_time_s") for s in status),
         "first_cycle_sim_time_s": status[0].get("time") if status else None,
-        "human_start_delay_s": human_start_delay_s,
+        "sim_connect_wait_s": sim_summary.get("connect_wait_s"),
         "cycles": cycles,
         "deadline_misses": misses,
         "deadline_met_fraction": round(1.0 - misses / cycles, 4) if cycles else None,

@@ -15,6 +15,16 @@ then steps the simulation on a wall-clock timer and
 
 Start: the drones spawn at their scenario start poses already hovering (the
 controllers hold the start position until the first setpoint; no take-off).
+With ``start_when_connected`` (default true) the simulation is held at t = 0
+-- poses and ``/clock`` are published at t = 0 (at ``pose_rate_hz`` of wall
+time) so the planner sees the world, but physics is not stepped and the
+humans do not start walking -- until every drone's setpoint topic
+(``/<cf>/cmd_full_state`` or ``/<cf>/cmd_position``) has at least one
+publisher.  DDS discovery between two freshly started processes can take a
+few seconds (2.6-2.9 s seen on a loaded machine); without the hold the sim
+clock would run and the humans walk while the planner is not yet connected.  If the publishers are not all there within
+``connect_timeout_s`` of wall time, the node exits 1.  One line is logged
+when the run starts.
 The onboard watchdog makes a drone hover in place 0.5 s (sim) after its last
 setpoint.
 
@@ -29,11 +39,12 @@ drones), so run the closed-loop demo at 1.0. ``rtf = 0`` is for tests and
 open-loop runs.
 
 End: exit code 0 when all drones are within ``goal_tolerance_m`` of their
-goals for ``arrival_dwell_s``; 1 on crash or when ``timeout_s`` of sim time
-pass without arrival; 2 on a bad scenario or parameter. A one-line summary is
+goals for ``arrival_dwell_s``; 1 on crash, when ``timeout_s`` of sim time
+pass without arrival, or when no setpoint publisher showed up within
+``connect_timeout_s``; 2 on a bad scenario or parameter. A one-line summary is
 printed and, if ``summary_path`` is set, written as JSON: ``{arrived,
 arrival_time_s, min_clearance_m, min_human_distance_m, max_rod_error_m,
-rod_broke, crashed, sim_time_s, ...}``.
+rod_broke, crashed, sim_time_s, connect_wait_s, ...}``.
 """
 
 from __future__ import annotations
@@ -127,21 +138,32 @@ class SimNode(Node):
         self._next_pose = 0.0
         self._next_monitor = 0.0
         self._exit_on_arrival = self.get_parameter("exit_on_arrival").value
+        self._start_when_connected = bool(self.get_parameter("start_when_connected").value)
+        self._connect_timeout_s = self._param("connect_timeout_s")
         self._make_interfaces()
 
         dt = self.sim.control_dt
         if rtf > 0:
             max_steps = max(1, math.ceil(_CATCH_UP_S * rtf / dt))
-            period = _TICK_S
+            self._step_period = _TICK_S
         else:
             max_steps = max(1, round(_FAST_CHUNK_S / dt))
-            period = 1e-4
+            self._step_period = 1e-4
         self.pacer = Pacer(dt, rtf, max_steps)
         self._wall_start = time.monotonic()
+        self._connect_wait_s: float | None = None
         self._publish_clock()
         self._publish_poses()
-        self._timer = self.create_timer(period, self._tick,
-                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+        if self._start_when_connected:
+            self.get_logger().info(
+                f"holding sim time at 0 until every drone's setpoint topic "
+                f"(/<cf>/cmd_full_state or /<cf>/cmd_position) has a publisher "
+                f"(connect_timeout_s {self._connect_timeout_s:g} s wall)")
+            self._timer = self.create_timer(self._pose_period, self._wait_tick,
+                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
+        else:
+            self._start_run("start_when_connected is false: not waiting for setpoint "
+                            "publishers")
 
     # ---------------------------------------------------------------- setup
     def _declare_parameters(self) -> None:
@@ -167,6 +189,13 @@ class SimNode(Node):
              "arrival: ... continuously for this long (sim time)"),
             ("exit_on_arrival", True, d.PARAMETER_BOOL,
              "end the run (exit 0) on arrival; false = keep running until timeout"),
+            ("start_when_connected", True, d.PARAMETER_BOOL,
+             "hold sim time at 0 (poses and /clock published, no physics, humans "
+             "standing) until every drone's cmd_full_state or cmd_position topic has "
+             "a publisher"),
+            ("connect_timeout_s", 30.0, d.PARAMETER_DOUBLE,
+             "start_when_connected: wall seconds to wait for the setpoint publishers; "
+             "then exit 1"),
             ("human_speed_mps", 1.0, d.PARAMETER_DOUBLE,
              "walking speed of every human (<= 1.5); humans.<name>.speed_mps overrides"),
             ("human_start_delay_s", 0.0, d.PARAMETER_DOUBLE,
@@ -249,6 +278,54 @@ class SimNode(Node):
                 f"{name}: rejected setpoint ({error or 'invalid'}); keeping the previous one",
                 throttle_duration_sec=1.0)
 
+    def _missing_setpoint_publishers(self) -> list:
+        """Drones whose ``cmd_full_state`` and ``cmd_position`` both have no publisher."""
+        return [n for n in self.sim.drone_names
+                if self.count_publishers(f"/{n}/cmd_full_state") == 0
+                and self.count_publishers(f"/{n}/cmd_position") == 0]
+
+    def _wait_tick(self) -> None:
+        """``start_when_connected``: hold t = 0 until every drone has a setpoint publisher."""
+        if self.exit_code is not None:
+            return
+        waited = time.monotonic() - self._wall_start
+        missing = self._missing_setpoint_publishers()
+        if not missing:
+            self._connect_wait_s = round(waited, 3)
+            self._timer.cancel()
+            self.destroy_timer(self._timer)
+            self._start_run(f"every drone's setpoint topic has a publisher after "
+                            f"{waited:.2f} s wall")
+            return
+        if waited >= self._connect_timeout_s:
+            reason = (f"no setpoint publisher for {', '.join(missing)} within "
+                      f"connect_timeout_s {self._connect_timeout_s:g} s")
+            self.get_logger().error(
+                f"{reason}: nobody publishes "
+                + ", ".join(f"/{n}/cmd_full_state or /{n}/cmd_position" for n in missing)
+                + f" (is planner_node running on ROS_DOMAIN_ID "
+                f"{self._domain_id()}?); giving up, exit {EXIT_FAILED}")
+            self.finish(EXIT_FAILED, reason)
+            return
+        self._publish_clock()
+        self._publish_poses()
+
+    def _domain_id(self) -> str:
+        """The ROS domain id of this node's context (for messages)."""
+        try:
+            return str(self.context.get_domain_id())
+        except Exception:           # older rclpy without Context.get_domain_id
+            return "?"
+
+    def _start_run(self, why: str) -> None:
+        """Start stepping physics (and the sim clock, and the humans' walks)."""
+        self.get_logger().info(
+            f"run started at sim t=0 ({why}); real_time_factor "
+            f"{self.pacer.rtf:g}, timeout {self.timeout_s:g} s sim")
+        self._wall_start = time.monotonic()
+        self._timer = self.create_timer(self._step_period, self._tick,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+
     def _tick(self) -> None:
         if self.exit_code is not None:
             return
@@ -307,7 +384,8 @@ class SimNode(Node):
             wall_time_s=round(wall, 3),
             speed_x_real_time=round(self.sim.time / wall, 2) if wall > 0 else None,
             watchdog_trips={n: self.sim.watchdogs[n].trips for n in self.sim.drone_names},
-            pacing_slips=self.pacer.slips)
+            pacing_slips=self.pacer.slips,
+            connect_wait_s=self._connect_wait_s)
         return out
 
     def finish(self, code: int, reason: str) -> None:

@@ -1,0 +1,340 @@
+"""Configuration of the receding-horizon planner (and of ``planner_node``).
+
+:class:`PlannerConfig` (the defaults are the one source of truth), its error
+:class:`PlannerConfigError`, and the per-field type coercion used when
+loading YAML or ROS parameters.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import List, Mapping
+
+import numpy as np
+
+from ..settings import BACKENDS
+
+HUMAN_MODELS = ("bounded", "game")
+COMMANDS = ("full_state", "position")
+
+
+class PlannerConfigError(ValueError):
+    """Invalid planner configuration; the message starts with the field name."""
+
+    def __init__(self, field_name: str, message: str):
+        super().__init__(f"{field_name}: {message}")
+        self.field = field_name
+
+
+def _doc(text: str, kind: str) -> dict:
+    return {"doc": text, "kind": kind}
+
+
+@dataclass
+class PlannerConfig:
+    """Parameters of the receding-horizon planner and of ``planner_node``.
+
+    The defaults here are the one source of truth: ``planner_node`` declares
+    one ROS parameter per field (same name, same default, the description
+    below), ``config/planner.yaml`` overrides them, and :meth:`validate`
+    checks them (errors name the field).  Lists left empty mean "take it
+    from the scenario".
+
+    Attributes
+    ----------
+    scenario : str
+        Scenario YAML file; empty = the package's
+        ``config/scenarios/rod_two_humans.yaml`` (resolved by the node).
+    drones : list of str
+        Drones to plan for (6-D integrator agents of the scenario); empty =
+        all of them.
+    humans : list of str
+        Humans in the game; empty = every human agent of the scenario.
+    rod : list of str
+        The two drones carrying the rod (for markers and reports); empty =
+        the scenario's ``fixed_distance`` pair of drones, if any.
+    goals : list of float
+        Initial drone goals, 4 numbers ``x, y, z, yaw`` (m, rad) per drone in
+        ``drones`` order; empty = the scenario's goals.
+    period_s : float
+        Planning period (s); one solve per period.
+    setpoint_rate_hz : float
+        Rate (Hz) at which the node streams setpoints (>= 10 for Crazyflies).
+    pose_timeout_s : float
+        A pose older than this (s) is stale: the cycle falls back.
+    keepout_margin_m : float
+        Added to every keep-out cylinder radius in the planner (m).
+    backend : str
+        Solver backend; empty = the scenario's.  Default ``ipopt``.  FATROP
+        is about twice as fast on this OCP (closed loop: 5 ms median / 11 ms
+        p95 per solve against IPOPT's 10 / 25 ms) but on hard instances
+        (people at 1.5 m/s closing in) it failed repeatedly, and its failing
+        solves ran 1000 iterations (~0.5 s) regardless of ``max_iter``,
+        where IPOPT solved every cycle.
+    fallback_backend : str
+        When a solve with ``backend`` fails, the same problem (same initial
+        guess) is solved again with this backend before the cycle falls
+        back; empty or equal to ``backend`` = no second attempt (e.g.
+        ``backend: fatrop`` with ``fallback_backend: ipopt``).
+    tol : float
+        Solver convergence (KKT) tolerance of each receding-horizon solve;
+        0 = the scenario's.  A plan is re-solved every period, so 1e-4 is
+        ample; feasibility is still checked against the scenario's
+        ``feasibility_tol`` before a plan counts as solved.
+    max_iter : int
+        Solver iteration cap per solve; 0 = the scenario's.
+    max_solve_time_s : float
+        Wall-time cap of one solver call (s; 0 = none), IPOPT only (FATROP
+        is bounded by ``max_iter``).  A capped solve reports ``timeout`` and
+        the planner falls back.
+    warm_start : bool
+        Warm-start each solve from the previous plan shifted by the elapsed
+        steps (else from a standing-still guess).
+    certify : bool
+        Compute the equilibrium certificate (best-response Nash gap) of every
+        solve; costly.
+    certify_tol : float
+        Relative Nash-gap tolerance of the certificate.
+    human_model : str
+        ``bounded`` (humans keep roughly their observed speed and heading) or
+        ``game`` (the paper's yielding humans); see :mod:`potgame_planner.receding`.
+    human_speed_tol_mps : float
+        ``bounded``: a human's predicted speed lies between its estimated
+        speed and this much more (m/s).
+    human_turn_rate_max : float
+        ``bounded``: largest predicted turn rate of a human (rad/s).
+    human_lookahead_s : float
+        Sweep each keep-out cylinder this far (s) ahead along the human's
+        predicted walk, beyond every step of the horizon (0 = off); see
+        :class:`~potgame_planner.receding.LookaheadClearance`.
+    human_lookahead_points : int
+        Discs per sweep (evenly spaced over ``(0, human_lookahead_s]``).
+    human_lookahead_min_speed_mps : float
+        The sweep assumes at least this walking speed (m/s) along the
+        heading, also for a person standing still (who may start walking).
+    human_Q, human_R, human_Qf : list of float
+        Overrides of the humans' cost diagonals (4, 2, 4 numbers); empty =
+        the scenario's.
+    human_filter_tau_s : float
+        Time constant (s) of the humans' velocity low-pass filter.
+    human_min_speed_mps : float
+        Below this speed (m/s) a human counts as standing; its heading is held.
+    max_setpoint_speed_mps : float
+        Clip of the streamed velocity setpoint norm (m/s).
+    max_setpoint_accel_mps2 : float
+        Clip of the streamed acceleration feed-forward norm (m/s^2).
+    solver_process : bool
+        ``planner_node`` only: run the solver in a worker process (see
+        :mod:`potgame_planner.ros.solver_worker` for the GIL measurement);
+        false = in the node's planning thread.
+    command : str
+        Which setpoint topic the node streams: ``full_state``
+        (``/<cf>/cmd_full_state``: position, velocity, acceleration, yaw) or
+        ``position`` (``/<cf>/cmd_position``: position and yaw only).  One
+        stream at a time: a receiver that takes the newest setpoint of
+        either topic would otherwise alternate between them.
+    solve_delay_s : float
+        TEST HOOK: sleep this long (s) inside every solve, to test streaming
+        and deadline handling while solves are slow.  Keep 0 in real use.
+    """
+
+    scenario: str = field(default="", metadata=_doc(
+        "scenario YAML (empty: the package's config/scenarios/rod_two_humans.yaml)", "string"))
+    drones: List[str] = field(default_factory=list, metadata=_doc(
+        "drones to plan for (empty: every 6-D integrator agent of the scenario)", "string_array"))
+    humans: List[str] = field(default_factory=list, metadata=_doc(
+        "humans in the game (empty: every human agent of the scenario)", "string_array"))
+    rod: List[str] = field(default_factory=list, metadata=_doc(
+        "the two rod drones (empty: the scenario's fixed_distance drone pair)", "string_array"))
+    goals: List[float] = field(default_factory=list, metadata=_doc(
+        "initial drone goals, x y z yaw (m, rad) per drone (empty: scenario goals)",
+        "double_array"))
+    period_s: float = field(default=0.1, metadata=_doc("planning period (s)", "double"))
+    setpoint_rate_hz: float = field(default=20.0, metadata=_doc(
+        "setpoint streaming rate (Hz, >= 10)", "double"))
+    pose_timeout_s: float = field(default=0.3, metadata=_doc(
+        "a pose older than this (s) is stale", "double"))
+    keepout_margin_m: float = field(default=0.15, metadata=_doc(
+        "added to every keep-out cylinder radius in the planner (m)", "double"))
+    backend: str = field(default="ipopt", metadata=_doc(
+        "solver backend ipopt|fatrop (empty: the scenario's)", "string"))
+    fallback_backend: str = field(default="", metadata=_doc(
+        "re-solve with this backend when the first one fails (empty: none)", "string"))
+    tol: float = field(default=1e-4, metadata=_doc(
+        "solver KKT tolerance of the receding solves (0: the scenario's)", "double"))
+    max_iter: int = field(default=0, metadata=_doc(
+        "solver iteration cap (0: the scenario's)", "integer"))
+    max_solve_time_s: float = field(default=0.25, metadata=_doc(
+        "wall-time cap of one solver call (s, 0 = none)", "double"))
+    warm_start: bool = field(default=True, metadata=_doc(
+        "warm-start from the previous plan shifted by the elapsed steps", "bool"))
+    certify: bool = field(default=False, metadata=_doc(
+        "compute the best-response Nash gap of every solve (costly)", "bool"))
+    certify_tol: float = field(default=1e-3, metadata=_doc(
+        "relative Nash-gap tolerance of the certificate", "double"))
+    human_model: str = field(default="bounded", metadata=_doc(
+        "bounded (humans keep their observed speed/heading) | game (paper)", "string"))
+    human_speed_tol_mps: float = field(default=0.1, metadata=_doc(
+        "bounded: predicted human speed in [estimate, estimate + this] (m/s)", "double"))
+    human_turn_rate_max: float = field(default=0.0, metadata=_doc(
+        "bounded: largest predicted human turn rate (rad/s)", "double"))
+    human_lookahead_s: float = field(default=4.0, metadata=_doc(
+        "sweep each human keep-out this far (s) along its predicted walk (0 = off)", "double"))
+    human_lookahead_points: int = field(default=8, metadata=_doc(
+        "number of swept keep-out discs per human and step", "integer"))
+    human_lookahead_min_speed_mps: float = field(default=1.0, metadata=_doc(
+        "the swept keep-out assumes at least this human speed (m/s; standing people)",
+        "double"))
+    human_Q: List[float] = field(default_factory=list, metadata=_doc(
+        "override of the humans' running state weights (4 numbers; empty: scenario)",
+        "double_array"))
+    human_R: List[float] = field(default_factory=list, metadata=_doc(
+        "override of the humans' input weights (2 numbers; empty: scenario)", "double_array"))
+    human_Qf: List[float] = field(default_factory=list, metadata=_doc(
+        "override of the humans' terminal weights (4 numbers; empty: scenario)",
+        "double_array"))
+    human_filter_tau_s: float = field(default=0.15, metadata=_doc(
+        "time constant of the humans' velocity filter (s)", "double"))
+    human_min_speed_mps: float = field(default=0.15, metadata=_doc(
+        "below this speed a human stands; its heading is held (m/s)", "double"))
+    max_setpoint_speed_mps: float = field(default=1.2, metadata=_doc(
+        "clip of the velocity setpoint norm (m/s)", "double"))
+    max_setpoint_accel_mps2: float = field(default=3.0, metadata=_doc(
+        "clip of the acceleration feed-forward norm (m/s^2)", "double"))
+    solver_process: bool = field(default=True, metadata=_doc(
+        "planner_node: solve in a worker process (CasADi re-acquires the GIL)", "bool"))
+    command: str = field(default="full_state", metadata=_doc(
+        "setpoint stream: full_state (cmd_full_state) | position (cmd_position)", "string"))
+    solve_delay_s: float = field(default=0.0, metadata=_doc(
+        "TEST HOOK: extra sleep in every solve (s); keep 0", "double"))
+
+    # ------------------------------------------------------------ loading
+    @classmethod
+    def field_names(cls) -> List[str]:
+        return [f.name for f in fields(cls)]
+
+    @classmethod
+    def from_dict(cls, data: Mapping, where: str = "") -> "PlannerConfig":
+        """Build from a mapping (e.g. YAML ``ros__parameters``) and validate.
+
+        Unknown keys are an error naming the key; ints are accepted for
+        float fields and tuples for lists.
+        """
+        prefix = f"{where}." if where else ""
+        if not isinstance(data, Mapping):
+            raise PlannerConfigError(where or "config", "expected a mapping")
+        known = {f.name: f for f in fields(cls)}
+        values = {}
+        for key, value in data.items():
+            if key not in known:
+                raise PlannerConfigError(f"{prefix}{key}", "unknown parameter (known: "
+                                         f"{', '.join(known)})")
+            values[key] = _coerce(f"{prefix}{key}", value, known[key].metadata["kind"])
+        cfg = cls(**values)
+        cfg.validate(where)
+        return cfg
+
+    def validate(self, where: str = "") -> "PlannerConfig":
+        """Check every field; raise :class:`PlannerConfigError` naming the bad one."""
+        prefix = f"{where}." if where else ""
+        for f in fields(self):
+            object.__setattr__(self, f.name, _coerce(f"{prefix}{f.name}",
+                                                     getattr(self, f.name), f.metadata["kind"]))
+
+        def positive(name):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise PlannerConfigError(f"{prefix}{name}", f"must be a positive number, got {v!r}")
+
+        def nonneg(name):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise PlannerConfigError(f"{prefix}{name}", f"must be >= 0, got {v!r}")
+
+        for name in ("period_s", "setpoint_rate_hz", "pose_timeout_s", "certify_tol",
+                     "human_filter_tau_s", "max_setpoint_speed_mps", "max_setpoint_accel_mps2"):
+            positive(name)
+        for name in ("tol", "keepout_margin_m", "max_solve_time_s", "human_speed_tol_mps",
+                     "human_turn_rate_max", "human_min_speed_mps", "solve_delay_s"):
+            nonneg(name)
+        if self.setpoint_rate_hz < 10.0:
+            raise PlannerConfigError(f"{prefix}setpoint_rate_hz",
+                                     f"must be >= 10 Hz (Crazyflie streaming minimum), "
+                                     f"got {self.setpoint_rate_hz:g}")
+        if self.human_lookahead_points < 1:
+            raise PlannerConfigError(f"{prefix}human_lookahead_points",
+                                     f"must be >= 1, got {self.human_lookahead_points}")
+        nonneg("human_lookahead_s")
+        nonneg("human_lookahead_min_speed_mps")
+        if self.max_iter < 0:
+            raise PlannerConfigError(f"{prefix}max_iter", f"must be >= 0, got {self.max_iter}")
+        for name in ("backend", "fallback_backend"):
+            v = getattr(self, name)
+            if v not in ("",) + BACKENDS:
+                raise PlannerConfigError(f"{prefix}{name}", f"must be empty or one of "
+                                         f"{', '.join(BACKENDS)}, got {v!r}")
+        if self.command not in COMMANDS:
+            raise PlannerConfigError(f"{prefix}command", f"must be one of "
+                                     f"{', '.join(COMMANDS)}, got {self.command!r}")
+        if self.human_model not in HUMAN_MODELS:
+            raise PlannerConfigError(f"{prefix}human_model", f"must be one of "
+                                     f"{', '.join(HUMAN_MODELS)}, got {self.human_model!r}")
+        for name, size in (("human_Q", 4), ("human_R", 2), ("human_Qf", 4)):
+            v = getattr(self, name)
+            if v and (len(v) != size or any(not (math.isfinite(x) and x >= 0) for x in v)):
+                raise PlannerConfigError(f"{prefix}{name}", f"expected empty or {size} "
+                                         f"non-negative numbers, got {v!r}")
+        if any(not math.isfinite(x) for x in self.goals):
+            raise PlannerConfigError(f"{prefix}goals", "must be finite")
+        if self.goals and len(self.goals) % 4:
+            raise PlannerConfigError(f"{prefix}goals", f"expected 4 numbers (x, y, z, yaw) per "
+                                     f"drone, got {len(self.goals)}")
+        if self.rod and (len(self.rod) != 2 or self.rod[0] == self.rod[1]):
+            raise PlannerConfigError(f"{prefix}rod", f"expected two distinct drone names, "
+                                     f"got {self.rod!r}")
+        for name in ("drones", "humans"):
+            v = getattr(self, name)
+            if len(set(v)) != len(v):
+                raise PlannerConfigError(f"{prefix}{name}", f"names an agent twice: {v!r}")
+        return self
+
+
+def _coerce(name: str, value, kind: str):
+    """Type-check one field value (ints for floats ok; tuples for lists ok)."""
+    def bad(expected):
+        raise PlannerConfigError(name, f"expected {expected}, got {value!r}")
+
+    if kind == "string":
+        if not isinstance(value, str):
+            bad("a string")
+        return value
+    if kind == "bool":
+        if not isinstance(value, (bool, np.bool_)):
+            bad("true or false")
+        return bool(value)
+    if kind == "integer":
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+            bad("an integer")
+        return int(value)
+    if kind == "double":
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+            bad("a number")
+        v = float(value)
+        if math.isnan(v):
+            bad("a number, not NaN")
+        return v
+    if kind in ("string_array", "double_array"):
+        if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple, np.ndarray)):
+            bad("a list")
+        out = []
+        for i, v in enumerate(value):
+            if kind == "string_array":
+                if not isinstance(v, str) or not v:
+                    raise PlannerConfigError(f"{name}[{i}]", f"expected a name, got {v!r}")
+                out.append(v)
+            else:
+                if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.number)):
+                    raise PlannerConfigError(f"{name}[{i}]", f"expected a number, got {v!r}")
+                out.append(float(v))
+        return out
+    raise AssertionError(kind)

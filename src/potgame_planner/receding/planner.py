@@ -1,0 +1,417 @@
+"""The receding-horizon planner's cycle and fallbacks (:class:`RecedingPlanner`).
+
+See :mod:`potgame_planner.receding` for the human model, the fallbacks and
+the deadlines.
+"""
+from __future__ import annotations
+
+import math
+import threading
+import time
+from typing import Dict, Iterable, List, Mapping, Optional
+
+import numpy as np
+
+from ..estimation import HumanEstimator, PoseSample, pose_problem, quaternion_to_euler, wrap_angle
+from ..initial_guess import hold_guess
+from ..scenario import ScenarioSpec
+from ..setpoints import Plan, Setpoint, sample
+from .config import PlannerConfig, PlannerConfigError
+from .problem import build_problem
+from .result import PlanResult
+from .solver import LocalSolver, SolveRequest
+
+
+def _fmt(x: float) -> float:
+    return float(f"{x:.6g}")
+
+
+class RecedingPlanner:
+    """Receding-horizon potential-game planner with fallbacks (no ROS).
+
+    Parameters
+    ----------
+    spec : ScenarioSpec
+        The scenario (game, horizon ``T`` and step ``dt``, solver settings).
+    config : PlannerConfig, optional
+    solver : object, optional
+        Anything with ``solve(SolveRequest) -> SolveOutcome``,
+        ``build_time_s`` and ``close()``; default a :class:`LocalSolver`
+        (in this process).
+    solver_factory : callable, optional
+        Called without arguments, after the configuration has been checked,
+        to make the solver (``planner_node`` starts a worker process so).
+
+    Raises
+    ------
+    PlannerConfigError
+        If the configuration does not fit the scenario (unknown names, goals
+        of the wrong length, ...); the message names the field.
+    """
+
+    def __init__(self, spec: ScenarioSpec, config: PlannerConfig | None = None, solver=None,
+                 solver_factory=None):
+        self.config = cfg = (config or PlannerConfig()).validate()
+        problem = build_problem(spec, cfg)
+        agents = {a.name: a for a in spec.agents}
+        self.drones, self.humans = problem.drones, problem.humans
+        self.spec, self.game, self.settings = problem.spec, problem.game, problem.settings
+        self.dt, self.horizon = self.game.dt, self.game.horizon
+        self.rod = tuple(cfg.rod) or self._scenario_rod()
+        for i, n in enumerate(self.rod):
+            if n not in self.drones:
+                raise PlannerConfigError(f"rod[{i}]", f"{n!r} is not one of the drones "
+                                         f"{', '.join(self.drones)}")
+        self.rod_length = self._rod_length()
+        # The physical keep-out radius per human (without margin), for checks.
+        self.keepout = {}
+        for c in spec.constraints:
+            if c.type == "cylinder_clearance":
+                for h in c.around or []:
+                    if h in self.humans:
+                        self.keepout[h] = max(self.keepout.get(h, 0.0), float(c.radius))
+        self.human_height = {h: float(agents[h].height or agents[h].x0[2]) for h in self.humans}
+
+        self.goals: Dict[str, np.ndarray] = {n: np.asarray(agents[n].goal, float)
+                                             for n in self.drones + self.humans}
+        if cfg.goals:
+            if len(cfg.goals) != 4 * len(self.drones):
+                raise PlannerConfigError("goals", f"expected 4 numbers per drone "
+                                         f"({4 * len(self.drones)} for "
+                                         f"{', '.join(self.drones)}), got {len(cfg.goals)}")
+            for i, n in enumerate(self.drones):
+                x, y, z, yaw = cfg.goals[4 * i:4 * i + 4]
+                self.goals[n] = np.array([x, y, z, 0.0, 0.0, yaw])
+        self.human_bounds_scenario = {h: self.game.agent(h).input_bounds() for h in self.humans}
+        if solver is None:
+            solver = solver_factory() if solver_factory is not None \
+                else LocalSolver(problem, cfg)
+        self.solver = solver
+
+        self.estimators = {h: HumanEstimator(cfg.human_filter_tau_s, cfg.human_min_speed_mps)
+                           for h in self.humans}
+        self._lock = threading.Lock()
+        self._active: Optional[Plan] = None
+        self._hover: Optional[Dict[str, Setpoint]] = None
+        self._mode = "idle"
+        self._reason = "waiting for drone poses"
+        self._last_measured: Dict[str, PoseSample] = {}
+        self._last_setpoints: Dict[str, Setpoint] = {}
+        self.last_result: Optional[PlanResult] = None
+        self.counters = {"cycles": 0, "solves": 0, "solved": 0, "failed_solves": 0,
+                         "fallbacks": 0, "deadline_misses": 0, "stale_cycles": 0,
+                         "invalid_cycles": 0, "infeasible_starts": 0, "too_late": 0,
+                         "second_attempts": 0}
+        self.failures_by_status: Dict[str, int] = {}
+        self.solve_times: List[float] = []
+
+    def close(self) -> None:
+        """Release the solver (stops a worker process)."""
+        self.solver.close()
+
+    def _scenario_rod(self):
+        for c in self.spec.constraints:
+            if c.type == "fixed_distance" and all(n in self.drones for n in c.agents):
+                return tuple(c.agents)
+        return ()
+
+    def _rod_length(self):
+        for c in self.spec.constraints:
+            if c.type == "fixed_distance" and set(c.agents) == set(self.rod):
+                return float(c.distance)
+        return None
+
+    # ------------------------------------------------------------ goals
+    def set_goal(self, name: str, xyz, yaw: float = 0.0) -> None:
+        """Set drone ``name``'s goal position (m, world) and yaw (rad) from now on.
+
+        Raises
+        ------
+        ValueError
+            Unknown drone or non-finite values (the goal is not changed).
+        """
+        if name not in self.drones:
+            raise ValueError(f"set_goal: {name!r} is not a planned drone "
+                             f"({', '.join(self.drones)})")
+        p = np.asarray(xyz, float).reshape(-1)
+        if p.size != 3 or not np.all(np.isfinite(p)) or not math.isfinite(yaw):
+            raise ValueError(f"set_goal({name}): need 3 finite coordinates and a finite yaw")
+        with self._lock:
+            self.goals[name] = np.array([p[0], p[1], p[2], 0.0, 0.0, float(yaw)])
+
+    # ------------------------------------------------------------ inputs
+    def _check_inputs(self, now, drone_poses, human_poses, rejected):
+        stale, invalid = [], {}
+        for name in self.drones + self.humans:
+            poses = drone_poses if name in self.drones else human_poses
+            s = poses.get(name) if poses else None
+            if name in rejected:
+                invalid[name] = str(rejected[name]) if isinstance(rejected, Mapping) \
+                    else "latest message rejected"
+                continue
+            if s is None:
+                stale.append(name)
+                continue
+            problem = pose_problem(s.position, s.orientation, s.stamp)
+            if problem is not None:
+                invalid[name] = problem
+                continue
+            if s.stamp > now + self.config.pose_timeout_s:
+                invalid[name] = f"stamp {s.stamp - now:.3f} s in the future"
+                continue
+            if now - s.stamp > self.config.pose_timeout_s:
+                stale.append(name)
+        return stale, invalid
+
+    def _drone_state(self, name: str, s: PoseSample) -> np.ndarray:
+        roll, pitch, yaw = quaternion_to_euler(s.orientation)
+        gyaw = float(self.goals[name][5])
+        yaw = gyaw + wrap_angle(yaw - gyaw)
+        return np.array([*s.position, roll, pitch, yaw])
+
+    def _human_input_bounds(self):
+        cfg = self.config
+        out = {}
+        for h in self.humans:
+            lo, hi = (np.array(b, float) for b in self.human_bounds_scenario[h])
+            est = self.estimators[h]
+            v = min(max(est.speed, lo[0]), hi[0])
+            lo_v = v
+            hi_v = min(hi[0], v + cfg.human_speed_tol_mps)
+            lo_w = max(lo[1], -cfg.human_turn_rate_max)
+            hi_w = min(hi[1], cfg.human_turn_rate_max)
+            if lo_w > hi_w:
+                lo_w = hi_w = min(max(0.0, lo[1]), hi[1])
+            out[h] = (np.array([lo_v, lo_w]), np.array([hi_v, hi_w]))
+        return out
+
+    def _infeasible_start(self, x0) -> str:
+        for d in self.drones:
+            for h in self.humans:
+                r = self.keepout.get(h)
+                if r is None:
+                    continue
+                dist = float(np.hypot(*(x0[d][:2] - x0[h][:2])))
+                if dist < r:
+                    return (f"infeasible start: {d} is {dist:.3f} m from {h}, inside its "
+                            f"{r:.3f} m keep-out cylinder")
+        return ""
+
+    # ------------------------------------------------------------ cycle
+    def update(self, now: float, drone_poses: Mapping[str, PoseSample],
+               human_poses: Mapping[str, PoseSample],
+               rejected: Mapping[str, str] | Iterable[str] = ()) -> PlanResult:
+        """Run one planning cycle at time ``now`` (s).
+
+        Parameters
+        ----------
+        now : float
+            Current time (s, the clock of the pose stamps).
+        drone_poses, human_poses : mapping name -> PoseSample
+            The latest pose of each body (missing = never received).
+        rejected : mapping name -> reason, or iterable of names
+            Bodies whose most recent message was rejected by the caller
+            (e.g. NaN); they count as invalid inputs this cycle.
+
+        Returns
+        -------
+        PlanResult
+        """
+        t_start = time.perf_counter()
+        cfg = self.config
+        rejected = dict(rejected) if isinstance(rejected, Mapping) else \
+            {n: "latest message rejected" for n in rejected}
+        stale, invalid = self._check_inputs(now, drone_poses, human_poses, rejected)
+        for name in self.drones:
+            s = (drone_poses or {}).get(name)
+            if s is not None and name not in invalid and name not in stale:
+                self._last_measured[name] = s
+        for h in self.humans:
+            s = (human_poses or {}).get(h)
+            if s is not None and h not in invalid and h not in stale:
+                self.estimators[h].update(s)
+        self.counters["cycles"] += 1
+        status, sol, reason = "skipped", None, ""
+        nash_gap = certified = None
+        if stale or invalid:
+            parts = []
+            if stale:
+                parts.append("stale or missing pose: " + ", ".join(stale))
+                self.counters["stale_cycles"] += 1
+            if invalid:
+                parts.append("invalid pose: " + ", ".join(f"{n} ({r})" for n, r in invalid.items()))
+                self.counters["invalid_cycles"] += 1
+            reason = "; ".join(parts)
+        else:
+            x0 = {d: self._drone_state(d, drone_poses[d]) for d in self.drones}
+            x0.update({h: self.estimators[h].state(self.human_height[h]) for h in self.humans})
+            with self._lock:
+                goals = {n: g.copy() for n, g in self.goals.items()}
+            for h in self.humans:   # unwrap the heading goal toward the heading
+                goals[h][3] = x0[h][3] + wrap_angle(goals[h][3] - x0[h][3])
+            reason = self._infeasible_start(x0)
+            if reason:
+                self.counters["infeasible_starts"] += 1
+                status = "infeasible_start"
+            else:
+                sol, status, reason = self._solve(now, x0, goals, t_start)
+                nash_gap, certified = sol.nash_gap, sol.certified
+        cycle_time = time.perf_counter() - t_start
+        miss = cycle_time > cfg.period_s
+        if miss:
+            self.counters["deadline_misses"] += 1
+        with self._lock:
+            if sol is not None and status == "solved":
+                self._active = Plan(now, self.dt, sol.states, sol.inputs)
+                self._hover = None
+                self._mode, self._reason = "plan", ""
+            else:
+                self.counters["fallbacks"] += 1
+                self._fallback(now, reason)
+            result = PlanResult(
+                stamp=now, mode=self._mode, reason=self._reason, status=status,
+                solved=sol is not None and status == "solved",
+                solve_time_s=None if sol is None else sol.solve_time_s,
+                cycle_time_s=cycle_time, iterations=None if sol is None else sol.iterations,
+                deadline_miss=miss, stale=stale, invalid=invalid, plan=self._active,
+                nash_gap=nash_gap, certified=certified)
+            self.last_result = result
+        return result
+
+    def _solve(self, now, x0, goals, t_start):
+        cfg = self.config
+        with self._lock:
+            active = self._active
+        if cfg.warm_start and active is not None:
+            steps = int(round((now - active.t0) / self.dt))
+            initial = active.shifted(steps, x0)
+        else:
+            initial = hold_guess(self.game, x0)
+        bounds = self._human_input_bounds() if cfg.human_model == "bounded" else None
+        self.counters["solves"] += 1
+        out = self.solver.solve(SolveRequest(x0, goals, initial, bounds))
+        if out.attempts > 1:
+            self.counters["second_attempts"] += 1
+        if out.states is not None:
+            self.solve_times.append(out.solve_time_s)
+            del self.solve_times[:-5000]
+        status, reason = out.status, ""
+        if status == "solved" and time.perf_counter() - t_start >= self.horizon * self.dt:
+            status = "too_late"
+            self.counters["too_late"] += 1
+        if status != "solved":
+            self.counters["failed_solves"] += 1
+            self.failures_by_status[status] = self.failures_by_status.get(status, 0) + 1
+            reason = (f"solver: {status} ({out.solver_status}, {out.iterations} iterations, "
+                      f"max violation {out.max_violation:.2e})")
+        else:
+            self.counters["solved"] += 1
+        return out, status, reason
+
+    def _fallback(self, now: float, reason: str) -> None:
+        """Keep the last good plan's tail, or hover (call with the lock held)."""
+        if self._active is not None and self._active.covers(now):
+            self._mode, self._reason = "tail", reason
+            return
+        self._enter_hover(now, reason)
+
+    def _enter_hover(self, now: float, reason: str) -> None:
+        if self._hover is None:
+            hover = {}
+            for d in self.drones:
+                if self._active is not None:
+                    sp = sample(self._active, d, self._active.end)
+                    hover[d] = Setpoint.hold(sp.position, sp.yaw)
+                elif d in self._last_setpoints:
+                    sp = self._last_setpoints[d]
+                    hover[d] = Setpoint.hold(sp.position, sp.yaw)
+                elif d in self._last_measured:
+                    s = self._last_measured[d]
+                    hover[d] = Setpoint.hold(s.position, s.yaw)
+            if len(hover) < len(self.drones):
+                self._mode, self._reason = "idle", reason or "waiting for drone poses"
+                return
+            self._hover = hover
+            self._active = None
+        self._mode = "hover"
+        self._reason = reason or self._reason or "plan exhausted"
+
+    # ------------------------------------------------------------ output
+    def setpoint(self, now: float) -> Dict[str, Setpoint]:
+        """Per-drone setpoints at time ``now`` (s); empty while ``idle``.
+
+        Follows the active plan while it covers ``now`` (modes ``plan`` and
+        ``tail``); once it is exhausted, switches to ``hover`` at its end.
+
+        Returns
+        -------
+        dict name -> Setpoint
+            Position (m), velocity (m/s), acceleration (m/s^2), yaw (rad),
+            world frame.
+        """
+        cfg = self.config
+        with self._lock:
+            if self._active is not None and not self._active.covers(now):
+                self._enter_hover(now, self._reason if self._mode == "tail"
+                                  else "plan exhausted (no new plan)")
+            if self._active is not None:
+                out = {d: sample(self._active, d, now, cfg.max_setpoint_speed_mps,
+                                 cfg.max_setpoint_accel_mps2) for d in self.drones}
+            elif self._hover is not None:
+                out = dict(self._hover)
+            else:
+                out = {}
+            self._last_setpoints.update(out)
+            return out
+
+    @property
+    def mode(self) -> str:
+        """Current mode (one of :data:`MODES`)."""
+        return self._mode
+
+    @property
+    def reason(self) -> str:
+        """Why the planner is in a fallback mode (empty in ``plan``)."""
+        return self._reason
+
+    @property
+    def active_plan(self) -> Optional[Plan]:
+        return self._active
+
+    def status(self) -> dict:
+        """JSON-ready status of the last cycle and the counters (``/planner/status``).
+
+        Solve-time statistics cover the last 5000 solver calls.
+        """
+        r = self.last_result
+        ts = np.asarray(self.solve_times, float)
+        out = {
+            "mode": self._mode,
+            "reason": self._reason,
+            "cycles": self.counters["cycles"],
+            **{k: v for k, v in self.counters.items() if k != "cycles"},
+            "failures_by_status": dict(self.failures_by_status),
+            "solve_time_p50_s": _fmt(float(np.percentile(ts, 50))) if ts.size else None,
+            "solve_time_p95_s": _fmt(float(np.percentile(ts, 95))) if ts.size else None,
+            "solve_time_max_s": _fmt(float(ts.max())) if ts.size else None,
+            "human_model": self.config.human_model,
+            "keepout_margin_m": self.config.keepout_margin_m,
+        }
+        if r is not None:
+            out.update({
+                "stamp": _fmt(r.stamp),
+                "solver_status": r.status,
+                "solve_time_s": None if r.solve_time_s is None else _fmt(r.solve_time_s),
+                "cycle_time_s": _fmt(r.cycle_time_s),
+                "iterations": r.iterations,
+                "deadline_miss": r.deadline_miss,
+                "stale": list(r.stale),
+                "invalid": dict(r.invalid),
+                "nash_gap": None if r.nash_gap is None else _fmt(r.nash_gap),
+                "certified": r.certified,
+            })
+        out["human_estimates"] = {
+            h: {"speed_mps": _fmt(e.speed),
+                "heading_rad": None if e.heading is None else _fmt(e.heading)}
+            for h, e in self.estimators.items()}
+        return out

@@ -1,0 +1,135 @@
+"""The game the planner solves: :class:`PlanningProblem` and :func:`build_problem`."""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import List, Optional
+
+from ..game import Game
+from ..scenario import ScenarioSpec
+from ..settings import SolverSettings
+from .config import PlannerConfig, PlannerConfigError
+from .lookahead import LookaheadClearance
+
+
+def _drone_names(spec: ScenarioSpec) -> List[str]:
+    return [a.name for a in spec.agents if a.dynamics == "integrator" and a.dim == 6]
+
+
+def _human_names(spec: ScenarioSpec) -> List[str]:
+    return [a.name for a in spec.agents if a.dynamics == "human"]
+
+
+@dataclass
+class PlanningProblem:
+    """The game the planner solves, derived from a scenario and a config.
+
+    Attributes
+    ----------
+    drones, humans : tuple of str
+        Planned drones and the humans in the game, in scenario order.
+    spec : ScenarioSpec
+        The scenario restricted to those agents, keep-out radii inflated by
+        the margin, human weight overrides applied.
+    game : Game
+        ``spec.game()`` plus the swept keep-outs (:class:`LookaheadClearance`).
+    settings : SolverSettings
+        The scenario's solver settings with the config's overrides.
+    fallback_settings : SolverSettings or None
+        The same with ``fallback_backend``, if a second attempt is configured.
+    """
+
+    drones: tuple
+    humans: tuple
+    spec: ScenarioSpec
+    game: Game
+    settings: SolverSettings
+    fallback_settings: Optional[SolverSettings] = None
+
+
+def build_problem(spec: ScenarioSpec, config: PlannerConfig) -> PlanningProblem:
+    """Turn a scenario and a validated config into the :class:`PlanningProblem`.
+
+    Raises
+    ------
+    PlannerConfigError
+        Names that are not drones/humans of the scenario, agents the
+        planner cannot measure, ...
+    """
+    cfg = config
+    drones_all, humans_all = _drone_names(spec), _human_names(spec)
+    drones = tuple(cfg.drones or drones_all)
+    humans = tuple(cfg.humans or humans_all)
+    for key, names, kind in (("drones", drones, drones_all), ("humans", humans, humans_all)):
+        for i, n in enumerate(names):
+            if n not in kind:
+                raise PlannerConfigError(f"{key}[{i}]", f"{n!r} is not a {key[:-1]} of "
+                                         f"scenario {spec.name!r} ({key}: "
+                                         f"{', '.join(kind) or 'none'})")
+    if not drones:
+        raise PlannerConfigError("drones", f"scenario {spec.name!r} has no drone "
+                                 f"(6-D integrator agent)")
+    keep = set(drones) | set(humans)
+    others = [a.name for a in spec.agents
+              if a.name not in drones_all and a.name not in humans_all]
+    if others:
+        raise PlannerConfigError("scenario", f"agents {', '.join(others)} of {spec.name!r} are "
+                                 f"neither drones (6-D integrators) nor humans; the planner "
+                                 f"cannot measure their states")
+    agents = []
+    for a in spec.agents:
+        if a.name not in keep:
+            continue
+        if a.dynamics == "human":
+            a = dataclasses.replace(a, Q=list(cfg.human_Q or a.Q), R=list(cfg.human_R or a.R),
+                                    Qf=list(cfg.human_Qf or a.Qf))
+        agents.append(a)
+    cons = []
+    for c in spec.constraints:
+        names = [n for n in c.agents if n in keep]
+        around = [n for n in (c.around or []) if n in keep]
+        if c.type in ("min_distance", "fixed_distance"):
+            if len(names) < 2 or (c.type == "fixed_distance" and len(names) != 2):
+                continue
+        elif not names:
+            continue
+        if c.type == "cylinder_clearance":
+            if not around:
+                continue
+            c = dataclasses.replace(c, radius=float(c.radius) + cfg.keepout_margin_m)
+        cons.append(dataclasses.replace(c, agents=names,
+                                        around=around if c.around is not None else None))
+    pspec = dataclasses.replace(spec, agents=agents, constraints=cons)
+    game = pspec.game()
+    if cfg.human_lookahead_s > 0:
+        extra = []
+        for c in pspec.constraints:
+            if c.type != "cylinder_clearance":
+                continue
+            for d in c.agents:
+                for h in c.around:
+                    if d not in drones or h not in humans:
+                        continue
+                    ad, ah = game.agent(d), game.agent(h)
+                    extra.append(LookaheadClearance(
+                        d, h, float(c.radius), cfg.human_lookahead_s,
+                        cfg.human_lookahead_points, game.dt, ad.dynamics.step,
+                        ah.dynamics.step, tuple(ad.dynamics.position_indices[:2]),
+                        tuple(ah.dynamics.position_indices[:2]), ah.dynamics.heading_index, 0,
+                        cfg.human_lookahead_min_speed_mps))
+        game = Game(game.agents, tuple(game.constraints) + tuple(extra), dt=game.dt,
+                    horizon=game.horizon)
+    settings = dataclasses.replace(spec.solver)
+    if cfg.backend:
+        settings.backend = cfg.backend
+    if cfg.tol:
+        settings.tol = cfg.tol
+    if cfg.max_iter:
+        settings.max_iter = cfg.max_iter
+    settings.max_cpu_time = cfg.max_solve_time_s
+    settings.validate()
+    fallback = None
+    if cfg.fallback_backend and cfg.fallback_backend != settings.backend:
+        fallback = dataclasses.replace(settings, backend=cfg.fallback_backend)
+        fallback.validate()
+    return PlanningProblem(drones, humans, pspec, game, settings, fallback)
