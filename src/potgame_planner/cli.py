@@ -1,4 +1,4 @@
-"""The ``potgame`` command line: ``potgame solve SCENARIO.yaml [...]``.
+"""The ``potgame`` command line: ``potgame solve SCENARIO.yaml [...]``, ``potgame bench``.
 
 Errors in the input (bad YAML, bad fields, a non-potential game) print one
 line to stderr and exit with status 2; a solve that fails or is not certified
@@ -35,6 +35,22 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--tol", type=float, default=1e-4,
                    help="relative Nash-gap tolerance of the certificate (default 1e-4)")
     s.set_defaults(func=cmd_solve)
+    b = sub.add_parser("bench", help="time methods on random initial conditions "
+                                     "(the scenario's bench: section)")
+    b.add_argument("scenario", nargs="?", help="scenario YAML with a bench: section")
+    b.add_argument("--preset", metavar="PRESET.yaml",
+                   help="benchmark preset (config/benchmarks/); flags override it")
+    b.add_argument("--samples", type=int, help="number of initial conditions "
+                                               "(default: bench.samples)")
+    b.add_argument("--seed", type=int, help="random seed (default 0)")
+    b.add_argument("--methods", help="comma-separated: potential:ipopt, potential:fatrop, "
+                                     "algames, ibr (default: all four)")
+    b.add_argument("--json", metavar="OUT.json", help="write summary, per-sample records "
+                                                      "and the agreement section")
+    b.add_argument("--plot", metavar="OUT.png", help="solve-time histograms of all methods")
+    b.add_argument("--tol", type=float, help="relative Nash-gap tolerance (default 1e-4)")
+    b.add_argument("--quiet", action="store_true", help="no progress bar")
+    b.set_defaults(func=cmd_bench)
     return p
 
 
@@ -85,6 +101,15 @@ def cmd_solve(args) -> int:
     if args.certify and not sol.certificate.certified:
         return EXIT_FAILED
     return EXIT_OK
+
+
+def cmd_bench(args) -> int:
+    from .bench import BenchError, run_from_args
+
+    try:
+        return run_from_args(args)
+    except (ScenarioError, BenchError, NotAPotentialGameError) as e:
+        return _fail(str(e))
 
 
 def main(argv=None) -> int:

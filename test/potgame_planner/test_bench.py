@@ -1,0 +1,187 @@
+"""`potgame bench`: sampling, success accounting, JSON layout, CLI errors."""
+import copy
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from potgame_planner import cli
+from potgame_planner.baselines import JointResiduals
+from potgame_planner.bench import (BenchError, Tolerances, build_method, evaluate,
+                                   load_preset, parse_methods)
+from potgame_planner.certificate import EquilibriumCertifier
+from potgame_planner.initial_guess import straight_bowed_guess
+from potgame_planner.sampling import BenchSpec, draw_initial_states, parse_bench
+from potgame_planner.scenario import ScenarioError
+from potgame_planner.solution import Solution, evaluate_costs, min_distances
+
+REPO = Path(__file__).resolve().parents[2]
+SCENARIO = REPO / "config" / "scenarios" / "four_unicycles.yaml"
+SUMMARY_KEYS = {"successes", "raw_successes", "mean_s", "std_s", "median_s", "p95_s", "max_s",
+                "mean_iterations", "worst_violation", "worst_min_distance", "mean_nash_gap",
+                "build_time_s"}
+
+
+# ---------------------------------------------------------------- sampling
+def test_bench_spec_of_the_paper_scenario(four_unicycles):
+    b = parse_bench(four_unicycles)
+    assert b == BenchSpec(samples=200, position=0.3, heading=0.3, heading_towards_goal=True)
+
+
+def test_samples_are_reproducible_bounded_and_independent_of_count(four_unicycles):
+    b = parse_bench(four_unicycles)
+    five = draw_initial_states(four_unicycles, b, seed=3, count=5)
+    again = draw_initial_states(four_unicycles, b, seed=3, count=2)
+    other = draw_initial_states(four_unicycles, b, seed=4, count=2)
+    for n in four_unicycles.x0:
+        assert np.array_equal(five[0][n], again[0][n]) and np.array_equal(five[1][n], again[1][n])
+        assert not np.array_equal(five[0][n], other[0][n])
+    for s in five:
+        for n, x in s.items():
+            nominal, goal = four_unicycles.x0[n], four_unicycles.goals[n]
+            assert np.all(np.abs(x[:2] - nominal[:2]) <= 0.3)
+            towards = np.arctan2(*(goal[1::-1] - x[1::-1]))
+            assert abs((x[2] - towards + np.pi) % (2 * np.pi) - np.pi) <= 0.3 + 1e-12
+    spread = np.std([s["a1"][0] for s in draw_initial_states(four_unicycles, b, 0, 50)])
+    assert 0.1 < spread < 0.25                        # uniform on +-0.3 has std 0.17
+
+
+@pytest.mark.parametrize("bench, field", [
+    ({"samples": 0}, "bench.samples"),
+    ({"samples": 2, "perturb": {"position": -1}}, "bench.perturb.position"),
+    ({"perturb": {"heading": "x"}}, "bench.perturb.heading"),
+    ({"perturb": {"heading_towards_goal": 1}}, "bench.perturb.heading_towards_goal"),
+    ({"perturb": {"spin": 1}}, "bench.perturb"),
+    ({"sample": 3}, "bench"),
+    ({}, "bench: missing"),
+])
+def test_bad_bench_spec_names_the_field(four_unicycles, bench, field):
+    spec = copy.copy(four_unicycles)
+    spec.bench = bench
+    with pytest.raises(ScenarioError, match=field.replace(".", r"\.")):
+        parse_bench(spec)
+
+
+# ------------------------------------------------------------- accounting
+def test_a_solver_success_flag_alone_is_not_a_success(four_unicycles):
+    """A 'solved' flag on colliding straight lines: raw success, not a success."""
+    spec = four_unicycles
+    game = spec.game()
+    method = build_method("potential:ipopt", spec, game)
+    states, inputs = straight_bowed_guess(game, spec.x0, spec.goals, bow=0.0)
+    liar = Solution("solved", "claimed", 0, 0.0, "fake", states, inputs,
+                    evaluate_costs(game, method.solver.potential, states, inputs, spec.goals),
+                    0.0, 0.0, min_distances(game, states), np.zeros(0))
+    rec, pos = evaluate(game, method, liar, spec.x0, spec.goals,
+                        EquilibriumCertifier(game, spec.solver), JointResiduals(game), Tolerances())
+    assert rec["raw_success"] and not rec["feasible"] and not rec["success"]
+    assert rec["min_distance"] < 0.3 and pos is None
+
+
+def test_method_names_are_validated():
+    assert parse_methods("potential:ipopt, algames,ibr") == ["potential:ipopt", "algames", "ibr"]
+    for bad in ("potential:snopt", "algames:ipopt", "newton", "ibr,ibr", ""):
+        with pytest.raises(BenchError):
+            parse_methods(bad)
+
+
+def test_the_preset_resolves_paths_relative_to_itself():
+    preset = load_preset(REPO / "config" / "benchmarks" / "four_unicycles_200.yaml")
+    assert Path(preset["scenario"]) == SCENARIO
+    assert preset["samples"] == 200 and preset["seed"] == 0
+    assert preset["methods"] == ["potential:ipopt", "potential:fatrop", "algames", "ibr"]
+    assert Path(preset["plot"]).parent == REPO / "docs" / "img"
+
+
+@pytest.mark.parametrize("preset", sorted((REPO / "config" / "benchmarks").glob("*.yaml")),
+                         ids=lambda p: p.name)
+def test_every_shipped_preset_loads_and_its_options_are_valid(preset):
+    data = load_preset(preset)
+    assert Path(data["scenario"]).is_file()
+    for kind, opts in (data.get("options") or {}).items():
+        build = {"algames": "potgame_planner.baselines.algames:AlgamesSettings",
+                 "ibr": "potgame_planner.baselines.ibr:IBRSettings"}[kind]
+        module, cls = build.split(":")
+        getattr(__import__(module, fromlist=[cls]), cls)(**(opts or {})).validate()
+
+
+# --------------------------------------------------------------------- CLI
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    """The 5-sample smoke run of the benchmark that CI runs (the 200-sample
+    benchmark is not part of CI)."""
+    out = tmp_path_factory.mktemp("bench") / "tmp.json"
+    png = out.with_suffix(".png")
+    import contextlib
+    import io
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        code = cli.main(["bench", str(SCENARIO), "--samples", "5", "--methods",
+                         "potential:ipopt,potential:fatrop,algames,ibr", "--json", str(out), "--plot", str(png)])
+    return code, json.loads(out.read_text()), png, err.getvalue()
+
+
+def test_bench_smoke_writes_every_key(smoke):
+    code, data, png, err = smoke
+    assert code == cli.EXIT_OK
+    assert data["samples"] == 5 and data["seed"] == 0
+    for key in ("cpu", "cores", "python", "casadi", "numpy"):
+        assert data["machine"][key]
+    assert set(data["methods"]) == {"potential:ipopt", "potential:fatrop", "algames", "ibr"}
+    for name, s in data["methods"].items():
+        assert SUMMARY_KEYS <= set(s), name
+        assert 0 <= s["successes"] <= s["raw_successes"] <= 5
+        assert 0 < s["median_s"] <= s["max_s"]
+    assert len(data["records"]) == 5
+    for r in data["records"]:
+        for name, m in r["methods"].items():
+            assert m["solve_time_s"] > 0
+            assert m["success"] == (m["raw_success"] and m["feasible"] and m["certified"])
+            if m["success"]:
+                assert m["nash_gap"] <= 1e-4 and m["min_distance"] >= 0.3 - 1e-4
+    methods = sorted(data["methods"], key=list(data["methods"]).index)
+    assert set(data["agreement"]) == {f"{a} vs {b}" for i, a in enumerate(methods)
+                                      for b in methods[i + 1:]}
+    for a in data["agreement"].values():
+        for row in a["samples"]:
+            assert row["distance_m"] >= 0 and row["nash_gap_a"] <= 1e-4
+    assert png.stat().st_size > 1000
+    assert "5/5" in err                               # the progress bar ran to the end
+
+
+def _scenario_with(tmp_path, bench):
+    data = yaml.safe_load(SCENARIO.read_text())
+    data["bench"] = bench
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+@pytest.mark.parametrize("argv_tail, needle", [
+    (["--methods", "potential:snopt"], "unknown backend"),
+    (["--samples", "0"], "--samples"),
+])
+def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys, argv_tail, needle):
+    code = cli.main(["bench", str(SCENARIO)] + argv_tail)
+    err = capsys.readouterr().err.strip()
+    assert code == cli.EXIT_USAGE
+    assert len(err.splitlines()) == 1 and needle in err
+
+
+def test_bad_bench_spec_exits_2_with_one_line(tmp_path, capsys):
+    path = _scenario_with(tmp_path, {"perturb": {"position": -0.3}})
+    code = cli.main(["bench", str(path), "--samples", "1"])
+    err = capsys.readouterr().err.strip()
+    assert code == cli.EXIT_USAGE
+    assert len(err.splitlines()) == 1
+    assert "bench.perturb.position" in err and err.startswith("potgame: error:")
+
+
+def test_bad_preset_exits_2(tmp_path, capsys):
+    preset = tmp_path / "p.yaml"
+    preset.write_text(f"scenario: {SCENARIO}\noptions: {{algames: {{rho0: -1}}}}\n")
+    code = cli.main(["bench", "--preset", str(preset)])
+    err = capsys.readouterr().err.strip()
+    assert code == cli.EXIT_USAGE and "options.algames" in err and len(err.splitlines()) == 1
