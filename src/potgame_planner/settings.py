@@ -38,19 +38,23 @@ class SolverSettings:
         Also warm-start the multipliers (IPOPT ``warm_start_init_point``).
         ``altro`` always reuses a warm start's multipliers and penalties.
     altro_penalty_init : float
-        ``altro``: initial penalty ``mu`` of every constraint row.
+        ``altro``: initial penalty ``mu`` of every constraint row (crowded
+        scenes, e.g. 16 agents swapping through one point, converge in far
+        fewer iterations with 1e3).
     altro_penalty_scaling : float
-        ``altro``: penalty growth ``phi > 1`` per outer iteration.
+        ``altro``: penalty growth ``phi > 1`` per outer iteration, applied to
+        the rows whose violation did not shrink to a quarter.
     altro_penalty_max : float
         ``altro``: penalty cap.
     altro_max_outer : int
         ``altro``: augmented-Lagrangian outer iterations at most.
     altro_constraint_tol : float
         ``altro``: the AL loop hands over to the active-set projection once
-        the largest violation is below this (the projection then drives it
-        to ``1e-3 * feasibility_tol``).  ``tol`` is the inner iLQR stopping
-        tolerance (predicted decrease relative to ``1 + |merit|``) once the
-        violation is within ten times this.
+        the largest violation (and ``min(-g, lam/mu)`` of every inequality
+        with a positive multiplier) is below this; the projection then
+        drives the violation to ``1e-3 * feasibility_tol``.  ``tol`` is the
+        inner iLQR stopping tolerance (predicted decrease relative to
+        ``1 + |merit|``) once the violation is within ten times this.
     altro_inner_tol : float
         ``altro``: looser inner tolerance while far from feasible.
     altro_codegen : str
@@ -71,7 +75,7 @@ class SolverSettings:
     init_bow: float = 0.1
     warm_start_duals: bool = False
     altro_penalty_init: float = 100.0
-    altro_penalty_scaling: float = 10.0
+    altro_penalty_scaling: float = 5.0
     altro_penalty_max: float = 1e8
     altro_max_outer: int = 20
     altro_constraint_tol: float = 1e-3

@@ -44,6 +44,10 @@ class Solution:
         Filled in by :meth:`potgame_planner.certificate.EquilibriumCertifier.certify`.
     certificate_rounds : int
         Joint solves :func:`potgame_planner.certificate.solve_certified` used.
+    altro_warm, altro_stats
+        ``altro`` backend only: its warm-start state (inputs, multipliers,
+        penalties; :class:`potgame_planner.altro.auglag.AltroWarmStart`) and
+        iteration statistics.
     """
 
     status: str
@@ -63,6 +67,8 @@ class Solution:
     free: Tuple[str, ...] = ()
     certificate: object = field(default=None)
     certificate_rounds: int = 0
+    altro_warm: object = None
+    altro_stats: dict | None = None
 
     @property
     def success(self) -> bool:

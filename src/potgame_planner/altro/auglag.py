@@ -1,0 +1,326 @@
+"""ALTRO for a :class:`~potgame_planner.ocp.TrajectoryOCP`: the AL outer loop.
+
+Algorithm 1 of the paper, as implemented here:
+
+1. Initial controls (the previous solution's inputs for a warm start, else
+   the inputs of :func:`~potgame_planner.initial_guess.straight_bowed_guess`
+   clipped to the input box) are rolled out from ``x0``.  iLQR needs a
+   dynamically feasible trajectory; rolling out the bowed guess's inputs
+   keeps the agents' paths bowed apart ("keep right") instead of sending
+   them all through the centre as a straight-line guess would.  For the
+   unicycle the rollout reproduces the bowed path up to the first step
+   (which uses the given initial heading instead of the path's).
+2. Augmented-Lagrangian loop: minimise the AL merit by iLQR
+   (:func:`~potgame_planner.altro.ilqr.ilqr`; loose inner tolerance
+   ``altro_inner_tol`` while far from feasible, ``tol`` near the end), then
+   update the multipliers ``lam <- max(0, lam + mu c)`` (inequalities
+   ``c <= 0``) or ``lam + mu h`` (equalities).  Stop when the PHR measure
+   ``max |max(c, -lam/mu)|`` (violation, and complementarity of positive
+   multipliers) is below ``altro_constraint_tol``; else grow the penalty
+   ``mu <- min(phi mu, mu_max)`` of every row whose measure did not shrink
+   to a quarter of its previous value (per row: rows already converging keep
+   their penalty, which keeps the subproblems well conditioned).
+3. Active-set projection (:func:`~potgame_planner.altro.projection.project`)
+   until the violation is at most ``1e-3 * feasibility_tol``.
+4. Multipliers in the TrajectoryOCP layout: the AL multipliers for the
+   constraint rows and bounds, the costates (one backward sweep) for the
+   dynamics, so ``TrajectoryOCP.kkt_residual`` and the certificate work.
+
+Warm starts reuse the previous inputs *and* the multipliers and penalties
+(:class:`AltroWarmStart`, attached to every ALTRO solution as
+``solution.altro_warm``; :func:`shift_solution` shifts all of them for a
+receding horizon).  A warm start from another backend's solution reuses its
+inputs and NLP multipliers with the initial penalty.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from typing import Mapping
+
+import numpy as np
+
+from ..initial_guess import straight_bowed_guess
+from .codegen import compile_functions
+from .ilqr import Workspace, build_functions, ilqr
+from .problem import AltroProblem
+from .projection import project
+
+
+@dataclass
+class AltroWarmStart:
+    """Solver state carried by an ALTRO solution for the next solve.
+
+    Attributes
+    ----------
+    U : ndarray (nu, T)
+        The free agents' inputs (column k = step k).
+    Lam, Mu : ndarray (nc, T)
+        Stage-row multipliers and penalties.
+    LamT, MuT : ndarray (n_st,)
+        Terminal-row multipliers and penalties.
+    """
+
+    U: np.ndarray
+    Lam: np.ndarray
+    Mu: np.ndarray
+    LamT: np.ndarray
+    MuT: np.ndarray
+
+    def shifted(self, steps: int = 1) -> "AltroWarmStart":
+        """Shift by ``steps`` stages (receding horizon); the last column is repeated."""
+        def sh(a):
+            if steps <= 0:
+                return a.copy()
+            out = np.concatenate([a[:, steps:], np.repeat(a[:, -1:], min(steps, a.shape[1]),
+                                                          axis=1)], axis=1)
+            return out[:, :a.shape[1]]
+        return AltroWarmStart(sh(self.U), sh(self.Lam), sh(self.Mu), self.LamT.copy(),
+                              self.MuT.copy())
+
+
+class AltroSolver:
+    """ALTRO backend of one TrajectoryOCP (built once, solves many times).
+
+    Parameters
+    ----------
+    ocp : TrajectoryOCP
+        Its layout (index maps, bounds, constraint rows) must be built.
+
+    Attributes
+    ----------
+    codegen : dict
+        What :func:`~potgame_planner.altro.codegen.compile_functions` did
+        (``compiled``, ``path``, ``cached``, ``compile_time_s``, ``reason``).
+    """
+
+    def __init__(self, ocp):
+        self.ocp = ocp
+        self.settings = s = ocp.settings
+        self.prob = prob = AltroProblem(ocp)
+        funcs = build_functions(prob)
+        self.funcs, self.codegen = compile_functions(funcs, s.altro_codegen,
+                                                     s.altro_cache_dir or None)
+        self.ws = Workspace(prob)
+        self.fns = self.ws.bind(self.funcs)
+        T = prob.T
+        self.mask = np.ones((prob.nc, T), order="F")
+        self.mask[prob.n_in:, 0] = 0.0           # no state rows at x_0 (it is given)
+        self.eq = np.asfortranarray(np.repeat(prob.eq_stage[:, None], T, axis=1))
+        self.eqT = prob.eq_term.copy()
+        self._stats = {}
+
+    # ----------------------------------------------------------- helpers
+    def violation(self) -> float:
+        """Largest violation of the rows in ``ws.C``/``ws.CT`` (dynamics hold by rollout)."""
+        ws = self.ws
+        v = np.where(self.eq, np.abs(ws.C), np.maximum(ws.C, 0.0)) * self.mask
+        vT = np.where(self.eqT, np.abs(ws.CT), np.maximum(ws.CT, 0.0))
+        return float(max(np.max(v, initial=0.0), np.max(vT, initial=0.0)))
+
+    def complementarity(self, per_row: bool = False):
+        """PHR stopping measure: ``max |max(c, -lam/mu)|`` (inequalities), ``max |h|``.
+
+        It is the violation where a row is violated and ``min(-c, lam/mu)``
+        where it holds: small only when violations are small *and* every
+        positive multiplier sits on a (nearly) active constraint, i.e. when the
+        multiplier update has converged.
+        """
+        ws = self.ws
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = np.where(self.eq, np.abs(ws.C),
+                         np.abs(np.maximum(ws.C, -ws.Lam / np.maximum(ws.Mu, 1e-300))))
+            rT = np.where(self.eqT, np.abs(ws.CT),
+                          np.abs(np.maximum(ws.CT, -ws.LamT / np.maximum(ws.MuT, 1e-300))))
+        r = r * self.mask
+        m = float(max(np.max(r, initial=0.0), np.max(rT, initial=0.0)))
+        return (m, r, rT) if per_row else m
+
+    def _merit(self) -> float:
+        ws = self.ws
+        ws.alpha[0] = 0.0
+        self.fns["forward"]()                    # rollout of U with delta x = 0: merit of X, U
+        return float(ws.Jn[0])
+
+    def _rollout(self, U0: np.ndarray) -> None:
+        ws = self.ws
+        ws.U[...] = U0
+        ws.L[...] = np.tile(np.eye(self.prob.nu), (1, self.prob.T))   # K = 0, d = 0
+        ws.Y[...] = 0.0
+        ws.y[...] = 0.0
+        ws.alpha[0] = 0.0
+        self.fns["forward"]()
+        ws.X[...] = ws.Xn
+
+    def _initial_controls(self, x0, goals, initial, warm_start, ulo, uhi):
+        prob, s = self.prob, self.settings
+        duals = None
+        if warm_start is not None:
+            aw = warm_start.altro_warm
+            if isinstance(aw, AltroWarmStart) and aw.Lam.shape == self.ws.Lam.shape:
+                return aw.U, aw
+            _, U = prob.unpack(warm_start.w)
+            if warm_start.lam_g is not None and warm_start.lam_x is not None:
+                Lam, LamT = prob.from_nlp_duals(np.asarray(warm_start.lam_g),
+                                                np.asarray(warm_start.lam_x))
+                mu = s.altro_penalty_init
+                duals = AltroWarmStart(U, Lam * self.mask, mu * self.mask,
+                                       LamT, np.full(prob.n_st, mu))
+            return U, duals
+        if initial is None:
+            initial = straight_bowed_guess(self.ocp.game, x0, goals, s.init_bow)
+        _, inputs = initial
+        U = np.vstack([np.asarray(inputs[a], float).reshape(prob.T, -1).T for a in prob.free])
+        return U, None
+
+    # -------------------------------------------------------------- solve
+    def solve(self, p: np.ndarray, bounds, x0: Mapping, goals: Mapping, initial=None,
+              warm_start=None, fixed_states=None, fixed_inputs=None):
+        """Solve the OCP; same contract as :meth:`TrajectoryOCP.solve`.
+
+        Parameters
+        ----------
+        p : ndarray
+            ``TrajectoryOCP.params(...)`` of this solve.
+        bounds : (lbx, ubx)
+            Variable bounds of this solve (``TrajectoryOCP.variable_bounds``).
+        x0, goals, initial, warm_start, fixed_states, fixed_inputs
+            As in :meth:`TrajectoryOCP.solve`.
+
+        Returns
+        -------
+        Solution
+            With ``altro_warm`` (:class:`AltroWarmStart`) and ``altro_stats``
+            (dict) attached.
+        """
+        prob, ws, fns, s = self.prob, self.ws, self.fns, self.settings
+        ulo, uhi = prob.input_box(*bounds)
+        x0f, P, PT = prob.stage_params(p, ulo, uhi)
+        U0, duals = self._initial_controls(x0, goals, initial, warm_start, ulo, uhi)
+        t0 = time.perf_counter()
+        deadline = t0 + s.max_cpu_time if s.max_cpu_time > 0 else None
+        ws.x0[:] = x0f
+        ws.P[...] = P
+        ws.PT[:] = PT
+        ws.W[:] = (1.0, 0.0, 0.0)
+        ws.Xr[...] = 0.0
+        ws.Ur[...] = 0.0
+        ws.S[...] = self.eq
+        ws.ST[:] = self.eqT
+        mu0, phi, mu_max = s.altro_penalty_init, s.altro_penalty_scaling, s.altro_penalty_max
+        if duals is not None:
+            ws.Lam[...] = duals.Lam * self.mask
+            ws.Mu[...] = np.clip(duals.Mu, mu0, mu_max) * self.mask
+            ws.LamT[:] = duals.LamT
+            ws.MuT[:] = np.clip(duals.MuT, mu0, mu_max)
+        else:
+            ws.Lam[...] = 0.0
+            ws.LamT[:] = 0.0
+            ws.Mu[...] = mu0 * self.mask
+            ws.MuT[:] = mu0
+        self._rollout(np.clip(U0, np.clip(ulo.T, -1e20, 1e20), np.clip(uhi.T, -1e20, 1e20)))
+        fns["constraints"]()
+        viol = self.violation()
+        con_tol = s.altro_constraint_tol
+        iters, outer, status = 0, 0, "max_outer_iterations"
+        rows_prev, rowsT_prev = 0.0, 0.0
+        for outer in range(1, s.altro_max_outer + 1):
+            J = self._merit()
+            tol = s.tol if viol <= 10 * con_tol else s.altro_inner_tol
+            res = ilqr(ws, fns, J, tol, s.max_iter - iters, deadline=deadline)
+            iters += res.iterations
+            fns["constraints"]()
+            viol = self.violation()
+            comp, rows, rowsT = self.complementarity(per_row=True)
+            t = ws.Lam + ws.Mu * ws.C
+            ws.Lam[...] = np.where(self.eq, t, np.maximum(t, 0.0)) * self.mask
+            tT = ws.LamT + ws.MuT * ws.CT
+            ws.LamT[:] = np.where(self.eqT, tT, np.maximum(tT, 0.0))
+            if res.failed:
+                status = "ilqr_failed"
+                break
+            if comp <= con_tol and res.converged:
+                status = "solved"
+                break
+            if iters >= s.max_iter:
+                status = "max_iterations"
+                break
+            if deadline is not None and time.perf_counter() > deadline:
+                status = "timeout"
+                break
+            # Raise the penalty of the rows whose measure did not shrink enough.
+            # (per row, against the row's own previous measure; a row that just
+            # became violated grows at once).
+            grow = rows > np.maximum(con_tol, 0.25 * rows_prev)
+            growT = rowsT > np.maximum(con_tol, 0.25 * rowsT_prev)
+            rows_prev, rowsT_prev = rows, rowsT
+            ws.Mu[...] = np.where(grow, np.minimum(ws.Mu * phi, mu_max), ws.Mu)
+            ws.MuT[:] = np.where(growT, np.minimum(ws.MuT * phi, mu_max), ws.MuT)
+        t_al = time.perf_counter()
+        viol_al = viol
+        proj_steps = 0
+        if status == "solved":
+            target = 1e-3 * s.feasibility_tol
+            proj_steps, viol = project(self, target)
+            iters += proj_steps
+            if viol > target:
+                status = "projection_failed" if viol > s.feasibility_tol else "solved"
+        fns["adjoint"]()
+        elapsed = time.perf_counter() - t0
+        lam_g, lam_x = prob.to_nlp_duals(ws.Lam, ws.LamT, -ws.costate)
+        w = prob.pack(ws.X, ws.U)
+        objective = float(self.ocp._f_fun(w, p))
+        res_d = {"x": w, "lam_g": lam_g, "lam_x": lam_x, "f": objective}
+        stats = {"return_status": status, "success": status == "solved", "iter_count": iters}
+        sol = self.ocp._solution(res_d, stats, p, elapsed, goals, fixed_states, fixed_inputs,
+                                 bounds)
+        sol.altro_warm = AltroWarmStart(ws.U.copy(), ws.Lam.copy(), ws.Mu.copy(),
+                                        ws.LamT.copy(), ws.MuT.copy())
+        sol.altro_stats = {"outer_iterations": outer, "ilqr_iterations": iters - proj_steps,
+                           "projection_steps": proj_steps, "al_violation": viol_al,
+                           "violation": viol, "al_time_s": t_al - t0,
+                           "compiled": self.codegen["compiled"],
+                           "stationarity": float(np.max(np.abs(ws.Gu), initial=0.0))}
+        self._stats = dict(sol.altro_stats)
+        return sol
+
+    def stats(self) -> dict:
+        """Statistics of the last solve."""
+        return dict(self._stats)
+
+
+def shift_solution(ocp, solution, steps: int = 1):
+    """A copy of ``solution`` shifted ``steps`` stages ahead, for a warm start.
+
+    States, inputs (the last input repeated, the shifted tail rolled out with
+    it), the NLP vector ``w`` and, for ALTRO solutions, the AL multipliers and
+    penalties move ``steps`` stages earlier; the NLP duals are dropped for the
+    other backends.
+
+    Parameters
+    ----------
+    ocp : TrajectoryOCP
+        The OCP that produced ``solution``.
+    solution : Solution
+    steps : int
+        Stages to shift (>= 0).
+    """
+    game, T = ocp.game, ocp.game.horizon
+    states, inputs = {}, {}
+    for a in game.agents:
+        X = np.asarray(solution.states[a.name], float)
+        U = np.asarray(solution.inputs[a.name], float)
+        k = min(steps, T)
+        U2 = np.vstack([U[k:], np.repeat(U[-1:], k, axis=0)])
+        f = a.dynamics.discrete(game.dt)
+        X2 = [x for x in X[k:]]
+        for j in range(T + 1 - len(X2)):
+            X2.append(np.asarray(f(X2[-1], U2[T - k + j])).ravel())
+        states[a.name], inputs[a.name] = np.array(X2), U2
+    w = ocp.pack({a: states[a] for a in ocp.free}, {a: inputs[a] for a in ocp.free})
+    out = replace(solution, states=states, inputs=inputs, w=w, lam_g=None, lam_x=None,
+                  certificate=None)
+    aw = solution.altro_warm
+    if isinstance(aw, AltroWarmStart):
+        out.altro_warm = aw.shifted(steps)
+    return out

@@ -1,0 +1,136 @@
+"""Compile the per-problem CasADi functions to C once, cache the shared library.
+
+The ALTRO functions of one problem *structure* (agents, dynamics, costs,
+constraints, horizon -- not the run-time data) are generated as one C file,
+compiled with the system C compiler and loaded with :func:`casadi.external`.
+The library is cached on disk under a key that hashes the functions'
+serialisation, the CasADi version and the compiler flags, so a second
+process (or a second OCP with the same structure) loads it in milliseconds.
+
+Cache directory: ``$POTGAME_CACHE_DIR`` if set, else
+``$XDG_CACHE_HOME/potgame``, else ``~/.cache/potgame``; a per-solver
+``cache_dir`` overrides all of them (``SolverSettings.altro_cache_dir``).
+
+Without a compiler (``shutil.which("gcc")`` and ``cc`` both absent), or with
+``mode="off"``, the functions run in CasADi's virtual machine; ``auto`` logs
+that once.
+"""
+from __future__ import annotations
+
+import hashlib
+import logging
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+from typing import Dict
+
+import casadi as ca
+
+log = logging.getLogger("potgame.altro")
+
+#: Compiler flags (part of the cache key).
+CFLAGS = ("-O2", "-fPIC", "-shared")
+_warned = {"no_compiler": False}
+
+
+def default_cache_dir() -> Path:
+    """Where compiled ALTRO libraries are cached (see module docstring)."""
+    env = os.environ.get("POTGAME_CACHE_DIR")
+    if env:
+        return Path(env)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    base = Path(xdg) if xdg else Path.home() / ".cache"
+    return base / "potgame"
+
+
+def find_compiler() -> str | None:
+    """Path of a C compiler (``$CC``, ``gcc`` or ``cc``), or None."""
+    for name in (os.environ.get("CC"), "gcc", "cc"):
+        if name:
+            path = shutil.which(name)
+            if path:
+                return path
+    return None
+
+
+def structure_key(funcs: Dict[str, ca.Function]) -> str:
+    """Hash of the functions' serialisation, CasADi version and flags (hex, 20 chars)."""
+    h = hashlib.sha256()
+    h.update(ca.__version__.encode())
+    h.update(" ".join(CFLAGS).encode())
+    for name in sorted(funcs):
+        h.update(name.encode())
+        h.update(funcs[name].serialize().encode())
+    return h.hexdigest()[:20]
+
+
+def compile_functions(funcs: Dict[str, ca.Function], mode: str = "auto",
+                      cache_dir: str | os.PathLike | None = None):
+    """Compiled versions of ``funcs`` (or ``funcs`` themselves in the VM).
+
+    Parameters
+    ----------
+    funcs : dict name -> Function
+    mode : {"auto", "off"}
+        ``auto``: compile (or load from the cache) when a C compiler exists,
+        else fall back to the VM with one log line; ``off``: VM.
+    cache_dir : path, optional
+        Cache directory (default :func:`default_cache_dir`).
+
+    Returns
+    -------
+    funcs : dict name -> Function
+    info : dict
+        ``{"compiled": bool, "path": str or None, "cached": bool,
+        "compile_time_s": float, "reason": str}``.
+    """
+    info = {"compiled": False, "path": None, "cached": False, "compile_time_s": 0.0,
+            "reason": ""}
+    if mode == "off":
+        info["reason"] = "altro_codegen is off"
+        return funcs, info
+    cc = find_compiler()
+    if cc is None:
+        info["reason"] = "no C compiler found (gcc/cc)"
+        if not _warned["no_compiler"]:
+            log.warning("altro: no C compiler found (gcc/cc); running the solver functions "
+                        "in CasADi's virtual machine (slower)")
+            _warned["no_compiler"] = True
+        return funcs, info
+    key = structure_key(funcs)
+    root = Path(cache_dir) if cache_dir else default_cache_dir()
+    lib = root / f"altro_{key}.so"
+    if not lib.exists():
+        t0 = time.perf_counter()
+        try:
+            _build(funcs, key, root, cc, lib)
+        except (OSError, RuntimeError) as e:
+            info["reason"] = f"compilation failed: {str(e).strip()[:500]}"
+            log.warning("altro: %s; using CasADi's virtual machine", info["reason"])
+            return funcs, info
+        info["compile_time_s"] = time.perf_counter() - t0
+    else:
+        info["cached"] = True
+    out = {name: ca.external(f.name(), str(lib)) for name, f in funcs.items()}
+    info.update(compiled=True, path=str(lib))
+    return out, info
+
+
+def _build(funcs, key: str, root: Path, cc: str, lib: Path) -> None:
+    """Generate, compile and atomically move the library into the cache."""
+    root.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=root) as tmp:
+        cname = f"altro_{key}.c"
+        gen = ca.CodeGenerator(cname, {"with_header": False})
+        for f in funcs.values():
+            gen.add(f)
+        gen.generate(tmp + os.sep)
+        tmp_lib = Path(tmp) / f"altro_{key}.so"
+        cmd = [cc, *CFLAGS, str(Path(tmp) / cname), "-o", str(tmp_lib), "-lm"]
+        res = subprocess.run(cmd, capture_output=True, text=True)
+        if res.returncode != 0:
+            raise RuntimeError(res.stderr)
+        os.replace(tmp_lib, lib)            # atomic: concurrent builders are fine

@@ -1,0 +1,479 @@
+"""Measurements of the ALTRO backend against FATROP and IPOPT.
+
+``python -m potgame_planner.altro.measure [--part four|rod|scaling|all] [--samples N]``
+prints the machine, then one table per part:
+
+``four``
+    The paper's benchmark: four unicycles swap corners; each start is its
+    corner + U(-0.3, 0.3) m per axis, heading towards its goal +
+    U(-0.3, 0.3) rad (``numpy.random.default_rng(seed)``; per agent: two
+    position draws, then one heading draw).  Every backend solves every
+    sample in the same run (interleaved, so they see the same load).  A
+    sample is a *success* if the solve is ``"solved"``, every pairwise
+    distance is >= 0.3 m - 1e-4 at every step, and the equilibrium
+    certificate holds (best responses solved by IPOPT, an independent judge;
+    relative gap <= 1e-4).
+``rod``
+    Receding horizon on ``rod_two_humans`` (T = 5): solve, apply the first
+    step, shift the solution (trajectory, multipliers, penalties), re-solve,
+    for 60 s of simulated time.  The drones shuttle between x = -2 m and
+    x = +2 m; the humans walk (scripted, 1 m/s, turning towards their
+    target) back and forth between their start and goal, ignoring the
+    drones.  The planner bounds each human's predicted speed and turn rate
+    around the measured ones (``input_bounds``).
+``scaling``
+    N unicycles evenly on a circle of radius 2 m, each going to the antipode
+    (four_unicycles weights, bounds and 0.3 m separation, T = 50); a few
+    instances per N with small perturbations; median solve time and the
+    growth exponent from a least-squares fit of log(time) on log(N).
+
+Timings are the solver's own ``solve_time_s`` (wall clock of one solve,
+excluding the Python initial guess and the result bookkeeping, the same for
+every backend).
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import os
+import platform
+import time
+from pathlib import Path
+from typing import Dict, List, Sequence
+
+import numpy as np
+
+from ..certificate import EquilibriumCertifier
+from ..constraints import pairwise_min_distance
+from ..costs import QuadraticCost
+from ..dynamics import unicycle
+from ..game import Agent, Game
+from ..ocp import PotentialOCP
+from ..scenario import load_scenario
+from ..settings import SolverSettings
+from .auglag import shift_solution
+from .codegen import find_compiler
+
+SCENARIOS = Path(__file__).resolve().parents[3] / "config" / "scenarios"
+
+
+# ------------------------------------------------------------------ helpers
+def machine_info() -> Dict[str, str]:
+    """CPU, core count, load average, Python/CasADi versions, compiler."""
+    import casadi
+    cpu = platform.processor() or "?"
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+    return {"cpu": cpu, "cores": str(os.cpu_count()), "load_avg_1_5_15": "%.2f %.2f %.2f" % load,
+            "python": platform.python_version(), "casadi": casadi.__version__,
+            "compiler": find_compiler() or "none", "platform": platform.platform()}
+
+
+def summarize(times_s: Sequence[float]) -> Dict[str, float]:
+    """Mean, std, median, p95, p99, max of solve times, in ms."""
+    t = 1e3 * np.asarray(times_s, float)
+    if t.size == 0:
+        return {k: float("nan") for k in ("mean", "std", "median", "p95", "p99", "max")}
+    return {"mean": float(t.mean()), "std": float(t.std()), "median": float(np.median(t)),
+            "p95": float(np.percentile(t, 95)), "p99": float(np.percentile(t, 99)),
+            "max": float(t.max())}
+
+
+def _settings(spec_settings: SolverSettings, backend: str, **extra) -> SolverSettings:
+    s = copy.deepcopy(spec_settings)
+    s.backend = backend
+    for k, v in extra.items():
+        setattr(s, k, v)
+    s.validate()
+    return s
+
+
+def perturbed_starts(spec, samples: int, seed: int = 0, position: float = 0.3,
+                     heading: float = 0.3) -> List[Dict[str, np.ndarray]]:
+    """The paper's random initial conditions for a unicycle scenario.
+
+    Returns ``samples`` dicts name -> ``[px, py, theta]``: nominal start +
+    U(-position, position) per axis, heading towards the goal +
+    U(-heading, heading).
+    """
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(samples):
+        x0 = {}
+        for a in spec.agents:
+            p = np.asarray(a.x0[:2], float) + rng.uniform(-position, position, 2)
+            g = np.asarray(a.goal[:2], float)
+            th = float(np.arctan2(g[1] - p[1], g[0] - p[0]) + rng.uniform(-heading, heading))
+            x0[a.name] = np.array([p[0], p[1], th])
+        out.append(x0)
+    return out
+
+
+def _min_pair_distance(game: Game, states) -> float:
+    names = game.names
+    best = np.inf
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            d = np.linalg.norm(states[a][1:, :2] - states[b][1:, :2], axis=1)
+            best = min(best, float(d.min()))
+    return best
+
+
+# ------------------------------------------------------------ four unicycles
+def four_unicycles(samples: int = 200, seed: int = 0,
+                   backends: Sequence[str] = ("altro", "fatrop", "ipopt"),
+                   certify: bool = True, log=print) -> Dict[str, dict]:
+    """The paper's 200-sample benchmark for each backend (see module docstring).
+
+    Returns
+    -------
+    dict backend -> {"times": list (s), "iterations": list, "solved": int,
+    "certified": int, "separated": int, "success": int, "stats": summarize(...)}
+    """
+    spec = load_scenario(SCENARIOS / "four_unicycles.yaml")
+    game = spec.game()
+    ocps = {b: PotentialOCP(game, _settings(spec.solver, b)) for b in backends}
+    judge = EquilibriumCertifier(game, SolverSettings(backend="ipopt"), tol=1e-4) \
+        if certify else None
+    for ocp in ocps.values():                         # warm-up (lazy allocations)
+        ocp.solve(spec.x0, spec.goals)
+    res = {b: {"times": [], "iterations": [], "solved": 0, "certified": 0, "separated": 0,
+               "success": 0, "failures": []} for b in backends}
+    starts = perturbed_starts(spec, samples, seed)
+    for i, x0 in enumerate(starts):
+        for b, ocp in ocps.items():
+            sol = ocp.solve(x0, spec.goals)
+            r = res[b]
+            r["times"].append(sol.solve_time_s)
+            r["iterations"].append(sol.iterations)
+            sep = _min_pair_distance(game, sol.states) >= 0.3 - 1e-4
+            cert = False
+            if judge is not None and sol.success:
+                cert = judge.certify(sol, x0, spec.goals, ocp).certified
+            r["solved"] += sol.success
+            r["separated"] += bool(sol.success and sep)
+            r["certified"] += bool(cert)
+            ok = bool(sol.success and sep and (cert or judge is None))
+            r["success"] += ok
+            if not ok:
+                r["failures"].append((i, sol.status, sol.max_violation,
+                                      None if sol.certificate is None
+                                      else sol.certificate.nash_gap))
+        if log and (i + 1) % 25 == 0:
+            log(f"  ... {i + 1}/{samples} samples")
+    for b in backends:
+        res[b]["stats"] = summarize(res[b]["times"])
+    return res
+
+
+# ------------------------------------------------------- rod receding horizon
+def rod_receding_horizon(duration: float = 60.0, backend: str = "altro",
+                         humans_mode: str = "game", human_speed: float = 1.0) -> dict:
+    """Receding-horizon simulation of ``rod_two_humans`` (see module docstring).
+
+    Parameters
+    ----------
+    duration : float
+        Simulated time (s).
+    backend : str
+    humans_mode : {"game", "scripted"}
+        ``game``: the humans execute the first step of the equilibrium like
+        the drones (players of the game; their goals alternate between start
+        and goal so they keep crossing the drones' path); ``scripted``: they
+        walk at ``human_speed`` towards their current target ignoring the
+        drones, and the planner bounds their predicted speed and turn rate
+        around the measured ones (a stress test: the plan's prediction of the
+        humans is then wrong, and the flown clearance can be violated).
+
+    Returns
+    -------
+    dict with ``times`` (s), ``iterations``, ``solved`` (count), ``steps``,
+    ``min_clearance`` (m, drone to human, horizontal, actually flown),
+    ``max_rod_error`` (m, actually flown), ``stats``, ``statuses``.
+    """
+    if humans_mode not in ("game", "scripted"):
+        raise ValueError(f"humans_mode must be 'game' or 'scripted', got {humans_mode!r}")
+    spec = load_scenario(SCENARIOS / "rod_two_humans.yaml")
+    game = spec.game()
+    dt = game.dt
+    ocp = PotentialOCP(game, _settings(spec.solver, backend))
+    drones = [a for a in game.names if game.agent(a).dynamics.kind == "integrator"]
+    humans = [a for a in game.names if game.agent(a).dynamics.kind == "human"]
+    state = {n: np.asarray(v, float).copy() for n, v in spec.x0.items()}
+    ends = {n: (np.asarray(spec.x0[n], float), np.asarray(spec.goals[n], float))
+            for n in game.names}
+    target = {n: 1 for n in game.names}            # index into ends[n]
+    goals = {n: ends[n][1].copy() for n in game.names}
+    speed = {h: 0.0 for h in humans}
+    omega = {h: 0.0 for h in humans}
+    radius = {}
+    for c in game.constraints:
+        if hasattr(c, "radius") and hasattr(c, "around"):
+            radius[(c.a, c.around)] = c.radius
+    ocp.solve(state, goals)                        # warm-up
+    prev = None
+    out = {"times": [], "iterations": [], "solved": 0, "steps": 0, "min_clearance": np.inf,
+           "max_rod_error": 0.0, "statuses": {}}
+    for step in range(int(round(duration / dt))):
+        ib = {}
+        for h in (humans if humans_mode == "scripted" else ()):
+            lo, hi = game.agent(h).input_bounds()
+            vlo = max(lo[0], speed[h] - 0.3)
+            vhi = min(hi[0], max(speed[h] + 0.3, vlo))
+            wlo = max(lo[1], omega[h] - 0.5)
+            whi = min(hi[1], max(omega[h] + 0.5, wlo))
+            ib[h] = (np.array([vlo, wlo]), np.array([vhi, whi]))
+        warm = shift_solution(ocp, prev, 1) if prev is not None else None
+        sol = ocp.solve(state, goals, warm_start=warm, input_bounds=ib)
+        out["times"].append(sol.solve_time_s)
+        out["iterations"].append(sol.iterations)
+        out["statuses"][sol.status] = out["statuses"].get(sol.status, 0) + 1
+        out["steps"] += 1
+        if sol.success:
+            out["solved"] += 1
+            prev = sol
+        elif warm is not None:                   # failed: keep flying the last plan
+            prev = warm
+        if prev is not None:
+            for d in drones:
+                state[d] = prev.states[d][1].copy()
+        for h in humans:
+            x = state[h]
+            tgt = ends[h][target[h]]
+            if np.linalg.norm(tgt[:2] - x[:2]) < 0.2:
+                target[h] = 1 - target[h]
+                tgt = ends[h][target[h]]
+                goals[h] = tgt.copy()
+            if humans_mode == "game":              # a player: its equilibrium step
+                if prev is not None:
+                    state[h] = prev.states[h][1].copy()
+                continue
+            want = np.arctan2(tgt[1] - x[1], tgt[0] - x[0])
+            err = (want - x[3] + np.pi) % (2 * np.pi) - np.pi
+            omega[h] = float(np.clip(err / dt, -2.0, 2.0))
+            speed[h] = human_speed
+            x = x.copy()
+            x[0] += dt * speed[h] * np.cos(x[3])
+            x[1] += dt * speed[h] * np.sin(x[3])
+            x[3] += dt * omega[h]
+            state[h] = x
+        centre = 0.5 * (state[drones[0]][:3] + state[drones[-1]][:3])
+        tgt_c = 0.5 * (ends[drones[0]][target[drones[0]]][:3]
+                       + ends[drones[-1]][target[drones[-1]]][:3])
+        if np.linalg.norm(centre - tgt_c) < 0.15:
+            for d in drones:
+                target[d] = 1 - target[d]
+                goals[d] = ends[d][target[d]].copy()
+        if len(drones) == 2:
+            rod = np.linalg.norm(state[drones[0]][:3] - state[drones[1]][:3])
+            out["max_rod_error"] = max(out["max_rod_error"], abs(rod - 0.5))
+        for (a, b), r in radius.items():
+            out["min_clearance"] = min(out["min_clearance"],
+                                       float(np.linalg.norm(state[a][:2] - state[b][:2])) - r)
+    out["stats"] = summarize(out["times"])
+    return out
+
+
+# ----------------------------------------------------------------- scaling
+def circle_game(n_agents: int, horizon: int = 50, radius: float = 2.0):
+    """N unicycles on a circle going to the antipode: ``(game, x0, goals)``."""
+    names = [f"a{i}" for i in range(n_agents)]
+    agents = [Agent(n, unicycle(), QuadraticCost([1, 1, 0], [1, 1], [100, 100, 0]),
+                    u_min=[-3, -3], u_max=[3, 3]) for n in names]
+    game = Game(agents, pairwise_min_distance(names, 0.3), dt=0.1, horizon=horizon)
+    x0, goals = {}, {}
+    for i, n in enumerate(names):
+        a = 2 * np.pi * i / n_agents
+        p = radius * np.array([np.cos(a), np.sin(a)])
+        x0[n] = np.array([p[0], p[1], a + np.pi])
+        goals[n] = np.array([-p[0], -p[1], 0.0])
+    return game, x0, goals
+
+
+def scaling(sizes: Sequence[int] = (2, 4, 8, 16), instances: int = 5, backend: str = "altro",
+            seed: int = 0, log=print, **settings) -> Dict[int, dict]:
+    """Median solve time vs N on the circle swap (see module docstring).
+
+    ``settings`` override :class:`SolverSettings` fields (e.g.
+    ``altro_penalty_init=1000``).
+    """
+    rng = np.random.default_rng(seed)
+    out = {}
+    for N in sizes:
+        game, x0, goals = circle_game(N)
+        t0 = time.perf_counter()
+        ocp = PotentialOCP(game, SolverSettings(backend=backend, **settings))
+        build = time.perf_counter() - t0
+        times, iters, solved, sep = [], [], 0, 0
+        for k in range(instances):
+            xk = {n: v + (np.r_[rng.uniform(-0.05, 0.05, 2), rng.uniform(-0.05, 0.05)]
+                          if k else 0.0) for n, v in x0.items()}
+            sol = ocp.solve(xk, goals)
+            times.append(sol.solve_time_s)
+            iters.append(sol.iterations)
+            solved += sol.success
+            sep += bool(sol.success and _min_pair_distance(game, sol.states) >= 0.3 - 1e-4)
+        out[N] = {"build_s": build, "times": times, "iterations": iters, "solved": solved,
+                  "separated": sep, "instances": instances, "stats": summarize(times),
+                  "codegen": getattr(ocp._solver, "codegen", None)}
+        if log:
+            log(f"  N={N}: median {out[N]['stats']['median']:.1f} ms, {solved}/{instances} "
+                f"solved, build {build:.1f} s")
+    ns = np.array(sorted(out))
+    med = np.array([out[n]["stats"]["median"] for n in ns])
+    out["exponent"] = float(np.polyfit(np.log(ns), np.log(med), 1)[0]) if len(ns) > 1 else None
+    return out
+
+
+# ----------------------------------------------------------------- profile
+def profile(ocp: PotentialOCP, cases, repeats: int = 1) -> Dict[str, dict]:
+    """Where an ALTRO solve spends its time.
+
+    Wraps every compiled solver function of ``ocp`` with a timer, solves every
+    ``(x0, goals)`` in ``cases`` ``repeats`` times and splits the summed solve
+    time into the functions' shares and the rest (Python: the iLQR/AL logic,
+    NumPy multiplier updates, array copies).
+
+    Returns
+    -------
+    dict name -> {"calls": int, "ms": float, "share": float}; plus
+    ``"total"`` and ``"python"``.
+    """
+    fns = ocp._solver.fns
+    acc = {name: [0, 0.0] for name in fns}
+    originals = {name: b.ev for name, b in fns.items()}
+
+    def timed(name, ev):
+        def run():
+            t = time.perf_counter()
+            ev()
+            acc[name][1] += time.perf_counter() - t
+            acc[name][0] += 1
+        return run
+
+    total = 0.0
+    try:
+        for name, b in fns.items():
+            b.ev = timed(name, originals[name])
+        for _ in range(repeats):
+            for x0, goals in cases:
+                total += ocp.solve(x0, goals).solve_time_s
+    finally:
+        for name, b in fns.items():
+            b.ev = originals[name]
+    out = {name: {"calls": c, "ms": 1e3 * t, "share": t / total} for name, (c, t) in acc.items()}
+    inside = sum(t for _, t in acc.values())
+    out["python"] = {"calls": 0, "ms": 1e3 * (total - inside), "share": (total - inside) / total}
+    out["total"] = {"calls": len(cases) * repeats, "ms": 1e3 * total, "share": 1.0}
+    return out
+
+
+def _profile_table(prof) -> str:
+    rows = [[k, v["calls"], f"{v['ms']:.1f}", f"{100 * v['share']:.1f}",
+             f"{1e3 * v['ms'] / v['calls']:.1f}" if v["calls"] and k != "total" else ""]
+            for k, v in prof.items()]
+    return _table(rows, ["part", "calls", "ms", "%", "us/call"])
+
+
+# --------------------------------------------------------------------- CLI
+def backends_rod(args):
+    """Backends of the receding-horizon part (ALTRO always first)."""
+    names = [b for b in args.backends.split(",") if b]
+    return ["altro"] + [b for b in names if b != "altro"]
+
+
+def _table(rows, header):
+    widths = [max(len(str(r[i])) for r in rows + [header]) for i in range(len(header))]
+    line = lambda r: "  ".join(str(v).rjust(w) for v, w in zip(r, widths))
+    return "\n".join([line(header), line(["-" * w for w in widths])] + [line(r) for r in rows])
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m potgame_planner.altro.measure",
+                                 description=__doc__.split("\n\n")[0])
+    ap.add_argument("--part", choices=("four", "rod", "scaling", "profile", "all"),
+                    default="all")
+    ap.add_argument("--samples", type=int, default=200)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--duration", type=float, default=60.0)
+    ap.add_argument("--sizes", default="2,4,8,16")
+    ap.add_argument("--instances", type=int, default=5)
+    ap.add_argument("--backends", default="altro,fatrop,ipopt")
+    ap.add_argument("--no-certify", action="store_true")
+    args = ap.parse_args(argv)
+    info = machine_info()
+    print("machine: " + "; ".join(f"{k} {v}" for k, v in info.items()))
+    if args.part in ("four", "all"):
+        backends = tuple(b for b in args.backends.split(",") if b)
+        res = four_unicycles(args.samples, args.seed, backends, not args.no_certify)
+        rows = []
+        for b, r in res.items():
+            s = r["stats"]
+            rows.append([b, f"{r['success']}/{args.samples}", r["solved"], r["separated"],
+                         r["certified"], f"{s['mean']:.2f}", f"{s['std']:.2f}",
+                         f"{s['median']:.2f}", f"{s['p95']:.2f}", f"{s['max']:.2f}",
+                         f"{np.mean(r['iterations']):.1f}"])
+        print(f"\nfour unicycles, {args.samples} random starts (seed {args.seed}); times in ms")
+        print(_table(rows, ["backend", "success", "solved", "separated", "certified", "mean",
+                            "std", "median", "p95", "max", "iters"]))
+        for b, r in res.items():
+            if r["failures"]:
+                print(f"  {b} failures (sample, status, violation, gap): {r['failures'][:10]}")
+        print("load after: %.2f %.2f %.2f" % os.getloadavg())
+    if args.part in ("profile", "all"):
+        spec = load_scenario(SCENARIOS / "four_unicycles.yaml")
+        ocp = PotentialOCP(spec.game(), _settings(spec.solver, "altro"))
+        cases = [(x0, spec.goals) for x0 in perturbed_starts(spec, min(args.samples, 50),
+                                                              args.seed)]
+        ocp.solve(spec.x0, spec.goals)
+        print(f"\nprofile: altro, four unicycles, {len(cases)} random starts")
+        print(_profile_table(profile(ocp, cases)))
+        for N in (8, 16):
+            if str(N) not in args.sizes.split(","):
+                continue
+            game, x0, goals = circle_game(N)
+            ocp = PotentialOCP(game, SolverSettings(backend="altro"))
+            print(f"\nprofile: altro, {N} unicycles on the circle (one solve)")
+            print(_profile_table(profile(ocp, [(x0, goals)])))
+    if args.part in ("rod", "all"):
+        rows = []
+        for b in backends_rod(args):
+            for mode in ("game", "scripted"):
+                r = rod_receding_horizon(args.duration, b, mode)
+                s = r["stats"]
+                rows.append([b, mode, f"{r['solved']}/{r['steps']}", f"{s['mean']:.2f}",
+                             f"{s['median']:.2f}", f"{s['p99']:.2f}", f"{s['max']:.2f}",
+                             f"{np.mean(r['iterations']):.1f}", f"{r['min_clearance']:+.3f}",
+                             f"{r['max_rod_error']:.1e}"])
+        print(f"\nrod_two_humans receding horizon (T=5), {args.duration:g} s simulated "
+              f"(one solve per 0.1 s); times in ms")
+        print(_table(rows, ["backend", "humans", "solved", "mean", "median", "p99", "max",
+                            "iters", "flown clearance - r (m)", "rod err (m)"]))
+    if args.part in ("scaling", "all"):
+        sizes = [int(v) for v in args.sizes.split(",")]
+        rows, exps = [], []
+        for label, extra in (("default", {}), ("mu0=1e3", {"altro_penalty_init": 1e3})):
+            res = scaling(sizes, args.instances, **extra)
+            exps.append(f"{label}: {res['exponent']:.2f}")
+            rows += [[label, N, f"{res[N]['solved']}/{res[N]['instances']}",
+                      f"{res[N]['separated']}/{res[N]['instances']}",
+                      f"{res[N]['stats']['median']:.1f}", f"{res[N]['stats']['max']:.1f}",
+                      f"{np.median(res[N]['iterations']):.0f}",
+                      f"{1e3 * np.sum(res[N]['times']) / max(1, np.sum(res[N]['iterations'])):.2f}",
+                      f"{res[N]['build_s']:.1f}"] for N in sizes]
+        print("\nscaling: N unicycles on a circle (r = 2 m) to the antipode, T=50; times in ms")
+        print(_table(rows, ["altro", "N", "solved", "separated", "median", "max", "iters",
+                            "ms/iter", "build s"]))
+        print(f"  growth exponent of the median (log-log fit): {'; '.join(exps)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
