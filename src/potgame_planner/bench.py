@@ -4,6 +4,9 @@ Methods (``--methods``, comma-separated):
 
 * ``potential:ipopt``, ``potential:fatrop`` (``potential`` = the scenario's
   backend) -- the single OCP of Theorem 2, :class:`~potgame_planner.ocp.PotentialOCP`;
+* ``certified:ipopt``, ``certified:fatrop`` -- the potential OCP plus its
+  certificate and the descent restart when an agent can improve
+  (:class:`CertifiedPotential`); its time includes the best-response solves;
 * ``algames`` -- :class:`~potgame_planner.baselines.algames.AlgamesSolver`;
 * ``ibr``, ``ibr:ipopt``, ``ibr:fatrop`` -- iterative best response.
 
@@ -36,7 +39,7 @@ import yaml
 from .baselines import JointResiduals
 from .baselines.algames import AlgamesSettings, AlgamesSolver
 from .baselines.ibr import IBRSettings, IterativeBestResponse
-from .certificate import EquilibriumCertifier
+from .certificate import EquilibriumCertifier, solve_certified
 from .constraints import CylinderClearance, FixedDistance, MinDistance
 from .ocp import PotentialOCP
 from .sampling import draw_initial_states, parse_bench
@@ -80,7 +83,7 @@ class Method:
     solver: object
     build_time_s: float
     stats: Callable[[], dict] = field(default=lambda: {})
-    is_potential: bool = False
+    ocp: object = None      # the joint potential OCP, for the KKT part of the certificate
 
     def solve(self, x0, goals):
         return self.solver.solve(x0, goals)
@@ -94,9 +97,10 @@ def parse_methods(text: str | Sequence[str]) -> List[str]:
         if not isinstance(t, str) or not t:
             raise BenchError(f"--methods: empty method name in {text!r}")
         kind, _, backend = t.partition(":")
-        if kind not in ("potential", "algames", "ibr"):
+        if kind not in ("potential", "certified", "algames", "ibr"):
             raise BenchError(f"--methods: unknown method {t!r} (expected potential[:ipopt|"
-                             f":fatrop], algames, ibr[:ipopt|:fatrop])")
+                             f":fatrop], certified[:ipopt|:fatrop], algames, "
+                             f"ibr[:ipopt|:fatrop])")
         if backend and (kind == "algames" or backend not in BACKENDS):
             raise BenchError(f"--methods: {t!r}: unknown backend {backend!r}")
         if t in out:
@@ -134,7 +138,11 @@ def build_method(name: str, spec: ScenarioSpec, game, options: Mapping | None = 
     t0 = time.perf_counter()
     if kind == "potential":
         solver = PotentialOCP(game, settings)
-        return Method(name, solver, time.perf_counter() - t0, is_potential=True)
+        return Method(name, solver, time.perf_counter() - t0, ocp=solver)
+    if kind == "certified":
+        solver = CertifiedPotential(game, settings)
+        return Method(name, solver, time.perf_counter() - t0,
+                      lambda: {"certificate_rounds": solver.last_rounds}, ocp=solver.ocp)
     if kind == "algames":
         solver = AlgamesSolver(game, _dataclass_from(AlgamesSettings, options.get("algames"),
                                                      "options.algames"))
@@ -143,6 +151,27 @@ def build_method(name: str, spec: ScenarioSpec, game, options: Mapping | None = 
     solver = IterativeBestResponse(game, settings,
                                    _dataclass_from(IBRSettings, options.get("ibr"), "options.ibr"))
     return Method(name, solver, time.perf_counter() - t0, lambda: dict(solver.last_stats))
+
+
+class CertifiedPotential:
+    """The potential OCP followed by its certificate and, where an agent can
+    still improve, the descent restart (:func:`~potgame_planner.certificate.solve_certified`).
+
+    ``solve_time_s`` of its solutions covers the whole procedure: the joint
+    solve, every best-response solve of the certificate and any restart.
+    """
+
+    def __init__(self, game, settings: SolverSettings):
+        self.ocp = PotentialOCP(game, settings)
+        self.certifier = EquilibriumCertifier(game, settings)
+        self.last_rounds = 0
+
+    def solve(self, x0, goals):
+        t0 = time.perf_counter()
+        sol = solve_certified(self.ocp, self.certifier, x0, goals)
+        sol.solve_time_s = time.perf_counter() - t0
+        self.last_rounds = sol.certificate_rounds
+        return sol
 
 
 # ------------------------------------------------------------ evaluation
@@ -182,7 +211,7 @@ def evaluate(game, method: Method, sol, x0, goals, certifier, residuals, tol: To
            "nash_gap_per_agent": None, "kkt_residual": None, "certified": False,
            "costs": dict(sol.costs), "stats": method.stats()}
     if sol.success:
-        cert = certifier.certify(sol, x0, goals, method.solver if method.is_potential else None)
+        cert = certifier.certify(sol, x0, goals, method.ocp)
         rec["nash_gap"] = cert.nash_gap if np.isfinite(cert.nash_gap) else None
         rec["nash_gap_per_agent"] = cert.nash_gap_per_agent
         if cert.kkt_residual_per_agent:

@@ -185,3 +185,16 @@ def test_bad_preset_exits_2(tmp_path, capsys):
     code = cli.main(["bench", "--preset", str(preset)])
     err = capsys.readouterr().err.strip()
     assert code == cli.EXIT_USAGE and "options.algames" in err and len(err.splitlines()) == 1
+
+
+def test_certified_method_times_the_whole_procedure(tmp_path):
+    out = tmp_path / "c.json"
+    code = cli.main(["bench", str(SCENARIO), "--samples", "1", "--methods",
+                     "potential:fatrop,certified:fatrop", "--json", str(out), "--quiet"])
+    assert code == cli.EXIT_OK
+    data = json.loads(out.read_text())
+    rec = data["records"][0]["methods"]
+    assert rec["certified:fatrop"]["success"]
+    assert rec["certified:fatrop"]["stats"]["certificate_rounds"] >= 1
+    # The certified method includes every best-response solve: it is slower.
+    assert rec["certified:fatrop"]["solve_time_s"] > rec["potential:fatrop"]["solve_time_s"]
