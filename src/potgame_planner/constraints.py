@@ -20,7 +20,7 @@ inputs and states live on :class:`potgame_planner.game.Agent`.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Mapping, Sequence, Tuple
 
 import casadi as ca
@@ -179,27 +179,15 @@ class SphereObstacle(Constraint):
 
 
 @dataclass(frozen=True)
-class CylinderObstacle(Constraint):
-    """Static vertical cylinder: ``|p_a,xy - center_xy| >= radius`` (height not exempted)."""
+class CylinderObstacle(SphereObstacle):
+    """Static vertical cylinder: ``|p_a,xy - center_xy| >= radius``.
 
-    a: str
-    center: Tuple[float, float]
-    radius: float
-    height: float = float("inf")
+    The same constraint as a sphere over the planar components; ``height``
+    (m) is for display only: agents above it are not exempted.
+    """
+
     dims: Tuple[int, ...] = (0, 1)
-    equality: bool = False
-    stage: str = STATE
-
-    @property
-    def agents(self):
-        return (self.a,)
-
-    def expr(self, x, u=None):
-        d = ca.vertcat(*[x[self.a][i] for i in self.dims]) - ca.DM(list(self.center))
-        return (self.radius ** 2 - ca.sumsqr(d)) / (2 * self.radius)
-
-    def distance(self, x):
-        return float(np.linalg.norm(x[self.a][list(self.dims)] - np.asarray(self.center)))
+    height: float = field(default=float("inf"), kw_only=True)
 
     def label(self):
         return f"cylinder_obstacle({self.a}) >= {self.radius:g} m"

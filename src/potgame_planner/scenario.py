@@ -429,8 +429,9 @@ def build_game(spec: ScenarioSpec, horizon: int | None = None, dt: float | None 
             cons += [C.SphereObstacle(a, tuple(c.center), c.radius, tuple(c.dims))
                      for a in c.agents]
         elif c.type == "cylinder_obstacle":
-            cons += [C.CylinderObstacle(a, tuple(c.center), c.radius, c.height,
-                                        by_name[a].dynamics.position_indices[:2])
+            cons += [C.CylinderObstacle(a, tuple(c.center), c.radius,
+                                        dims=by_name[a].dynamics.position_indices[:2],
+                                        height=c.height)
                      for a in c.agents]
         elif c.type == "max_speed":
             cons += [C.MaxSpeed(a, c.speed, tuple(c.dims)) for a in c.agents]

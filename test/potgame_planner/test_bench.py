@@ -91,7 +91,8 @@ def test_the_preset_resolves_paths_relative_to_itself():
     preset = load_preset(REPO / "config" / "benchmarks" / "four_unicycles_200.yaml")
     assert Path(preset["scenario"]) == SCENARIO
     assert preset["samples"] == 200 and preset["seed"] == 0
-    assert preset["methods"] == ["potential:ipopt", "potential:fatrop", "algames", "ibr"]
+    assert preset["methods"] == ["potential:ipopt", "potential:fatrop", "potential:altro",
+                                 "certified:fatrop", "algames", "ibr"]
     assert Path(preset["plot"]).parent == REPO / "docs" / "img"
 
 

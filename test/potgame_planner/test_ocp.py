@@ -150,3 +150,26 @@ def test_missing_initial_state_is_a_clear_error(four_unicycles):
     del x0["a2"]
     with pytest.raises(ValueError, match="a2"):
         ocp.solve(x0, four_unicycles.goals)
+
+
+def test_static_obstacles_from_a_scenario_are_avoided():
+    from potgame_planner.scenario import parse_scenario
+    spec = parse_scenario({
+        "name": "obstacles", "dt": 0.1, "horizon": 30,
+        "agents": [{"name": "d", "dynamics": "integrator", "dim": 3, "x0": [0, 0.05, 1],
+                    "goal": [2, 0, 1], "u_min": [-2, -2, -2], "u_max": [2, 2, 2]},
+                   {"name": "w", "dynamics": "unicycle", "x0": [0, 2.05, 0],
+                    "goal": [2, 2, 0], "u_min": [-2, -2], "u_max": [2, 2]}],
+        "constraints": [
+            {"type": "sphere_obstacle", "agents": ["d"], "center": [1, 0, 1], "radius": 0.4},
+            {"type": "cylinder_obstacle", "agents": ["w"], "center": [1, 2], "radius": 0.3,
+             "height": 1.5}]})
+    game = spec.game()
+    sol = PotentialOCP(game).solve(spec.x0, spec.goals)
+    assert sol.status == "solved"
+    d = np.linalg.norm(sol.states["d"][1:] - [1, 0, 1], axis=1)
+    w = np.linalg.norm(sol.states["w"][1:, :2] - [1, 2], axis=1)
+    assert d.min() >= 0.4 - 1e-4 and w.min() >= 0.3 - 1e-4
+    # Both obstacles are in the way: the agents really went around them.
+    assert d.min() < 0.41 and w.min() < 0.31
+    assert np.linalg.norm(sol.states["d"][-1] - [2, 0, 1]) < 0.1
