@@ -407,6 +407,8 @@ def main(argv=None) -> int:
     ap.add_argument("--instances", type=int, default=5)
     ap.add_argument("--backends", default="altro,fatrop,ipopt")
     ap.add_argument("--no-certify", action="store_true")
+    ap.add_argument("--plot", metavar="OUT.png",
+                    help="scaling: write a log-log plot of median solve time against N")
     args = ap.parse_args(argv)
     info = machine_info()
     print("machine: " + "; ".join(f"{k} {v}" for k, v in info.items()))
@@ -458,10 +460,13 @@ def main(argv=None) -> int:
                             "iters", "flown clearance - r (m)", "rod err (m)"]))
     if args.part in ("scaling", "all"):
         sizes = [int(v) for v in args.sizes.split(",")]
-        rows, exps = [], []
+        rows, exps, curves = [], [], {}
         for label, extra in (("default", {}), ("mu0=1e3", {"altro_penalty_init": 1e3})):
             res = scaling(sizes, args.instances, **extra)
             exps.append(f"{label}: {res['exponent']:.2f}")
+            curves[f"altro {label} (exponent {res['exponent']:.2f})"] = (
+                sizes, [res[N]["stats"]["median"] for N in sizes],
+                [res[N]["stats"]["max"] for N in sizes])
             rows += [[label, N, f"{res[N]['solved']}/{res[N]['instances']}",
                       f"{res[N]['separated']}/{res[N]['instances']}",
                       f"{res[N]['stats']['median']:.1f}", f"{res[N]['stats']['max']:.1f}",
@@ -472,7 +477,41 @@ def main(argv=None) -> int:
         print(_table(rows, ["altro", "N", "solved", "separated", "median", "max", "iters",
                             "ms/iter", "build s"]))
         print(f"  growth exponent of the median (log-log fit): {'; '.join(exps)}")
+        for label, (ns, med, _) in curves.items():
+            if 16 in ns:
+                m16 = med[list(ns).index(16)]
+                verdict = "met" if m16 < 500 else "NOT met"
+                print(f"  aim 16 agents < 500 ms median: {verdict} by {label} ({m16:.0f} ms)")
+        if args.plot:
+            print(f"  wrote {plot_scaling(curves, args.plot, info)}")
     return 0
+
+
+def plot_scaling(curves, path, info) -> Path:
+    """Log-log plot of median (markers) and max (bars) solve time against N."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(5.5, 4.0), dpi=110)
+    for label, (ns, med, mx) in curves.items():
+        med, mx = np.asarray(med), np.asarray(mx)
+        ax.errorbar(ns, med, yerr=[np.zeros_like(med), mx - med], marker="o", capsize=3,
+                    label=label)
+    ax.axhline(500, color="0.5", ls="--", lw=1, label="0.5 s aim at N = 16")
+    ax.set_xscale("log", base=2)
+    ax.set_yscale("log")
+    ax.set_xlabel("agents N (unicycles on a 2 m circle, T = 50)")
+    ax.set_ylabel("solve time [ms] (median, bar to max)")
+    ax.set_title(f"scaling of the potential OCP ({info.get('cpu', '')}, "
+                 f"{info.get('cores', '')} cores)", fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
 
 
 if __name__ == "__main__":
