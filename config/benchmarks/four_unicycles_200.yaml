@@ -7,7 +7,7 @@ description: four unicycles, 200 perturbed starts, potential OCP vs ALGAMES vs I
 scenario: ../scenarios/four_unicycles.yaml
 samples: 200
 seed: 0
-methods: [potential:ipopt, potential:fatrop, algames, ibr]
+methods: [potential:ipopt, potential:fatrop, potential:altro, certified:fatrop, algames, ibr]
 tol: 1.0e-4                      # relative Nash-gap tolerance of a success
 json: ../../out/bench/four_unicycles_200.json
 plot: ../../docs/img/bench_four_unicycles_200.png

@@ -369,11 +369,13 @@ def run_benchmark(spec: ScenarioSpec, methods: Sequence[str], samples: int, seed
         info["load_average_end"] = [round(v, 2) for v in os.getloadavg()]
     except OSError:
         info["load_average_end"] = None
+    summaries = {n: summarize(records, n, m, warmup[n]) for n, m in built.items()}
     return {
         "scenario": spec.name, "scenario_file": spec.source, "samples": samples, "seed": seed,
         "bench": vars(bench), "tolerances": vars(tol), "machine": info,
         "certifier_build_time_s": cert_build,
-        "methods": {n: summarize(records, n, m, warmup[n]) for n, m in built.items()},
+        "methods": summaries,
+        "speed_ratios": speed_ratios(summaries),
         "agreement": agreement(list(methods), records, positions),
         "records": records,
     }
@@ -400,6 +402,24 @@ def _clean(o):
     if isinstance(o, np.integer):
         return int(o)
     return o
+
+
+def speed_ratios(summaries: Mapping[str, dict]) -> Dict[str, float]:
+    """``"<baseline> / <potential method>"`` -> ratio of mean solve times (same run).
+
+    Baselines are the game solvers (``algames``, ``ibr...``); the potential
+    methods are ``potential:*`` and ``certified:*``.  The paper's ratio
+    (ALGAMES / ALTRO) is about 22.
+    """
+    out = {}
+    for b, sb in summaries.items():
+        if b.split(":")[0] not in ("algames", "ibr"):
+            continue
+        for p, sp in summaries.items():
+            if p.split(":")[0] in ("potential", "certified") and sb.get("mean_s") \
+                    and sp.get("mean_s"):
+                out[f"{b} / {p}"] = sb["mean_s"] / sp["mean_s"]
+    return out
 
 
 def write_json(result: dict, path) -> Path:
@@ -564,6 +584,8 @@ def run_from_args(args) -> int:
                            options, progress=not args.quiet,
                            log=lambda m: print(f"potgame bench: {m}", file=sys.stderr))
     print(format_table(result))
+    for pair, r in result["speed_ratios"].items():
+        print(f"speed ratio {pair} (mean solve time, this run): {r:.1f}x")
     for pair, a in result["agreement"].items():
         d = a["max_distance_m"]
         print(f"agreement {pair}: both succeeded on {a['both_succeeded']}, same equilibrium "

@@ -148,6 +148,11 @@ def test_bench_smoke_writes_every_key(smoke):
     for a in data["agreement"].values():
         for row in a["samples"]:
             assert row["distance_m"] >= 0 and row["nash_gap_a"] <= 1e-4
+    assert set(data["speed_ratios"]) == {f"{b} / {p}" for b in ("algames", "ibr")
+                                         for p in ("potential:ipopt", "potential:fatrop")}
+    for pair, r in data["speed_ratios"].items():
+        b, p = pair.split(" / ")
+        assert r == pytest.approx(data["methods"][b]["mean_s"] / data["methods"][p]["mean_s"])
     assert png.stat().st_size > 1000
     assert "5/5" in err                               # the progress bar ran to the end
 
