@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-pytest.importorskip("rclpy")
+import rclpy  # noqa: F401  (pinned; a missing rclpy must fail, not skip)
 
 from geometry_msgs.msg import PoseStamped, Transform, Twist  # noqa: E402
 from trajectory_msgs.msg import (MultiDOFJointTrajectory,  # noqa: E402

@@ -15,8 +15,8 @@ import time
 
 import pytest
 
-rclpy = pytest.importorskip("rclpy")
-pytest.importorskip("potgame_planner.scenario")
+import rclpy  # pinned dependencies: missing ones fail, never skip
+import potgame_planner.scenario  # noqa: F401
 
 from geometry_msgs.msg import PoseStamped, Transform, Twist  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
