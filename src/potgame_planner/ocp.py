@@ -98,20 +98,8 @@ class TrajectoryOCP:
         X = [ca.SX.sym(f"X{k}", nf) for k in range(T + 1)]
         U = [ca.SX.sym(f"U{k}", mf) for k in range(T)]
 
-        def joint(free_vec, fixed_vec, kind):
-            parts, fi, xi = [], 0, 0
-            for a in game.agents:
-                d = a.dynamics.state_dim if kind == "state" else a.dynamics.input_dim
-                if a.name in self.free:
-                    parts.append(free_vec[fi:fi + d])
-                    fi += d
-                else:
-                    parts.append(fixed_vec[xi:xi + d])
-                    xi += d
-            return ca.vertcat(*parts)
-
-        xj = [joint(X[k], Xfix[:, k], "state") for k in range(T + 1)]
-        uj = [joint(U[k], Ufix[:, k], "input") for k in range(T)]
+        xj = [self.joint_vector(X[k], Xfix[:, k], "state") for k in range(T + 1)]
+        uj = [self.joint_vector(U[k], Ufix[:, k], "input") for k in range(T)]
 
         # Only constraints that involve a free agent matter here.
         cons = [c for c in game.constraints if any(a in self.free for a in c.agents)]
@@ -195,6 +183,23 @@ class TrajectoryOCP:
         self._grad_lag = ca.Function("grad_lag", [w, p, lam_g, lam_x], [ca.gradient(lag, w)])
         self._index_maps(agents)
         self._solver = self._make_solver({"x": w, "p": p, "f": f, "g": gg})
+
+    def joint_vector(self, free_vec, fixed_vec, kind: str):
+        """Assemble a joint state (``kind="state"``) or input vector in game order.
+
+        ``free_vec`` stacks the free agents' parts, ``fixed_vec`` the fixed
+        agents' (symbolic or numeric columns).
+        """
+        parts, fi, xi = [], 0, 0
+        for a in self.game.agents:
+            d = a.dynamics.state_dim if kind == "state" else a.dynamics.input_dim
+            if a.name in self.free:
+                parts.append(free_vec[fi:fi + d])
+                fi += d
+            else:
+                parts.append(fixed_vec[xi:xi + d])
+                xi += d
+        return ca.vertcat(*parts)
 
     def _free_slices(self, agents):
         xs, us, i, j = {}, {}, 0, 0

@@ -90,19 +90,7 @@ class AltroProblem:
                                        n + self.n_fix + self.m_fix + nu),
                           "uhi": slice(n + self.n_fix + self.m_fix + nu, self.np_stage)}
 
-        def joint(free_vec, fixed_vec, kind):
-            parts, fi, xi = [], 0, 0
-            for a in game.agents:
-                d = a.dynamics.state_dim if kind == "state" else a.dynamics.input_dim
-                if a.name in self.free:
-                    parts.append(free_vec[fi:fi + d])
-                    fi += d
-                else:
-                    parts.append(fixed_vec[xi:xi + d])
-                    xi += d
-            return ca.vertcat(*parts)
-
-        xj, uj = joint(x, xfix, "state"), joint(u, ufix, "input")
+        xj, uj = ocp.joint_vector(x, xfix, "state"), ocp.joint_vector(u, ufix, "input")
         xs, us = ocp._free_slices(agents)
         nxt = ca.vertcat(*[agents[a].dynamics.step(x[xs[a]], u[us[a]], game.dt)
                            for a in self.free])
