@@ -460,9 +460,8 @@ def plot_histograms(result: dict, path, log_ratio: float = 30.0) -> Path:
     The x axis (ms) is logarithmic when the slowest and fastest solve times
     differ by more than ``log_ratio``.
     """
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plotting import pyplot, save_figure
+    plt = pyplot()
 
     times = {n: 1e3 * np.array([r["methods"][n]["solve_time_s"] for r in result["records"]])
              for n in result["methods"]}
@@ -493,12 +492,7 @@ def plot_histograms(result: dict, path, log_ratio: float = 30.0) -> Path:
     ax.set_title(f"{result['scenario']}: {result['samples']} random initial conditions "
                  f"(seed {result['seed']})", fontsize=10)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 # ----------------------------------------------------------- presets/CLI

@@ -10,11 +10,22 @@ from .constraints import CylinderClearance, FixedDistance, MinDistance
 from .game import Game
 
 
-def _pyplot():
+def pyplot():
+    """``matplotlib.pyplot`` on the headless ``Agg`` backend (imported lazily)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt
+
+
+def save_figure(fig, path) -> Path:
+    """Lay out, write ``fig`` to ``path`` (parent folders created), close it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path)
+    pyplot().close(fig)
+    return path
 
 
 def plot_paths(game: Game, states: Mapping[str, np.ndarray], path, title: str = "",
@@ -32,7 +43,7 @@ def plot_paths(game: Game, states: Mapping[str, np.ndarray], path, title: str = 
     path : str or Path
         Output PNG.
     """
-    plt = _pyplot()
+    plt = pyplot()
     from matplotlib.patches import Circle
 
     fig, ax = plt.subplots(figsize=(6.5, 6.0), dpi=120)
@@ -75,9 +86,4 @@ def plot_paths(game: Game, states: Mapping[str, np.ndarray], path, title: str = 
     ax.grid(True, alpha=0.3)
     ax.set_title(title or "potential-game solution (o start, * end)")
     ax.legend(loc="best", fontsize=8)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)

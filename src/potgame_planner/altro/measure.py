@@ -489,9 +489,8 @@ def main(argv=None) -> int:
 
 def plot_scaling(curves, path, info) -> Path:
     """Log-log plot of median (markers) and max (bars) solve time against N."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ..plotting import pyplot, save_figure
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 4.0), dpi=110)
     for label, (ns, med, mx) in curves.items():
         med, mx = np.asarray(med), np.asarray(mx)
@@ -506,12 +505,7 @@ def plot_scaling(curves, path, info) -> Path:
                  f"{info.get('cores', '')} cores)", fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 if __name__ == "__main__":

@@ -256,9 +256,8 @@ def _recorded_measures(poses, drones, humans, rod, rod_length):
 def plot_paths(poses, drones, humans, rod, keepout, goals, path, title="",
                every_s: float = 0.5) -> Path:
     """Drone and human paths, the rod every ``every_s`` and keep-out circles (PNG)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ..plotting import pyplot, save_figure
+    plt = pyplot()
     from matplotlib.patches import Circle
 
     fig, ax = plt.subplots(figsize=(7.0, 6.5), dpi=120)
@@ -313,12 +312,7 @@ def plot_paths(poses, drones, humans, rod, keepout, goals, path, title="",
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper left", fontsize=8)
     ax.set_title(title or "closed loop: drones carry a rod past walking humans")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 # ---------------------------------------------------------------------- run
