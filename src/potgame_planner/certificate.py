@@ -108,6 +108,14 @@ class EquilibriumCertifier:
                 goals: Mapping[str, np.ndarray], ocp: TrajectoryOCP | None = None) -> Certificate:
         """Certify ``solution`` (a joint solution from ``x0`` toward ``goals``)."""
         gaps, br_costs, brs = {}, {}, {}
+        finite = all(np.all(np.isfinite(solution.states[n])) and
+                     np.all(np.isfinite(solution.inputs[n])) for n in self.game.names)
+        if not finite:
+            # A non-finite candidate is no equilibrium; there is nothing to fix others to.
+            none = {n: None for n in self.game.names}
+            cert = Certificate(none, dict(none), float("inf"), {}, self.tol, False, {})
+            solution.certificate = cert
+            return cert
         rel = []
         guess_states, guess_inputs = straight_bowed_guess(self.game, x0, goals)
         for name, br in self.best_response.items():
@@ -131,12 +139,13 @@ class EquilibriumCertifier:
             J = solution.costs[name]
             br_costs[name] = best.costs[name]
             gaps[name] = J - best.costs[name]
-            rel.append(gaps[name] / max(1.0, abs(J)))
+            # A non-finite cost or gap can never certify (NaN is not <= tol).
+            rel.append(gaps[name] / max(1.0, abs(J)) if np.isfinite(gaps[name]) else np.inf)
         kkt = {}
         if ocp is not None and solution.lam_g is not None and set(ocp.free) == set(self.game.names):
             p = ocp.params(x0, goals)
             kkt = ocp.kkt_residual(solution.w, p, solution.lam_g, solution.lam_x)
-        nash_gap = float(max(rel))
+        nash_gap = float(np.max(rel))
         certified = bool(solution.success and np.isfinite(nash_gap) and nash_gap <= self.tol)
         cert = Certificate(gaps, br_costs, nash_gap, kkt, self.tol, certified, brs)
         solution.certificate = cert

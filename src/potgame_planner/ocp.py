@@ -284,12 +284,15 @@ class TrajectoryOCP:
     def violation(self, w, p, bounds=None) -> float:
         """Largest violation of dynamics, constraints and bounds at ``w`` (>= 0).
 
-        ``bounds``: optional ``(lbx, ubx)`` used instead of the built-in
-        variable bounds (see :meth:`variable_bounds`).
+        ``inf`` when ``w`` or a constraint value is not finite (a NaN point
+        is never feasible).  ``bounds``: optional ``(lbx, ubx)`` used instead
+        of the built-in variable bounds (see :meth:`variable_bounds`).
         """
         lbx, ubx = bounds if bounds is not None else (self._lbx, self._ubx)
         g = np.asarray(self._g_fun(w, p)).reshape(-1)
         w = np.asarray(w, float).reshape(-1)
+        if not (np.all(np.isfinite(g)) and np.all(np.isfinite(w))):
+            return float("inf")
         v = [np.max(np.maximum(self._lbg - g, g - self._ubg), initial=0.0),
              np.max(np.maximum(lbx - w, w - ubx), initial=0.0)]
         return float(max(0.0, *v))
@@ -414,7 +417,8 @@ class TrajectoryOCP:
             all_states[a] = np.asarray(fixed_states[a], float)
             all_inputs[a] = np.asarray(fixed_inputs[a], float)
         costs = evaluate_costs(self.game, self.potential, all_states, all_inputs, goals)
-        iters = int(stats.get("iter_count", stats.get("iterations", -1)) or -1)
+        iters = stats.get("iter_count", stats.get("iterations"))
+        iters = -1 if iters is None else int(iters)
         return Solution(
             status=status, solver_status=raw, iterations=iters, solve_time_s=elapsed,
             backend=self.settings.backend, states=all_states, inputs=all_inputs, costs=costs,

@@ -65,7 +65,8 @@ def test_solve_certified_reports_rounds_and_certificate(four_unicycles):
     certifier = EquilibriumCertifier(game, four_unicycles.solver)
     sol = solve_certified(ocp, certifier, four_unicycles.x0, four_unicycles.goals)
     assert sol.certificate is not None and sol.certificate_rounds >= 1
-    assert sol.certificate.certified == (sol.certificate.nash_gap <= 1e-4 and sol.success)
+    # The nominal four-unicycle start is a known certified case.
+    assert sol.success and sol.certificate.certified and sol.certificate.nash_gap <= 1e-4
     d = sol.to_dict()
     for key in ("nash_gap", "nash_gap_per_agent", "best_response_cost_per_agent",
                 "kkt_residual_per_agent", "certified"):
@@ -103,3 +104,15 @@ def test_solve_certified_descends_from_an_improvable_point(solved, four_unicycle
     assert np.array_equal(seed_states["a2"], bad.states["a2"])
     assert out.certificate.certified
     assert sum(out.costs.values()) < sum(bad.costs.values())
+
+
+def test_nan_trajectories_are_never_feasible_or_certified(solved, four_unicycles):
+    game, ocp, certifier, sol = solved
+    bad = copy.deepcopy(sol)
+    bad.w = np.full_like(sol.w, np.nan)
+    assert ocp.violation(bad.w, ocp.params(four_unicycles.x0, four_unicycles.goals)) == np.inf
+    bad.states["a3"] = np.full_like(sol.states["a3"], np.nan)
+    bad.costs = evaluate_costs(game, ocp.potential, bad.states, bad.inputs, four_unicycles.goals)
+    cert = certifier.certify(bad, four_unicycles.x0, four_unicycles.goals)
+    assert not cert.certified
+    assert not np.isfinite(cert.nash_gap)
