@@ -21,7 +21,7 @@ planner_node:
     command: full_state           # full_state (cmd_full_state) | position (cmd_position)
     pose_timeout_s: 0.3           # older poses are stale -> fallback (s)
     keepout_margin_m: 0.15        # added to the keep-out radius in the planner (m)
-    backend: ipopt                # ipopt | fatrop; empty = the scenario's
+    backend: ipopt                # ipopt | fatrop | altro; empty = the scenario's
     fallback_backend: ""          # second attempt when backend fails (empty = none)
     tol: 1.0e-4                   # KKT tolerance of each solve (0 = the scenario's)
     max_iter: 0                   # 0 = the scenario's

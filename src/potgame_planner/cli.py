@@ -75,6 +75,8 @@ def cmd_solve(args) -> int:
         return _fail(str(e))
     except ValueError as e:
         return _fail(f"{args.scenario}: {e}")
+    except Exception as e:      # an input the validation did not foresee: still one line
+        return _fail(f"{args.scenario}: cannot build the game: {type(e).__name__}: {e}")
     print(f"potgame: {spec.name}: {len(game.agents)} agents, T = {game.horizon} x "
           f"{game.dt:g} s, backend {spec.solver.backend} (built in {ocp.build_time_s:.2f} s)")
     if args.certify:

@@ -178,6 +178,14 @@ class HumanEstimator:
                 self.heading = sample.yaw
             return True
         dt = float(sample.stamp - prev.stamp)
+        if dt < 0.0:
+            # Time went backwards (a restarted simulator, a replayed log):
+            # start again from this sample rather than keep a pose from the
+            # "future" forever.
+            self._last = sample
+            self.velocity = np.zeros(2)
+            self._initialised = False
+            return True
         if dt < self.min_dt_s:
             return False
         self._last = sample

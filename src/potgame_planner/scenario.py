@@ -146,7 +146,10 @@ class _Ctx:
 def _number(ctx, where, v, positive=False, nonneg=False, allow_inf=False):
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         ctx.fail(where, f"expected a number, got {v!r}")
-    v = float(v)
+    try:
+        v = float(v)
+    except OverflowError:
+        ctx.fail(where, "is too large")
     if math.isnan(v):
         ctx.fail(where, "is NaN")
     if math.isinf(v) and not allow_inf:
@@ -177,7 +180,7 @@ def _int(ctx, where, v, minimum=None):
 
 
 def _unknown(ctx, where, mapping, allowed):
-    extra = sorted(set(mapping) - set(allowed))
+    extra = sorted(map(str, set(mapping) - set(allowed)))
     if extra:
         ctx.fail(where, f"unknown field(s) {', '.join(map(str, extra))} "
                         f"(allowed: {', '.join(sorted(allowed))})")
@@ -289,6 +292,13 @@ def _agent(ctx, where, raw) -> AgentSpec:
         return v
 
     x0, goal = state_vec("x0"), state_vec("goal")
+    if kind == "human":
+        if abs(goal[2] - x0[2]) > 1e-12:
+            ctx.fail(f"{where}.goal[2]", f"r = {goal[2]:g} differs from x0's r = {x0[2]:g} "
+                                         f"(a human's height is constant)")
+        if x0[2] <= 0:
+            ctx.fail(f"{where}.x0[2]", f"r must be a positive height, got {x0[2]:g}")
+        height = x0[2]
     pos = set(dyn.position_indices)
     Q = _vector(ctx, f"{where}.Q", raw.get("Q", [1.0 if i in pos else 0.0 for i in range(n)]),
                 n, nonneg=True)
@@ -320,7 +330,7 @@ def _names(ctx, where, raw, agent_map, min_count=1):
     if not isinstance(raw, list) or len(raw) < min_count:
         ctx.fail(where, f"expected 'all' or a list of at least {min_count} agent name(s)")
     for i, n in enumerate(raw):
-        if n not in agent_map:
+        if not isinstance(n, str) or n not in agent_map:
             ctx.fail(f"{where}[{i}]", f"unknown agent {n!r} (agents: {', '.join(agent_map)})")
     if len(set(raw)) != len(raw):
         ctx.fail(where, "names an agent twice")
@@ -333,6 +343,8 @@ def _dims(ctx, where, raw, default, agents, agent_map, stage="state"):
         ctx.fail(where, "expected a non-empty list of component indices")
     for i, d in enumerate(dims):
         _int(ctx, f"{where}[{i}]", d, minimum=0)
+    if len(set(dims)) != len(dims):
+        ctx.fail(where, f"{dims} repeats a component")
     for n in agents:
         dyn = make_dynamics(agent_map[n].dynamics, agent_map[n].dim)
         size = dyn.state_dim if stage == "state" else dyn.input_dim
@@ -390,6 +402,11 @@ def _constraint(ctx, where, raw, agent_map) -> ConstraintSpec:
             if len(spec.dims) != len(spec.center):
                 ctx.fail(f"{where}.center", f"has {len(spec.center)} numbers but dims "
                                             f"has {len(spec.dims)}")
+            for n in agents:
+                pos = make_dynamics(agent_map[n].dynamics, agent_map[n].dim).position_indices
+                if not set(spec.dims) <= set(pos):
+                    ctx.fail(f"{where}.dims", f"{spec.dims} are not all position components "
+                                              f"of agent {n!r} (positions: {list(pos)})")
         else:
             spec.height = _number(ctx, f"{where}.height", raw.get("height", 2.0), positive=True)
     elif kind == "max_speed":

@@ -1,6 +1,7 @@
 """Solver settings: one documented dataclass, the single source of defaults."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 
 BACKENDS = ("ipopt", "fatrop", "altro")
@@ -90,19 +91,33 @@ class SolverSettings:
         if self.backend not in BACKENDS:
             raise ValueError(f"solver.backend must be one of {', '.join(BACKENDS)}, "
                              f"got {self.backend!r}")
-        for name in ("tol", "feasibility_tol"):
+        def real(name):
             v = getattr(self, name)
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not v > 0:
-                raise ValueError(f"solver.{name} must be a positive number, got {v!r}")
-        if not isinstance(self.max_iter, int) or isinstance(self.max_iter, bool) \
-                or self.max_iter < 1:
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f"solver.{name} must be a finite number, got {v!r}")
+            return v
+
+        def integer(name):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int):
+                raise ValueError(f"solver.{name} must be an integer, got {v!r}")
+            return v
+
+        for name in ("tol", "feasibility_tol"):
+            if not real(name) > 0:
+                raise ValueError(f"solver.{name} must be positive, got {getattr(self, name)!r}")
+        if integer("max_iter") < 1:
             raise ValueError(f"solver.max_iter must be a positive integer, got {self.max_iter!r}")
-        if not isinstance(self.max_cpu_time, (int, float)) or self.max_cpu_time < 0:
+        if real("max_cpu_time") < 0:
             raise ValueError(f"solver.max_cpu_time must be >= 0, got {self.max_cpu_time!r}")
-        if not isinstance(self.print_level, int) or self.print_level < 0:
-            raise ValueError(f"solver.print_level must be a non-negative integer")
-        if not isinstance(self.init_bow, (int, float)) or not 0 <= self.init_bow <= 1:
+        if integer("print_level") < 0:
+            raise ValueError(f"solver.print_level must be a non-negative integer, "
+                             f"got {self.print_level!r}")
+        if not 0 <= real("init_bow") <= 1:
             raise ValueError(f"solver.init_bow must be in [0, 1], got {self.init_bow!r}")
+        if not isinstance(self.warm_start_duals, bool):
+            raise ValueError(f"solver.warm_start_duals must be true or false, "
+                             f"got {self.warm_start_duals!r}")
         self._validate_altro()
 
     def _validate_altro(self) -> None:

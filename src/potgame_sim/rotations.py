@@ -40,8 +40,15 @@ def yaw_to_quat(yaw: float) -> tuple:
 
 
 def quat_to_yaw(q) -> float:
-    """Yaw (rad, ZYX Euler convention) of a quaternion ``(x, y, z, w)``."""
+    """Yaw (rad, ZYX Euler convention) of a quaternion ``(x, y, z, w)``.
+
+    The quaternion is normalised first (the formula assumes unit length).
+    """
     x, y, z, w = (float(v) for v in q)
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if n == 0.0:
+        raise ValueError("zero-length quaternion has no yaw")
+    x, y, z, w = x / n, y / n, z / n, w / n
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 

@@ -138,7 +138,11 @@ def test_infeasible_problem_is_reported_not_solved():
 
 
 @pytest.mark.parametrize("field, value", [("backend", "altro9"), ("tol", -1.0),
-                                          ("max_iter", 0), ("feasibility_tol", 0.0)])
+                                          ("max_iter", 0), ("feasibility_tol", 0.0),
+                                          ("tol", float("inf")), ("feasibility_tol", float("inf")),
+                                          ("max_cpu_time", float("nan")), ("max_cpu_time", True),
+                                          ("print_level", True), ("init_bow", True),
+                                          ("warm_start_duals", "no")])
 def test_bad_solver_settings_rejected(field, value):
     with pytest.raises(ValueError, match=field):
         SolverSettings(**{field: value})

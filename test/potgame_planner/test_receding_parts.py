@@ -198,3 +198,15 @@ def test_lookahead_min_speed_keeps_a_sweep_for_standing_people(rod_two_humans):
     u = {con.a: ca.DM.zeros(6), con.around: ca.DM([0.0, 0.0])}   # the human stands
     g = np.asarray(ca.evalf(con.expr(x, u))).ravel()
     assert g[-1] > 0       # the disc 2 m ahead covers the drone: violated
+
+
+def test_human_estimator_restarts_when_time_goes_backwards():
+    est = HumanEstimator()
+    q = np.array([0.0, 0.0, 0.0, 1.0])
+    for k in range(5):
+        est.update(PoseSample(10.0 + 0.1 * k, np.array([0.1 * k, 0.0, 1.0]), q))
+    assert est.last.stamp == pytest.approx(10.4)
+    # The simulator restarts: stamps begin again near 0 at another place.
+    assert est.update(PoseSample(0.05, np.array([5.0, 5.0, 1.0]), q))
+    assert est.last.stamp == 0.05
+    assert np.allclose(est.state(1.0)[:2], [5.0, 5.0])

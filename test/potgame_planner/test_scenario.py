@@ -91,6 +91,22 @@ BAD = [
      lambda d: d["constraints"].append({"type": "fixed_distance", "agents": "all", "distance": 0.5})
      or d["agents"].append({"name": "c", "dynamics": "unicycle", "x0": [2, 2, 0], "goal": [2, 2, 0]}),
      r"a fixed distance joins exactly two agents"),
+    ("nested agent list",
+     lambda d: d["constraints"].append({"type": "min_distance", "agents": [["a"], "b"],
+                                        "distance": 1}),
+     r"constraints\[1\] \(min_distance\)\.agents\[0\]: unknown agent \['a'\]"),
+    ("mixed-type unknown keys", lambda d: d.update({1: "x", None: "y"}),
+     r"top level: unknown field\(s\) 1, None"),
+    ("huge integer", lambda d: d.update(dt=10 ** 400), r"dt: is too large"),
+    ("repeated dims", lambda d: d["constraints"][0].update(dims=[0, 0]), r"repeats a component"),
+    ("sphere on a heading",
+     lambda d: d["constraints"].append({"type": "sphere_obstacle", "agents": ["a"],
+                                        "center": [0.5, 0.5, 0.0], "radius": 0.2}),
+     r"sphere_obstacle\)\.dims: \[0, 1, 2\] are not all position components of agent 'a'"),
+    ("human height changes",
+     lambda d: d["agents"].append({"name": "h", "dynamics": "human", "x0": [0, 0, 2.5, 0],
+                                   "goal": [1, 0, 0.5, 0]}),
+     r"agents\[2\] \(h\)\.goal\[2\]: r = 0.5 differs from x0's r = 2.5"),
 ]
 
 

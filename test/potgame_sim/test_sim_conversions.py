@@ -72,3 +72,20 @@ def test_pose_setpoint_and_pose_msg():
     assert setpoint_from_pose(bad)[0] is None
     msg.pose.position.z = math.nan
     assert "non-finite" in setpoint_from_pose(msg)[1]
+
+
+def test_non_unit_quaternions_are_rejected_like_the_planner_does():
+    msg = pose_msg(0.0, (0.0, 0.0, 1.0), (0.0, 0.0, 1.0, 1.0))     # norm 1.41, yaw 90 deg
+    sp, err = setpoint_from_pose(msg)
+    assert sp is None and "norm 1.41" in err
+    msg = pose_msg(0.0, (0.0, 0.0, 1.0), (0.0, 0.0, 0.7072, 0.7072))   # within 5 %
+    sp, err = setpoint_from_pose(msg)
+    assert err is None and sp.yaw == pytest.approx(math.pi / 2, abs=1e-6)
+
+
+def test_quat_to_yaw_normalises():
+    from potgame_sim.rotations import quat_to_yaw
+    assert quat_to_yaw((0, 0, 1, 1)) == pytest.approx(math.pi / 2)
+    assert quat_to_yaw((0, 0, 0.1, 0.1)) == pytest.approx(math.pi / 2)
+    with pytest.raises(ValueError):
+        quat_to_yaw((0, 0, 0, 0))

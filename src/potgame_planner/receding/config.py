@@ -157,7 +157,7 @@ class PlannerConfig:
     keepout_margin_m: float = field(default=0.15, metadata=_doc(
         "added to every keep-out cylinder radius in the planner (m)", "double"))
     backend: str = field(default="ipopt", metadata=_doc(
-        "solver backend ipopt|fatrop (empty: the scenario's)", "string"))
+        "solver backend ipopt|fatrop|altro (empty: the scenario's)", "string"))
     fallback_backend: str = field(default="", metadata=_doc(
         "re-solve with this backend when the first one fails (empty: none)", "string"))
     tol: float = field(default=1e-4, metadata=_doc(

@@ -379,6 +379,9 @@ def main(args=None) -> int:
     except (PlannerConfigError, ScenarioError, NotAPotentialGameError) as e:
         print(f"planner_node: bad configuration: {e}", file=sys.stderr)
         code = EXIT_CONFIG
+    except Exception as e:      # e.g. the solver worker could not build the OCP
+        print(f"planner_node: cannot run: {type(e).__name__}: {e}", file=sys.stderr)
+        code = EXIT_CONFIG if node is None else 1
     finally:
         if node is not None:
             node.destroy_node()

@@ -60,12 +60,17 @@ def pose_msg(t: float, position, quaternion) -> PoseStamped:
     return msg
 
 
+QUATERNION_NORM_TOL = 0.05
+
+
 def _yaw(q) -> tuple[float | None, str | None]:
     vals = (q.x, q.y, q.z, q.w)
     if not all(math.isfinite(v) for v in vals):
         return None, "non-finite orientation"
-    if math.sqrt(sum(v * v for v in vals)) < 1e-6:
-        return None, "zero-length orientation quaternion"
+    norm = math.sqrt(sum(v * v for v in vals))
+    # Same rule as the planner's pose validation: a unit quaternion +- 5 %.
+    if abs(norm - 1.0) > QUATERNION_NORM_TOL:
+        return None, f"orientation quaternion has norm {norm:.3g}, not 1"
     return quat_to_yaw(vals), None
 
 
