@@ -145,7 +145,14 @@ class _Ctx:
 
 def _number(ctx, where, v, positive=False, nonneg=False, allow_inf=False):
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        ctx.fail(where, f"expected a number, got {v!r}")
+        hint = ""
+        if isinstance(v, str):
+            try:
+                float(v)
+                hint = " (YAML 1.1 reads '1e-3' as text: write 1.0e-3)"
+            except ValueError:
+                pass
+        ctx.fail(where, f"expected a number, got {v!r}{hint}")
     try:
         v = float(v)
     except OverflowError:

@@ -57,7 +57,9 @@ class Plan:
     Attributes
     ----------
     t0 : float
-        Time (s) of state index 0 (the measurements the solve started from).
+        Time (s) of state index 0: the start of the planning cycle whose
+        latest measurements form state 0 (they are at most
+        ``pose_timeout_s`` older than that).
     dt : float
         Step length (s).
     states : dict name -> ndarray (T+1, n_i)

@@ -98,6 +98,7 @@ BAD = [
     ("mixed-type unknown keys", lambda d: d.update({1: "x", None: "y"}),
      r"top level: unknown field\(s\) 1, None"),
     ("huge integer", lambda d: d.update(dt=10 ** 400), r"dt: is too large"),
+    ("exponent without a dot", lambda d: d.update(dt="1e-1"), r"write 1\.0e-3"),
     ("repeated dims", lambda d: d["constraints"][0].update(dims=[0, 0]), r"repeats a component"),
     ("sphere on a heading",
      lambda d: d["constraints"].append({"type": "sphere_obstacle", "agents": ["a"],
