@@ -152,3 +152,38 @@ def test_algames_settings_are_validated():
         AlgamesSettings(rho_growth=0.5).validate()
     with pytest.raises(ValueError, match="linear_solver"):
         AlgamesSettings(linear_solver="nope").validate()
+
+
+@pytest.mark.parametrize("kw", [dict(distance_homotopy=(), restart_bows=()),
+                                dict(distance_homotopy=(1.25,), restart_bows=()),
+                                dict(distance_homotopy=(0.5, 1.25), homotopy_outer=2)])
+def test_algames_continuation_and_restarts_keep_a_certified_equilibrium(crossing, kw):
+    """The radius continuation (stale stage multipliers must not count as
+    converged) and the restart options return the same certified equilibrium."""
+    game, x0, goals = crossing
+    solver = AlgamesSolver(game, AlgamesSettings(**kw))
+    sol = solver.solve(x0, goals)
+    assert sol.success, (kw, sol.status, sol.solver_status)
+    assert 0.5 - 1e-4 <= _sep(sol) <= 0.5 + 1e-3
+    assert {h.get("scale") for h in solver.last_stats["history"]} >= set(
+        kw.get("distance_homotopy", ())) | {1.0}
+    cert = EquilibriumCertifier(game, SolverSettings(), tol=1e-4).certify(sol, x0, goals)
+    assert cert.certified, (kw, cert.summary())
+
+
+def test_algames_restarts_only_after_a_failed_attempt(crossing):
+    game, x0, goals = crossing
+    solver = AlgamesSolver(game, AlgamesSettings(max_outer=1, max_inner=2, distance_homotopy=(),
+                                                 restart_bows=(0.1, 0.4)))
+    sol = solver.solve(x0, goals)
+    assert not sol.success and sol.status == "max_outer"   # every attempt failed: the first kept
+    assert sol.solve_time_s > 0
+
+
+def test_algames_new_settings_are_validated():
+    with pytest.raises(ValueError, match="restart_bows"):
+        AlgamesSettings(restart_bows=(1.5,)).validate()
+    with pytest.raises(ValueError, match="distance_homotopy"):
+        AlgamesSettings(distance_homotopy=(-0.1,)).validate()
+    with pytest.raises(ValueError, match="homotopy_outer"):
+        AlgamesSettings(homotopy_outer=0).validate()

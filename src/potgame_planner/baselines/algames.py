@@ -50,7 +50,13 @@ measured on the four-unicycle benchmark, see docs/benchmarks.md):
 * the initial guess is the bowed straight line with bow 0.25 (the potential
   OCP uses 0.1);
 * an inner loop whose line search fails ``max_stalls`` times hands over to
-  the outer update instead of spending its remaining iterations.
+  the outer update instead of spending its remaining iterations;
+* a first continuation stage with every keep-out radius inflated by 25 %
+  (``distance_homotopy``, 3 outer iterations), warm-starting the real
+  problem, and, if a solve does not end ``"solved"``, restarts from guesses
+  bowed 0.1 and 0.4 (``restart_bows``).  Both only change the starting point
+  of the same ALGAMES iteration on the same game; the potential OCP is not
+  used.
 """
 from __future__ import annotations
 
@@ -128,6 +134,24 @@ class AlgamesSettings:
         start-goal distance).
     max_time : float
         Wall-clock cap of one solve in seconds (0 = none).
+    complementarity_tol : float
+        Converged also requires, on every slack inequality with ``lam > 0``,
+        ``min(|lam + rho c|, -c)`` at most this (a stationary point of a
+        stage with stale multipliers is not an equilibrium).
+    distance_homotopy : tuple of float
+        Continuation on the keep-out distances (norm form only): factors
+        ``s`` in [0, 2] of every radius, solved in turn before the full
+        problem (``s = 1``), each stage warm-starting the primal, the
+        multipliers and the penalties of the next.  Default ``(1.25,)``: a
+        first, inflated-radius stage; ``()`` disables it.  Shrinking from
+        below (``(0.0, 0.5)``) was worse (agents tunnel through each other).
+    homotopy_outer : int
+        Outer iterations of each continuation stage (default 3).
+    restart_bows : tuple of float
+        Bows of fresh initial guesses tried, in turn, when a solve does not
+        end ``"solved"``; the first solved result is returned (else the
+        first attempt's); ``solve_time_s`` covers all attempts.  Default
+        ``(0.1, 0.4)``; ``()`` disables restarts.
     """
 
     rho0: float = 1.0
@@ -152,16 +176,26 @@ class AlgamesSettings:
     norm_smoothing: float = 1e-3
     init_bow: float = 0.25
     max_time: float = 0.0
+    complementarity_tol: float = 1e-4
+    distance_homotopy: tuple = (1.25,)
+    homotopy_outer: int = 3
+    restart_bows: tuple = (0.1, 0.4)
 
     def validate(self) -> None:
         for name in ("rho0", "rho0_distance", "rho_max", "inner_tol", "tol", "constraint_tol",
-                     "feasibility_tol", "norm_smoothing"):
+                     "feasibility_tol", "norm_smoothing", "complementarity_tol"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and v > 0):
                 raise ValueError(f"algames.{name} must be a positive number, got {v!r}")
         if not self.rho_growth >= 1:
             raise ValueError(f"algames.rho_growth must be >= 1, got {self.rho_growth!r}")
-        for name in ("max_outer", "max_inner", "max_backtracks", "max_stalls"):
+        self.distance_homotopy = tuple(float(v) for v in self.distance_homotopy)
+        self.restart_bows = tuple(float(v) for v in self.restart_bows)
+        if any(not 0 <= v <= 1 for v in self.restart_bows) or any(
+                not 0 <= v <= 2 for v in self.distance_homotopy):
+            raise ValueError("algames.restart_bows must lie in [0, 1], "
+                             "algames.distance_homotopy in [0, 2]")
+        for name in ("max_outer", "max_inner", "max_backtracks", "max_stalls", "homotopy_outer"):
             v = getattr(self, name)
             if not isinstance(v, int) or v < 1:
                 raise ValueError(f"algames.{name} must be a positive integer, got {v!r}")
@@ -195,7 +229,7 @@ def _radius(c):
     return None
 
 
-def _norm_form(c, R, eps):
+def _norm_form(c, R, eps, scale=1.0):
     """``sqrt(R^2 + eps^2) - sqrt(|r|^2 + eps^2)`` from the squared form ``c``.
 
     ``|r|^2 = R^2 - 2 R c``; the map ``c -> result`` is strictly increasing
@@ -204,7 +238,8 @@ def _norm_form(c, R, eps):
     stationary point that Newton's method on ``G`` converges to), its
     gradient has unit length except within ``eps`` of coincidence.
     """
-    return np.sqrt(R * R + eps * eps) - ca.sqrt(ca.fmax(R * R - 2 * R * c, 0) + eps * eps)
+    Rs = scale * R
+    return ca.sqrt(Rs * Rs + eps * eps) - ca.sqrt(ca.fmax(R * R - 2 * R * c, 0) + eps * eps)
 
 
 class AlgamesSolver:
@@ -239,7 +274,7 @@ class AlgamesSolver:
         self.build_time_s = time.perf_counter() - t0
 
     # ---------------------------------------------------------------- build
-    def _constraints(self, Xf, U):
+    def _constraints(self, Xf, U, scale=1.0):
         """Every constraint of the game (bounds included).
 
         Returns
@@ -266,7 +301,7 @@ class AlgamesSolver:
                 e = c.expr(game.split_state(Xf[:, k]),
                            game.split_input(U[:, k]) if c.stage == INPUT else None)
                 if R is not None and self.settings.distance_form == "norm":
-                    e = _norm_form(e, R, self.settings.norm_smoothing)
+                    e = _norm_form(e, R, self.settings.norm_smoothing, scale)
                 add(e, c.equality, R is not None)
         xlo = np.concatenate([a.state_bounds()[0] for a in game.agents])
         xhi = np.concatenate([a.state_bounds()[1] for a in game.agents])
@@ -291,7 +326,8 @@ class AlgamesSolver:
         M = [ca.SX.sym(f"mu_{a.name}", n, T) for a in game.agents]
         Xf = ca.horzcat(x0, X)
         D = ca.vec(X - game.joint_step().map(T)(Xf[:, :T], U))
-        C, eq, dist = self._constraints(Xf, U)
+        dscale = ca.SX.sym("dscale")        # continuation factor on keep-out radii
+        C, eq, dist = self._constraints(Xf, U, dscale)
         nc = C.numel()
         lam = ca.SX.sym("lam", nc)
         rho = ca.SX.sym("rho", nc)          # one penalty per constraint (diagonal I_rho)
@@ -340,7 +376,7 @@ class AlgamesSolver:
         inv[cols] = np.arange(ny)
         self._to_stage = cols          # y_stage = y_natural[cols]
         self._from_stage = inv         # y_natural = y_stage[inv]
-        p = ca.vertcat(x0, goal, rho, lam, delta)
+        p = ca.vertcat(x0, goal, rho, lam, dscale, delta)
         Jac = ca.jacobian(G, y)
         Jac = Jac + delta * self._regularizer(rows, cols, row_blocks)
         self._G = ca.Function("algames_G", [y, p], [G])
@@ -454,46 +490,75 @@ class AlgamesSolver:
             Outer iterations and residuals are in :attr:`last_stats`.
         """
         s, game = self.settings, self.game
+        t0 = time.perf_counter()
         if initial is None:
             initial = straight_bowed_guess(game, x0, goals, s.init_bow)
+        sol = self._solve_from(x0, goals, initial, t0)
+        first, first_stats = sol, self.last_stats
+        for bow in s.restart_bows:
+            if sol.status == "solved":
+                break
+            if s.max_time and time.perf_counter() - t0 > s.max_time:
+                break
+            sol = self._solve_from(x0, goals, straight_bowed_guess(game, x0, goals, bow), t0)
+        if sol.status != "solved":
+            sol, self.last_stats = first, first_stats
+        sol.solve_time_s = time.perf_counter() - t0
+        return sol
+
+    def _solve_from(self, x0, goals, initial, t0) -> Solution:
+        """One solve (continuation stages, then the full problem) from ``initial``."""
+        s, game = self.settings, self.game
         x0j, gj = game.stack(x0), game.stack(goals)
         y = self._pack(*initial)
         lam = np.zeros(self._nc)
         rho = np.where(self._dist, s.rho0_distance, s.rho0).astype(float)
         newton, outer, stalls, converged, reason = 0, 0, 0, False, "max_outer"
         history = []
-        t0 = time.perf_counter()
         g_inf = viol = np.inf
-        prev_c = np.full(self._nc, np.inf)
-        for outer in range(1, s.max_outer + 1):
-            p = np.concatenate([x0j, gj, rho, lam, [0.0]])
-            y, steps, g_inf, stalled = self._newton(y, p, t0)
-            newton += steps
-            stalls += stalled
-            c = np.asarray(self._C(y, p)).ravel()
-            viol = self._violation(c)
-            history.append({"outer": outer, "rho_max": float(rho.max(initial=0.0)),
-                            "newton": newton, "G_inf": g_inf, "violation": viol})
-            if g_inf <= s.tol and viol <= s.constraint_tol:
-                converged, reason = True, "converged"
+        stages = [(float(v), s.homotopy_outer) for v in s.distance_homotopy] + [(1.0, s.max_outer)]
+        for scale, max_outer in stages:
+            prev_c = np.full(self._nc, np.inf)
+            converged, reason = False, "max_outer"
+            for outer in range(1, max_outer + 1):
+                p = np.concatenate([x0j, gj, rho, lam, [scale, 0.0]])
+                y, steps, g_inf, stalled = self._newton(y, p, t0)
+                newton += steps
+                stalls += stalled
+                c = np.asarray(self._C(y, p)).ravel()
+                viol = self._violation(c)
+                # complementarity of the effective multiplier lam + rho c of a
+                # slack inequality with lam > 0 (a continuation stage's
+                # multipliers may be stale for the next one)
+                ineq = (~self._eq) & (c < 0) & (lam > 0)
+                comp = float(np.max(np.minimum(np.abs(lam[ineq] + rho[ineq] * c[ineq]),
+                                               -c[ineq]), initial=0.0))
+                history.append({"outer": outer, "scale": scale, "complementarity": comp,
+                                "rho_max": float(rho.max(initial=0.0)),
+                                "newton": newton, "G_inf": g_inf, "violation": viol})
+                if g_inf <= s.tol and viol <= s.constraint_tol and comp <= s.complementarity_tol:
+                    converged, reason = True, "converged"
+                    break
+                if not np.all(np.isfinite(y)):
+                    reason = "diverged"
+                    break
+                if s.max_time and time.perf_counter() - t0 > s.max_time:
+                    reason = "timeout"
+                    break
+                # Dual ascent, then the penalty increase.
+                lam = lam + rho * c
+                lam[~self._eq] = np.maximum(lam[~self._eq], 0.0)
+                err = np.where(self._eq, np.abs(c), np.maximum(c, 0.0))
+                if s.rho_update == "always":
+                    grow = np.ones(self._nc, dtype=bool)
+                else:   # only constraints whose violation did not drop enough
+                    grow = (err > s.constraint_tol) & (err > s.rho_decrease * prev_c)
+                rho = np.where(grow, np.minimum(rho * s.rho_growth, s.rho_max), rho)
+                prev_c = err
+            if reason in ("diverged", "timeout"):
                 break
-            if not np.all(np.isfinite(y)):
-                reason = "diverged"
-                break
-            if s.max_time and time.perf_counter() - t0 > s.max_time:
-                reason = "timeout"
-                break
-            # Dual ascent, then the penalty increase.
-            lam = lam + rho * c
-            lam[~self._eq] = np.maximum(lam[~self._eq], 0.0)
-            err = np.where(self._eq, np.abs(c), np.maximum(c, 0.0))
-            if s.rho_update == "always":
-                grow = np.ones(self._nc, dtype=bool)
-            else:   # only constraints whose violation did not drop enough
-                grow = (err > s.constraint_tol) & (err > s.rho_decrease * prev_c)
-            rho = np.where(grow, np.minimum(rho * s.rho_growth, s.rho_max), rho)
-            prev_c = err
         elapsed = time.perf_counter() - t0
+        x0j = game.stack(x0)
         self.last_stats = {"outer_iterations": outer, "newton_iterations": newton,
                            "stalled_inner_loops": stalls, "rho_max": float(rho.max(initial=0.0)),
                            "G_inf": g_inf, "constraint_violation": viol, "reason": reason,
