@@ -204,3 +204,16 @@ def test_certified_method_times_the_whole_procedure(tmp_path):
     assert rec["certified:fatrop"]["stats"]["certificate_rounds"] >= 1
     # The certified method includes every best-response solve: it is slower.
     assert rec["certified:fatrop"]["solve_time_s"] > rec["potential:fatrop"]["solve_time_s"]
+
+
+def test_joint_residuals_call_nan_trajectories_infeasible(four_unicycles):
+    import numpy as np
+    from potgame_planner.baselines import JointResiduals
+    game = four_unicycles.game()
+    T = game.horizon
+    states = {a.name: np.tile(four_unicycles.x0[a.name], (T + 1, 1)) for a in game.agents}
+    inputs = {a.name: np.zeros((T, a.dynamics.input_dim)) for a in game.agents}
+    res = JointResiduals(game)
+    assert np.isfinite(res.violation(states, inputs, four_unicycles.x0))
+    inputs["a4"][7, 1] = np.nan        # a late part: Python's max() used to drop it
+    assert res.violation(states, inputs, four_unicycles.x0) == np.inf

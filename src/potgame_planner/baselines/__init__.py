@@ -87,11 +87,15 @@ class JointResiduals:
 
     def violation(self, states: Mapping[str, np.ndarray], inputs: Mapping[str, np.ndarray],
                   x0: Mapping[str, np.ndarray]) -> float:
-        """Largest violation (>= 0) of joint trajectories from initial state ``x0``."""
+        """Largest violation (>= 0) of joint trajectories from initial state ``x0``.
+
+        ``inf`` for non-finite trajectories (as :meth:`TrajectoryOCP.violation`).
+        """
         X, U = stack_trajectories(self.game, states, inputs)
         d, g, h = (np.asarray(v).reshape(-1) for v in self._f(X, U, self.game.stack(x0)))
         parts = [np.abs(d), np.maximum(g, 0.0), np.abs(h),
                  np.maximum(self._xlo - X[:, 1:], 0.0).ravel(),
                  np.maximum(X[:, 1:] - self._xhi, 0.0).ravel(),
                  np.maximum(self._ulo - U, 0.0).ravel(), np.maximum(U - self._uhi, 0.0).ravel()]
-        return float(max(np.max(p, initial=0.0) for p in parts))
+        worst = np.max([np.max(p, initial=0.0) for p in parts])   # np.max keeps NaN
+        return float(worst) if np.isfinite(worst) else float("inf")

@@ -467,6 +467,8 @@ class AlgamesSolver:
     def _violation(self, c) -> float:
         if c.size == 0:
             return 0.0
+        if not np.all(np.isfinite(c)):
+            return float("inf")      # Python's max() would drop a NaN here
         return float(max(np.max(np.maximum(c[~self._eq], 0.0), initial=0.0),
                          np.max(np.abs(c[self._eq]), initial=0.0)))
 
