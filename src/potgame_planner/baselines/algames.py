@@ -51,6 +51,12 @@ measured on the four-unicycle benchmark, see docs/benchmarks.md):
   OCP uses 0.1);
 * an inner loop whose line search fails ``max_stalls`` times hands over to
   the outer update instead of spending its remaining iterations;
+* the penalty is capped at ``rho_max = 1e4`` (published 1e7) with up to 30
+  outer and 40 Newton iterations per outer iteration: near-feasible runs
+  stalled at rho = 1e7, where ``rho c grad c`` dominates ``G`` and the Newton
+  system is too ill-conditioned for the line search; with the lower cap the
+  multiplier updates finish the job (the augmented Lagrangian converges at a
+  bounded penalty);
 * a first continuation stage with every keep-out radius inflated by 25 %
   (``distance_homotopy``, 3 outer iterations), warm-starting the real
   problem, and, if a solve does not end ``"solved"``, restarts from guesses
@@ -88,7 +94,8 @@ class AlgamesSettings:
     rho0_distance : float
         Initial penalty of keep-out/min-distance constraints.
     rho_growth, rho_max : float
-        Penalty factor per outer iteration and cap (published: 10, 1e7).
+        Penalty factor per outer iteration and cap (published: 10, 1e7;
+        default cap 1e4, see the module docstring).
     rho_update : str
         ``"always"`` (every constraint, every outer iteration) or
         ``"lagging"`` (only constraints whose violation did not drop below
@@ -96,7 +103,7 @@ class AlgamesSettings:
     rho_decrease : float
         See ``rho_update``.
     max_outer : int
-        Outer (multiplier/penalty) iterations.
+        Outer (multiplier/penalty) iterations of the full problem (published: ~20).
     max_inner : int
         Newton iterations per outer iteration (published: ~20).
     inner_tol : float
@@ -157,11 +164,11 @@ class AlgamesSettings:
     rho0: float = 1.0
     rho0_distance: float = 100.0
     rho_growth: float = 10.0
-    rho_max: float = 1e7
+    rho_max: float = 1e4
     rho_update: str = "lagging"
     rho_decrease: float = 0.25
-    max_outer: int = 20
-    max_inner: int = 20
+    max_outer: int = 30
+    max_inner: int = 40
     inner_tol: float = 1e-6
     tol: float = 1e-6
     constraint_tol: float = 1e-6
