@@ -288,7 +288,10 @@ def test_bad_parameter_is_a_clear_error():
     try:
         for name, value, fragment in (("human_model", "polite", "human_model"),
                                       ("period_s", -1.0, "period_s"),
-                                      ("drones", ["cf7"], "drones[0]")):
+                                      ("drones", ["cf7"], "drones[0]"),
+                                      # ROS 2 would drop a misspelt name silently
+                                      ("backnd", "altro", "backnd: not a parameter of "
+                                       "planner_node (did you mean 'backend'?)")):
             with pytest.raises(PlannerConfigError) as e:
                 PlannerNode(context=ctx, parameter_overrides=[Parameter(name, value=value)])
             assert fragment in str(e.value)

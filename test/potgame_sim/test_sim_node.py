@@ -259,3 +259,15 @@ def test_bad_parameter_exits_2(tmp_path):
         _stop(proc)
     assert proc.returncode == 2
     assert "rates.physics_rate_hz" in log.read_text()
+
+
+def test_misspelt_parameter_exits_2_naming_it(tmp_path):
+    proc, _, log = _start_node(tmp_path, "timeout_sec:=1.0")
+    try:
+        proc.wait(60)
+    finally:
+        _stop(proc)
+    assert proc.returncode == 2
+    text = log.read_text()
+    assert "timeout_sec: not a parameter of sim_node (did you mean 'timeout_s'?)" in text
+    assert "Traceback" not in text

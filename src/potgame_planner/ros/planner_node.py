@@ -118,6 +118,7 @@ from ..receding import PlannerConfig, PlannerConfigError, RecedingPlanner
 from ..scenario import ScenarioError, load_scenario
 from .conversions import full_state_msg, path_msg, pose_from_msg, position_msg
 from .markers import planner_markers
+from .parameters import unknown_parameter_error
 from .share import default_scenario_path
 from .solver_worker import WorkerSolver
 
@@ -150,6 +151,9 @@ class PlannerNode(Node):
     def __init__(self, **kwargs):
         super().__init__("planner_node", **kwargs)
         self.config = self._read_config()
+        unknown = unknown_parameter_error(self)
+        if unknown:
+            raise PlannerConfigError(*unknown)
         scenario = self.config.scenario or str(default_scenario_path())
         spec = load_scenario(scenario)
         cfg = self.config

@@ -67,6 +67,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from potgame_planner.ros.parameters import unknown_parameter_error
 from potgame_planner.scenario import ScenarioError, load_scenario
 
 from ..config import ConfigError, MonitorConfig, RatesConfig, RodConfig
@@ -125,6 +126,9 @@ class SimNode(Node):
         spec = load_scenario(scenario_path)
         self.sim = Simulation(self._world_config(spec),
                               watchdog_timeout_s=self._param("watchdog_timeout_s"))
+        unknown = unknown_parameter_error(self)    # after the per-human parameters
+        if unknown:
+            raise ConfigError(*unknown)
         self.timeout_s = self._param("timeout_s")
         rtf = self._param("real_time_factor", allow_zero=True)
         self.get_logger().info(
