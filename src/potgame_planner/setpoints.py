@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Dict, Mapping, Tuple
+from typing import Callable, Dict, Mapping, Tuple
 
 import numpy as np
 
@@ -90,9 +90,14 @@ class Plan:
         """Time stamps (s) of the states, shape (T+1,)."""
         return self.t0 + self.dt * np.arange(self.horizon + 1)
 
-    def shifted(self, steps: int, x0: Mapping[str, np.ndarray] | None = None
+    def shifted(self, steps: int, x0: Mapping[str, np.ndarray] | None = None,
+                dynamics: Mapping[str, Callable] | None = None
                 ) -> Tuple[Dict[str, np.ndarray], Dict[str, np.ndarray]]:
-        """Initial guess for a later solve: drop ``steps`` steps, repeat the last.
+        """Initial guess for a later solve: drop ``steps`` steps, extend the tail.
+
+        The last input is repeated for the ``steps`` new stages; with
+        ``dynamics`` the new states are rolled out with it, so the tail is a
+        trajectory of the model; without, the last state is repeated.
 
         Parameters
         ----------
@@ -100,6 +105,9 @@ class Plan:
             Whole steps elapsed since ``t0`` (clipped to ``0..T``).
         x0 : mapping name -> ndarray (n_i,), optional
             Overwrites state 0 of the guess (the new measured initial state).
+        dynamics : mapping name -> callable, optional
+            ``f(x, u) -> x_next`` per agent (e.g. ``Dynamics.discrete(dt)``);
+            agents without an entry repeat their last state.
 
         Returns
         -------
@@ -108,14 +116,18 @@ class Plan:
         """
         T = self.horizon
         s = int(min(max(steps, 0), T))
+        dynamics = dynamics or {}
         states, inputs = {}, {}
         for name, X in self.states.items():
             X = np.asarray(X, float)
             U = np.asarray(self.inputs[name], float)
-            Xs = np.vstack([X[s:], np.repeat(X[-1:], s, axis=0)])
             Us = np.vstack([U[s:], np.repeat(U[-1:], s, axis=0)])
+            f = dynamics.get(name)
+            tail = [X[-1]]
+            for _ in range(s):
+                tail.append(np.asarray(f(tail[-1], U[-1]), float).ravel() if f else X[-1])
+            Xs = np.vstack([X[s:], np.array(tail[1:]).reshape(s, X.shape[1])])
             if x0 is not None and name in x0:
-                Xs = Xs.copy()
                 Xs[0] = np.asarray(x0[name], float)
             states[name], inputs[name] = Xs, Us
         return states, inputs

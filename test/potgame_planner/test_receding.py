@@ -97,12 +97,15 @@ def test_warm_start_is_the_previous_plan_shifted(rod_two_humans):
     d1, h1 = _poses(rod_two_humans, 0.2)
     pl.update(0.2, d1, h1)
     guess_states, guess_inputs = fake.requests[1].initial
-    # two steps elapsed: states 2.. of the first plan, last repeated, state 0 = new x0
-    X = first.states["cf1"]
+    # two steps elapsed: states 2.. of the first plan, then two steps rolled out
+    # through the model with the last input; state 0 = new x0
+    X, U = first.states["cf1"], first.inputs["cf1"]
+    dt = pl.dt
     assert np.allclose(guess_states["cf1"][0], fake.requests[1].x0["cf1"])
     assert np.allclose(guess_states["cf1"][1:4], X[3:])
-    assert np.allclose(guess_states["cf1"][4:], X[-1])
-    assert np.allclose(guess_inputs["cf1"], first.inputs["cf1"][0])   # constant input
+    assert np.allclose(guess_states["cf1"][4], X[-1] + dt * U[-1])
+    assert np.allclose(guess_states["cf1"][5], X[-1] + 2 * dt * U[-1])
+    assert np.allclose(guess_inputs["cf1"], U[0])   # the fake's plans have constant inputs
     # without warm starts: the standing-still guess
     fake2 = FakeSolver([])
     pl2 = RecedingPlanner(rod_two_humans, PlannerConfig(warm_start=False), solver=fake2)

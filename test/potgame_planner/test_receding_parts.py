@@ -9,6 +9,7 @@ from potgame_planner.estimation import (HumanEstimator, PoseSample, pose_problem
                                         quaternion_to_euler, yaw_to_quaternion)
 from potgame_planner.receding import (LookaheadClearance, PlannerConfig, PlannerConfigError,
                                       build_problem)
+from potgame_planner.dynamics import make_dynamics
 from potgame_planner.setpoints import Plan, sample
 
 
@@ -165,6 +166,22 @@ def test_shift_drops_elapsed_steps_and_repeats_the_last():
     states, inputs = plan.shifted(99)          # clipped to T: all the last state
     assert np.allclose(states["cf1"], X[4]) and np.allclose(inputs["cf1"], U[3])
     assert states["cf1"].shape == X.shape and inputs["cf1"].shape == U.shape
+
+
+def test_shift_with_dynamics_rolls_the_tail_out_with_the_last_input():
+    plan = _plan()
+    X, U = plan.states["cf1"], plan.inputs["cf1"]
+    f = make_dynamics("integrator", 6).discrete(plan.dt)
+    states, inputs = plan.shifted(2, dynamics={"cf1": f})
+    assert np.allclose(states["cf1"][:3], X[2:])
+    # the two new states continue at the last velocity (+y at 2 m/s)
+    assert np.allclose(states["cf1"][3], X[4] + 0.1 * U[3])
+    assert np.allclose(states["cf1"][4], X[4] + 0.2 * U[3])
+    assert np.allclose(inputs["cf1"][2:], U[3])
+    # the guess satisfies the model at every stage: no multiple-shooting defect
+    for k in range(plan.horizon):
+        x_next = np.asarray(f(states["cf1"][k], inputs["cf1"][k])).ravel()
+        assert np.allclose(x_next, states["cf1"][k + 1])
 
 
 # ---------------------------------------------------------- swept keep-out

@@ -57,6 +57,8 @@ class RecedingPlanner:
         self.drones, self.humans = problem.drones, problem.humans
         self.spec, self.game, self.settings = problem.spec, problem.game, problem.settings
         self.dt, self.horizon = self.game.dt, self.game.horizon
+        # the warm start's new tail is rolled out through each agent's model
+        self._step_functions = {a.name: a.dynamics.discrete(self.dt) for a in self.game.agents}
         self.rod = tuple(cfg.rod) or self._scenario_rod()
         for i, n in enumerate(self.rod):
             if n not in self.drones:
@@ -284,7 +286,7 @@ class RecedingPlanner:
             active = self._active
         if cfg.warm_start and active is not None:
             steps = int(round((now - active.t0) / self.dt))
-            initial = active.shifted(steps, x0)
+            initial = active.shifted(steps, x0, self._step_functions)
         else:
             initial = hold_guess(self.game, x0)
         bounds = self._human_input_bounds() if cfg.human_model == "bounded" else None
