@@ -33,6 +33,11 @@ class ConfigError(ValueError):
     def __init__(self, field_name: str, message: str) -> None:
         super().__init__(f"{field_name}: {message}")
         self.field = field_name
+        self.detail = message
+
+    def __reduce__(self):
+        # two constructor arguments: the default pickling (str(self)) would not rebuild it
+        return type(self), (self.field, self.detail)
 
 
 def _check_vec(name: str, value, length: int) -> None:

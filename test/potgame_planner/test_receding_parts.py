@@ -227,3 +227,11 @@ def test_human_estimator_restarts_when_time_goes_backwards():
     assert est.update(PoseSample(0.05, np.array([5.0, 5.0, 1.0]), q))
     assert est.last.stamp == 0.05
     assert np.allclose(est.state(1.0)[:2], [5.0, 5.0])
+
+
+def test_planner_config_error_survives_pickling():
+    # the solver worker process may hand errors back to the node
+    import pickle
+    err = pickle.loads(pickle.dumps(PlannerConfigError("period_s", "must be > 0")))
+    assert isinstance(err, PlannerConfigError) and err.field == "period_s"
+    assert str(err) == "period_s: must be > 0"

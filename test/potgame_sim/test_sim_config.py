@@ -59,3 +59,11 @@ def test_bad_values_name_the_field(cfg, field):
 def test_config_error_is_a_value_error():
     assert issubclass(ConfigError, ValueError)
     assert dataclasses.is_dataclass(WorldConfig)
+
+
+def test_config_error_survives_pickling():
+    # errors cross process boundaries (worker processes, multiprocessing)
+    import pickle
+    err = pickle.loads(pickle.dumps(ConfigError("rates.physics_rate_hz", "must be >= 240")))
+    assert isinstance(err, ConfigError) and err.field == "rates.physics_rate_hz"
+    assert str(err) == "rates.physics_rate_hz: must be >= 240"

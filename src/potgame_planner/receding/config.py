@@ -24,6 +24,11 @@ class PlannerConfigError(ValueError):
     def __init__(self, field_name: str, message: str):
         super().__init__(f"{field_name}: {message}")
         self.field = field_name
+        self.detail = message
+
+    def __reduce__(self):
+        # two constructor arguments: the default pickling (str(self)) would not rebuild it
+        return type(self), (self.field, self.detail)
 
 
 def _doc(text: str, kind: str) -> dict:
