@@ -262,7 +262,13 @@ def parse_scenario(data: Any, source: str = "<dict>") -> ScenarioSpec:
     bench = data.get("bench", {}) or {}
     if not isinstance(bench, dict):
         ctx.fail("bench", "expected a mapping")
-    return ScenarioSpec(name, dt, horizon, agents, cons, solver, bench, source)
+    spec = ScenarioSpec(name, dt, horizon, agents, cons, solver, bench, source)
+    if bench:
+        # checked on load like every other section; sampling imports this
+        # module, hence the import here
+        from .sampling import parse_bench
+        parse_bench(spec)
+    return spec
 
 
 def _agent(ctx, where, raw) -> AgentSpec:

@@ -14,7 +14,7 @@ from potgame_planner.bench import (BenchError, Tolerances, build_method, evaluat
 from potgame_planner.certificate import EquilibriumCertifier
 from potgame_planner.initial_guess import straight_bowed_guess
 from potgame_planner.sampling import BenchSpec, draw_initial_states, parse_bench
-from potgame_planner.scenario import ScenarioError
+from potgame_planner.scenario import ScenarioError, load_scenario
 from potgame_planner.solution import Solution, evaluate_costs, min_distances
 
 REPO = Path(__file__).resolve().parents[2]
@@ -163,6 +163,13 @@ def _scenario_with(tmp_path, bench):
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(data))
     return path
+
+
+def test_a_bad_bench_section_fails_on_load_not_only_in_bench(tmp_path):
+    # `potgame solve` of this file must reject it too: validated on load
+    path = _scenario_with(tmp_path, {"samples": 2, "perturb": {"position": -1}})
+    with pytest.raises(ScenarioError, match=r"bench\.perturb\.position"):
+        load_scenario(path)
 
 
 @pytest.mark.parametrize("argv_tail, needle", [
