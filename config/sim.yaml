@@ -32,3 +32,12 @@ sim_node:
     rod_mass_kg: 0.01
     watchdog_timeout_s: 0.5     # firmware-like: no setpoint -> hover in place
     summary_path: ""            # JSON run summary written at exit (empty = none)
+    # Seeded disturbances for robustness tests (potgame_sim.disturbances); all
+    # off here, and off they draw no random numbers (runs stay deterministic).
+    disturbance:
+      wind_force_n: [0.0, 0.0, 0.0]   # steady wind on every drone, N, world frame (floats)
+      gust_std_n: 0.0           # gust force std per axis and drone, N (0 = off), e.g. 0.02
+      gust_tau_s: 0.5           # gust correlation time, s (Ornstein-Uhlenbeck)
+      pose_noise_std_m: 0.0     # noise on the published /<cf>/pose position, m per axis
+      yaw_noise_std_rad: 0.0    # noise on the published yaw, rad
+      seed: 0                   # same seed, same gusts and noise

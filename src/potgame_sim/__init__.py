@@ -3,17 +3,19 @@
 No ROS here: the ROS layer is :mod:`potgame_sim.ros`. Main entry points:
 
 - :class:`~potgame_sim.config.WorldConfig` (+ ``DroneConfig``, ``HumanConfig``,
-  ``RodConfig``, ``RatesConfig``, ``MonitorConfig``) and ``ConfigError``;
+  ``RodConfig``, ``RatesConfig``, ``MonitorConfig``, ``DisturbanceConfig``) and
+  ``ConfigError``;
 - :class:`~potgame_sim.simulation.Simulation` (``step``, ``set_setpoint``,
-  ``drone_state``, ``human_pose``, ``monitor``);
+  ``drone_state``, ``measured_pose``, ``human_pose``, ``monitor``);
 - :class:`~potgame_sim.setpoint.Setpoint`;
 - :func:`~potgame_sim.scenario_adapter.world_config_from_scenario`.
 """
 
-from .config import (ConfigError, DroneConfig, HumanConfig, MonitorConfig, RatesConfig,
-                     RodConfig, WorldConfig)
+from .config import (ConfigError, DisturbanceConfig, DroneConfig, HumanConfig, MonitorConfig,
+                     RatesConfig, RodConfig, WorldConfig)
 from .controller import CascadedController, ControllerGains
 from .crazyflie import CrazyflieParams, Mixer
+from .disturbances import Disturbances
 from .monitor import MonitorSummary, SafetyMonitor
 from .setpoint import ControlMode, Setpoint, SetpointWatchdog
 from .scenario_adapter import world_config_from_scenario
@@ -21,7 +23,7 @@ from .simulation import Simulation
 
 __all__ = [
     "CascadedController", "ConfigError", "ControlMode", "ControllerGains", "CrazyflieParams",
-    "DroneConfig", "HumanConfig", "Mixer", "MonitorConfig", "MonitorSummary", "RatesConfig",
-    "RodConfig", "SafetyMonitor", "Setpoint", "SetpointWatchdog", "Simulation", "WorldConfig",
-    "world_config_from_scenario",
+    "DisturbanceConfig", "Disturbances", "DroneConfig", "HumanConfig", "Mixer", "MonitorConfig",
+    "MonitorSummary", "RatesConfig", "RodConfig", "SafetyMonitor", "Setpoint",
+    "SetpointWatchdog", "Simulation", "WorldConfig", "world_config_from_scenario",
 ]

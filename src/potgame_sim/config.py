@@ -12,6 +12,7 @@ All positions are in the world frame (ENU, m), angles in rad.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 MAX_HUMAN_SPEED = 1.5
@@ -271,6 +272,75 @@ class MonitorConfig:
         _check_positive(f"{prefix}.rod_break_m", self.rod_break_m)
 
 
+def _check_number(name: str, value, minimum: float, strict: bool = False) -> None:
+    """A finite real number (not a bool) ``>= minimum`` (``> minimum`` if ``strict``)."""
+    if (isinstance(value, bool) or not isinstance(value, (int, float))
+            or not math.isfinite(value)):
+        raise ConfigError(name, f"expected a finite number, got {value!r}")
+    if value < minimum or (strict and value == minimum):
+        raise ConfigError(name, f"must be {'>' if strict else '>='} {minimum:g}, got {value}")
+
+
+@dataclass
+class DisturbanceConfig:
+    """Seeded disturbances: wind on the drones, noise on the measured poses.
+
+    Every field defaults to "off"; with all of them off the simulation draws
+    no random numbers and runs exactly as without this config. See
+    :mod:`potgame_sim.disturbances` for the models.
+
+    Attributes
+    ----------
+    wind_force_n : tuple of float, shape (3,)
+        Steady wind force on each drone in N, world frame (ENU), applied at
+        the centre of mass.
+    gust_std_n : float
+        Stationary standard deviation of the gust force in N, per world axis
+        and drone (independent Ornstein-Uhlenbeck processes); 0 = no gusts.
+    gust_tau_s : float
+        Correlation time of the gusts in s (> 0).
+    pose_noise_std_m : float
+        Standard deviation of the Gaussian noise added to each axis of the
+        *measured* drone position in m (what the node publishes); 0 = none.
+    yaw_noise_std_rad : float
+        Standard deviation of the Gaussian noise on the measured yaw in rad
+        (rotation about world z); 0 = none.
+    seed : int
+        Seed (>= 0) of the one random generator: the same seed reproduces a run.
+    """
+
+    wind_force_n: tuple = (0.0, 0.0, 0.0)
+    gust_std_n: float = 0.0
+    gust_tau_s: float = 0.5
+    pose_noise_std_m: float = 0.0
+    yaw_noise_std_rad: float = 0.0
+    seed: int = 0
+
+    def validate(self, prefix: str) -> None:
+        """Raise :class:`ConfigError` on a bad field (``prefix`` names self)."""
+        if isinstance(self.wind_force_n, (str, bytes)):
+            raise ConfigError(f"{prefix}.wind_force_n",
+                              f"expected 3 numbers, got {self.wind_force_n!r}")
+        _check_vec(f"{prefix}.wind_force_n", self.wind_force_n, 3)
+        _check_number(f"{prefix}.gust_std_n", self.gust_std_n, 0.0)
+        _check_number(f"{prefix}.gust_tau_s", self.gust_tau_s, 0.0, strict=True)
+        _check_number(f"{prefix}.pose_noise_std_m", self.pose_noise_std_m, 0.0)
+        _check_number(f"{prefix}.yaw_noise_std_rad", self.yaw_noise_std_rad, 0.0)
+        if (isinstance(self.seed, bool) or not isinstance(self.seed, numbers.Integral)
+                or self.seed < 0):
+            raise ConfigError(f"{prefix}.seed", f"must be an integer >= 0, got {self.seed!r}")
+
+    @property
+    def forces_enabled(self) -> bool:
+        """Wind or gusts act on the drones."""
+        return self.gust_std_n > 0 or any(float(f) != 0.0 for f in self.wind_force_n)
+
+    @property
+    def noise_enabled(self) -> bool:
+        """The measured poses differ from the true ones."""
+        return self.pose_noise_std_m > 0 or self.yaw_noise_std_rad > 0
+
+
 @dataclass
 class WorldConfig:
     """Everything the simulator needs to build and run a world.
@@ -292,6 +362,8 @@ class WorldConfig:
     rod_start_tolerance_m : float
         The rod drones' start distance may differ from the rod length by at
         most this much (m).
+    disturbance : DisturbanceConfig
+        Wind, gusts and pose-measurement noise (default: all off).
     """
 
     drones: list = field(default_factory=list)
@@ -301,6 +373,7 @@ class WorldConfig:
     monitor: MonitorConfig = field(default_factory=MonitorConfig)
     gui: bool = False
     rod_start_tolerance_m: float = 0.02
+    disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
 
     def validate(self) -> "WorldConfig":
         """Check every field; raise :class:`ConfigError` naming the bad one.
@@ -325,6 +398,7 @@ class WorldConfig:
             names.add(human.name)
         self.rates.validate("rates")
         self.monitor.validate("monitor")
+        self.disturbance.validate("disturbance")
         if self.rod is not None:
             self.rod.validate("rod")
             drones = {d.name: d for d in self.drones}

@@ -6,7 +6,9 @@ overriding the shape-derived inertia), no damping. The rotor thrusts follow
 the commanded ones with a first-order lag (``motor_time_constant``). Each
 physics step the four rotor thrusts are applied with ``applyExternalForce`` along body z at the
 rotor hubs and the rotors' reaction (yaw) torque with
-``applyExternalTorque``; PyBullet integrates. The pose is never reset after
+``applyExternalTorque``; PyBullet integrates. External disturbance forces
+(wind) are applied at the centre of mass in the world frame
+(:meth:`DroneBody.apply_world_force`). The pose is never reset after
 spawning.
 """
 
@@ -120,6 +122,20 @@ class DroneBody:
         tau_z = float(self._yaw_ratio * (self._yaw_signs @ self.thrusts))
         pb.applyExternalTorque(self.body, -1, [0.0, 0.0, tau_z], pb.LINK_FRAME,
                                physicsClientId=cid)
+
+    def apply_world_force(self, force) -> None:
+        """Apply an external force at the centre of mass for the next physics step.
+
+        Parameters
+        ----------
+        force : array_like, shape (3,)
+            Force in N, world frame (no torque: it acts at the centre of
+            mass). Like :meth:`apply_forces`, call it before every
+            ``stepSimulation``.
+        """
+        pos, _ = pb.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
+        pb.applyExternalForce(self.body, -1, [float(f) for f in force], pos, pb.WORLD_FRAME,
+                              physicsClientId=self.client)
 
     def dynamics_info(self) -> tuple:
         """``(mass kg, inertia diagonal kg m^2)`` as PyBullet holds them."""

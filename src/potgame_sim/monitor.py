@@ -10,6 +10,11 @@ Measures, at every update:
   against the nominal rod length, and the separation between each drone's
   attachment point and the rod's end point (``rod_broke`` latches when a
   separation exceeds ``rod_break_m``: the soft constraint gave way);
+- the rod's load: the larger of the two joints' reaction-force magnitudes
+  (N), current and largest so far. At hover each joint carries half the
+  rod's weight (0.049 N for the 10 g rod); tension or compression along the
+  rod (drones pulling apart or pushing together) and the force accelerating
+  the rod add to it;
 - goal arrival: every drone that has a goal within ``goal_tolerance_m`` of
   it, continuously for ``arrival_dwell_s``; the arrival time is the start of
   that stretch;
@@ -54,6 +59,11 @@ class MonitorSummary:
         Largest drone-to-rod attachment separation in m.
     rod_broke : bool
         A pivot separation exceeded the break threshold.
+    rod_force_n : float or None
+        Current rod load in N: the larger of the two joints' reaction-force
+        magnitudes (``None`` without a rod).
+    max_rod_force_n : float or None
+        Largest rod load so far in N (sampled once per control step).
     crashed : bool
         A drone crashed.
     crash_reason : str or None
@@ -72,6 +82,8 @@ class MonitorSummary:
     max_rod_error_m: float | None
     max_pivot_separation_m: float | None
     rod_broke: bool
+    rod_force_n: float | None
+    max_rod_force_n: float | None
     crashed: bool
     crash_reason: str | None
     sim_time_s: float
@@ -127,6 +139,8 @@ class SafetyMonitor:
         self.pivot_separation: float | None = None
         self.max_pivot_separation: float | None = None
         self.rod_broke = False
+        self.rod_force: float | None = None
+        self.max_rod_force: float | None = None
         self.crashed = False
         self.crash_reason: str | None = None
         self.goal_errors = np.full(len(self._goal_idx), math.inf)
@@ -135,7 +149,8 @@ class SafetyMonitor:
         self.arrival_time: float | None = None
 
     def update(self, t: float, drone_positions: np.ndarray, drone_rotations: np.ndarray,
-               human_positions: np.ndarray | None = None, rod_pivots=None) -> None:
+               human_positions: np.ndarray | None = None, rod_pivots=None,
+               rod_forces=None) -> None:
         """Add one sample.
 
         Parameters
@@ -153,6 +168,10 @@ class SafetyMonitor:
             attachment points on the two rod drones and the rod's end points
             (see :meth:`potgame_sim.rod.Rod.pivots`). The drone distance is
             taken between the two drone attachment points.
+        rod_forces : array_like, shape (2, 3), optional
+            Reaction force of each rod joint in N (see
+            :meth:`potgame_sim.rod.Rod.constraint_forces`); only the
+            magnitudes are used.
         """
         self.time = float(t)
         pos = np.asarray(drone_positions, dtype=float).reshape(-1, 3)
@@ -161,6 +180,8 @@ class SafetyMonitor:
             self._update_humans(pos, np.asarray(human_positions, dtype=float).reshape(-1, 3))
         if rod_pivots is not None and self.rod_length is not None:
             self._update_rod(*rod_pivots)
+        if rod_forces is not None:
+            self._update_rod_force(rod_forces)
         self._update_arrival(pos)
 
     def _update_crash(self, pos: np.ndarray, rots: np.ndarray) -> None:
@@ -211,6 +232,13 @@ class SafetyMonitor:
         if sep > self.config.rod_break_m:
             self.rod_broke = True
 
+    def _update_rod_force(self, rod_forces) -> None:
+        f = np.asarray(rod_forces, dtype=float).reshape(-1, 3)
+        load = float(np.sqrt((f * f).sum(axis=1)).max())
+        self.rod_force = load
+        self.max_rod_force = load if self.max_rod_force is None else max(self.max_rod_force,
+                                                                          load)
+
     def _update_arrival(self, pos: np.ndarray) -> None:
         if not self._goal_idx or self.arrived:
             if self._goal_idx:
@@ -238,6 +266,7 @@ class SafetyMonitor:
             min_human_distance_m=fin(self.min_human_distance),
             rod_error_m=self.rod_error, max_rod_error_m=self.max_rod_error,
             max_pivot_separation_m=self.max_pivot_separation, rod_broke=self.rod_broke,
+            rod_force_n=self.rod_force, max_rod_force_n=self.max_rod_force,
             crashed=self.crashed, crash_reason=self.crash_reason, sim_time_s=self.time)
 
     def snapshot(self) -> dict:
@@ -251,6 +280,8 @@ class SafetyMonitor:
             "rod_error_m": _rnd(s.rod_error_m),
             "max_rod_error_m": _rnd(s.max_rod_error_m),
             "rod_broke": s.rod_broke,
+            "rod_force_n": _rnd(s.rod_force_n),
+            "max_rod_force_n": _rnd(s.max_rod_force_n),
             "goal_error_m": [round(float(e), 4) for e in self.goal_errors],
             "arrived": s.arrived,
             "crashed": s.crashed,

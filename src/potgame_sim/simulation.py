@@ -5,6 +5,12 @@ control clock: each :meth:`Simulation.step` runs the controllers once (on the
 state at the start of the period), then ``substeps`` physics steps with the
 rotor forces held, then moves the humans and updates the monitor.
 
+Disturbances (:mod:`potgame_sim.disturbances`, off by default): before every
+physics step the wind/gust force is applied at each drone's centre of mass,
+next to the rotor forces; after every control step one noisy pose
+measurement per drone is drawn (:meth:`Simulation.measured_pose`, what the
+node publishes). The controllers always use the true state.
+
 Start condition: the drones are spawned at their start poses already
 hovering (zero velocity, controllers holding the start position, mode
 ``HOLD_START``) -- there is no take-off phase. The rod drones' thrust
@@ -18,6 +24,7 @@ import numpy as np
 from .config import WorldConfig
 from .controller import CascadedController, ControllerGains
 from .crazyflie import CrazyflieParams
+from .disturbances import Disturbances
 from .drone_body import DroneBody, DroneState
 from .humans import HumanBody, WalkPath
 from .monitor import SafetyMonitor
@@ -50,6 +57,8 @@ class Simulation:
         In configuration order.
     monitor : SafetyMonitor
         Updated every control step.
+    disturbances : Disturbances
+        The seeded wind/gust and pose-noise models.
     """
 
     def __init__(self, config: WorldConfig, params: CrazyflieParams | None = None,
@@ -96,8 +105,11 @@ class Simulation:
             self.human_names, [h.radius for h in config.humans],
             [h.height for h in config.humans],
             rod_length=None if config.rod is None else config.rod.length)
+        self.disturbances = Disturbances(config.disturbance, len(self.drone_names),
+                                         rates.physics_dt)
         self.control_steps = 0
         self._states = {n: b.state() for n, b in self.drones.items()}
+        self._measured = self._measure()
         self._update_monitor()
 
     # --- time -----------------------------------------------------------
@@ -136,13 +148,27 @@ class Simulation:
             for _ in range(self.substeps):
                 for body in self.drones.values():
                     body.apply_forces()
+                if self.disturbances.forces_enabled:
+                    forces = self.disturbances.step()
+                    for body, force in zip(self.drones.values(), forces):
+                        body.apply_world_force(force)
                 self.world.step()
             self.control_steps += 1
             t = self.time
             for h in self.humans.values():
                 h.update(t)
             self._states = {n: b.state() for n, b in self.drones.items()}
+            self._measured = self._measure()
             self._update_monitor()
+
+    def _measure(self) -> dict | None:
+        """One noisy pose sample per drone, or ``None`` when the noise is off."""
+        if not self.disturbances.noise_enabled:
+            return None
+        pos, quat = self.disturbances.measure(
+            np.array([self._states[n].position for n in self.drone_names]),
+            np.array([self._states[n].quaternion for n in self.drone_names]))
+        return {n: (pos[k], quat[k]) for k, n in enumerate(self.drone_names)}
 
     def _update_monitor(self) -> None:
         pos = np.array([self._states[n].position for n in self.drone_names])
@@ -150,12 +176,34 @@ class Simulation:
         hum = (np.array([self.humans[n].position for n in self.human_names])
                if self.humans else None)
         piv = self.rod.pivots() if self.rod is not None else None
-        self.monitor.update(self.time, pos, rot, hum, piv)
+        forces = self.rod.constraint_forces() if self.rod is not None else None
+        self.monitor.update(self.time, pos, rot, hum, piv, forces)
 
     # --- state ----------------------------------------------------------
     def drone_state(self, name: str) -> DroneState:
         """State of drone ``name`` at the end of the last step."""
         return self._states[name]
+
+    def measured_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """Measured (noisy) pose of drone ``name`` at the end of the last step.
+
+        The true pose plus the configured position and yaw noise (see
+        :mod:`potgame_sim.disturbances`); one sample per control step, so
+        repeated calls within a step return the same values. Without pose
+        noise it equals :meth:`drone_state`'s pose.
+
+        Returns
+        -------
+        position : ndarray, shape (3,)
+            Centre of mass in m, world frame.
+        quaternion : ndarray, shape (4,)
+            Orientation ``(x, y, z, w)``, body to world.
+        """
+        if self._measured is None:
+            st = self._states[name]
+            return st.position.copy(), st.quaternion.copy()
+        pos, quat = self._measured[name]
+        return pos.copy(), quat.copy()
 
     def human_pose(self, name: str) -> tuple[np.ndarray, tuple]:
         """Position (m, shape (3,), body centre) and quaternion of a human."""

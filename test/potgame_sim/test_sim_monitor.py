@@ -93,3 +93,18 @@ def test_summary_dict_has_the_documented_keys():
     import json
     json.dumps(d)
     json.dumps(m.snapshot())
+
+
+def test_rod_force_is_the_larger_joint_load_and_its_maximum_latches():
+    m = _monitor()
+    pts = np.array([[0, 0, 1.0], [0, 0.5, 1.0]])
+    drones = np.array([[0, 0, 1], [0, 0.5, 1]])
+    assert m.summary().rod_force_n is None and m.snapshot()["max_rod_force_n"] is None
+    m.update(0.0, drones, [LEVEL, LEVEL], None, (pts, pts), [[0, 0.03, 0.04], [0, 0, 0.049]])
+    assert m.rod_force == pytest.approx(0.05)                    # |(0, 0.03, 0.04)|
+    m.update(0.1, drones, [LEVEL, LEVEL], None, (pts, pts), [[0, 0, 0.049], [0, 0, 0.049]])
+    s = m.summary()
+    assert s.rod_force_n == pytest.approx(0.049) and s.max_rod_force_n == pytest.approx(0.05)
+    snap = m.snapshot()
+    assert snap["rod_force_n"] == 0.049 and snap["max_rod_force_n"] == 0.05
+    assert "max_rod_force_n" in s.to_dict()

@@ -13,6 +13,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 import rclpy  # pinned dependencies: missing ones fail, never skip
@@ -271,3 +272,64 @@ def test_misspelt_parameter_exits_2_naming_it(tmp_path):
     text = log.read_text()
     assert "timeout_sec: not a parameter of sim_node (did you mean 'timeout_s'?)" in text
     assert "Traceback" not in text
+
+
+@pytest.mark.parametrize("param, message", [
+    ("disturbance.gust_std_n:=-1.0", "disturbance.gust_std_n: must be >= 0, got -1.0"),
+    ("disturbance.wind_force_n:=[0.02,0.0]",
+     "disturbance.wind_force_n: expected 3 numbers, got 2"),
+    ("disturbance.gust_std:=0.02",
+     "disturbance.gust_std: not a parameter of sim_node (did you mean "
+     "'disturbance.gust_std_n'?)"),
+])
+def test_bad_disturbance_parameter_exits_2_naming_it(tmp_path, param, message):
+    proc, _, log = _start_node(tmp_path, param, "timeout_s:=1.0")
+    try:
+        proc.wait(60)
+    finally:
+        _stop(proc)
+    text = log.read_text()
+    assert proc.returncode == 2, text
+    assert message in text
+    assert "Traceback" not in text
+
+
+def test_monitor_carries_the_rod_force_and_poses_are_measured(ros, tmp_path):
+    """Pose noise 1 cm: /cf1/pose scatters around the (hovering) true pose."""
+    node, executor = ros
+    monitor, poses = [], []
+    node.create_subscription(String, "/sim/monitor",
+                             lambda m: monitor.append(json.loads(m.data)), 10)
+    node.create_subscription(PoseStamped, "/cf1/pose", poses.append, qos_profile_sensor_data)
+    qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                     depth=1)
+    # publishers only: the run starts once they are discovered, the drones hold their start
+    node.create_publisher(MultiDOFJointTrajectory, "/cf1/cmd_full_state", qos)
+    node.create_publisher(MultiDOFJointTrajectory, "/cf2/cmd_full_state", qos)
+    proc, summary_path, log = _start_node(
+        tmp_path, "real_time_factor:=0.0", "timeout_s:=4.0",
+        "disturbance.pose_noise_std_m:=0.01", "disturbance.seed:=5",
+        "disturbance.wind_force_n:=[0.0,0.0,0.0]")
+    try:
+        t0 = time.monotonic()
+        while proc.poll() is None and time.monotonic() - t0 < 60.0:
+            executor.spin_once(timeout_sec=0.01)
+        for _ in range(20):
+            executor.spin_once(timeout_sec=0.01)
+    finally:
+        _stop(proc)
+    text = log.read_text()
+    assert proc.returncode == 1, text           # no setpoints: ends at the sim-time limit
+    assert "disturbances on" in text
+    running = [m for m in monitor if m["t"] > 0]
+    assert running, monitor
+    for snap in running:
+        assert snap["rod_force_n"] == pytest.approx(0.049, abs=0.002)   # half the 10 g rod
+        assert snap["max_rod_force_n"] >= snap["rod_force_n"]
+    summary = json.loads(summary_path.read_text())
+    assert summary["max_rod_force_n"] == pytest.approx(0.049, abs=0.002)
+    z = np.array([p.pose.position.z for p in poses
+                  if p.header.stamp.sec or p.header.stamp.nanosec])
+    assert len(z) > 50, len(z)
+    assert z.std() == pytest.approx(0.01, rel=0.3)            # hover error itself ~1e-6 m
+    assert abs(z.mean() - 1.0) < 0.005

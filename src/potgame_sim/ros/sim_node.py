@@ -7,7 +7,10 @@ then steps the simulation on a wall-clock timer and
 - publishes ``/<cf>/pose`` and ``/<human>/pose`` (``geometry_msgs/PoseStamped``,
   frame ``world``, sensor-data QoS, stamped with sim time) at
   ``pose_rate_hz`` of sim time, ``/clock`` every control step, and
-  ``/sim/monitor`` (``std_msgs/String`` JSON) at ``monitor_rate_hz``;
+  ``/sim/monitor`` (``std_msgs/String`` JSON, including the rod load
+  ``rod_force_n`` / ``max_rod_force_n``) at ``monitor_rate_hz``; the drone
+  poses are the *measured* ones (with the ``disturbance.*`` pose noise; the
+  onboard controllers use the true state);
 - subscribes ``/<cf>/cmd_full_state`` (``trajectory_msgs/MultiDOFJointTrajectory``)
   and ``/<cf>/cmd_position`` (``geometry_msgs/PoseStamped``), reliable,
   depth 1; the newest valid setpoint of either wins; invalid ones (NaN/Inf,
@@ -28,6 +31,11 @@ when the run starts.
 The onboard watchdog makes a drone hover in place 0.5 s (sim) after its last
 setpoint.
 
+Disturbances (``disturbance.*`` parameters, all off by default; see
+:mod:`potgame_sim.disturbances`): a steady wind force and Ornstein-Uhlenbeck
+gusts on every drone, Gaussian noise on the published drone positions and
+yaws, all from one ``disturbance.seed``.
+
 Timing: the node's own loop runs on the steady wall clock; the sim clock is
 published on ``/clock`` (run the planner with ``use_sim_time``).
 ``real_time_factor`` (sim s per wall s; 0 = as fast as possible) paces it.
@@ -44,11 +52,12 @@ pass without arrival, or when no setpoint publisher showed up within
 ``connect_timeout_s``; 2 on a bad scenario or parameter. A one-line summary is
 printed and, if ``summary_path`` is set, written as JSON: ``{arrived,
 arrival_time_s, min_clearance_m, min_human_distance_m, max_rod_error_m,
-rod_broke, crashed, sim_time_s, connect_wait_s, ...}``.
+rod_broke, max_rod_force_n, crashed, sim_time_s, connect_wait_s, ...}``.
 """
 
 from __future__ import annotations
 
+import array
 import json
 import math
 import sys
@@ -70,7 +79,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from potgame_planner.ros.parameters import unknown_parameter_error
 from potgame_planner.scenario import ScenarioError, load_scenario
 
-from ..config import ConfigError, MonitorConfig, RatesConfig, RodConfig
+from ..config import ConfigError, DisturbanceConfig, MonitorConfig, RatesConfig, RodConfig
 from ..pacing import Pacer
 from ..scenario_adapter import world_config_from_scenario
 from ..simulation import Simulation
@@ -136,6 +145,9 @@ class SimNode(Node):
             f"humans {self.sim.human_names}, rod "
             f"{'none' if self.sim.rod is None else self.sim.config.rod.drones}; "
             f"real_time_factor {rtf}, timeout {self.timeout_s} s")
+        dist = self.sim.config.disturbance
+        if dist.forces_enabled or dist.noise_enabled:
+            self.get_logger().info(f"disturbances on: {dist}")
 
         self._pose_period = 1.0 / self._param("pose_rate_hz")
         self._monitor_period = 1.0 / self._param("monitor_rate_hz")
@@ -210,12 +222,29 @@ class SimNode(Node):
             ("summary_path", "", d.PARAMETER_STRING,
              "write the run summary as JSON here at exit (empty = don't)"),
         ]
+        dist = DisturbanceConfig()
+        spec += [
+            ("disturbance.wind_force_n", [float(v) for v in dist.wind_force_n],
+             d.PARAMETER_DOUBLE_ARRAY,
+             "steady wind force on every drone, N, world frame [x, y, z]"),
+            ("disturbance.gust_std_n", dist.gust_std_n, d.PARAMETER_DOUBLE,
+             "gust force std per world axis and drone, N (Ornstein-Uhlenbeck); 0 = off"),
+            ("disturbance.gust_tau_s", dist.gust_tau_s, d.PARAMETER_DOUBLE,
+             "gust correlation time, s (> 0)"),
+            ("disturbance.pose_noise_std_m", dist.pose_noise_std_m, d.PARAMETER_DOUBLE,
+             "std of the noise on the published drone positions, m per axis; 0 = off"),
+            ("disturbance.yaw_noise_std_rad", dist.yaw_noise_std_rad, d.PARAMETER_DOUBLE,
+             "std of the noise on the published drone yaws, rad; 0 = off"),
+            ("disturbance.seed", dist.seed, d.PARAMETER_INTEGER,
+             "seed of the disturbances' random generator (>= 0): same seed, same run"),
+        ]
         for name, default, ptype, text in spec:
             self._declare(name, default, ptype, text)
 
     def _declare(self, name: str, default, ptype: int, text: str) -> None:
-        # numbers accept integers too (``timeout_s:=5``); _param checks them
-        numeric = ptype == ParameterType.PARAMETER_DOUBLE
+        # numbers accept integers too (``timeout_s:=5``); _param / validate() check them
+        numeric = ptype in (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_DOUBLE_ARRAY,
+                            ParameterType.PARAMETER_INTEGER)
         self.declare_parameter(name, default, ParameterDescriptor(
             type=ptype, description=text, read_only=True, dynamic_typing=numeric))
 
@@ -246,11 +275,26 @@ class SimNode(Node):
         cfg = world_config_from_scenario(spec, human_speed_mps=speeds,
                                          rod=RodConfig(mass=self._param("rod_mass_kg")),
                                          rates=rates, monitor=monitor,
-                                         gui=bool(self.get_parameter("gui").value))
+                                         gui=bool(self.get_parameter("gui").value),
+                                         disturbance=self._disturbance_config())
         delay = self._param("human_start_delay_s", allow_zero=True)
         for h in cfg.humans:
             h.start_delay_s = delay
         return cfg.validate()
+
+    def _disturbance_config(self) -> DisturbanceConfig:
+        """The ``disturbance.*`` parameters as given; ``validate()`` checks them."""
+        def value(field: str):
+            v = self.get_parameter(f"disturbance.{field}").value
+            number = isinstance(v, (int, float)) and not isinstance(v, bool)
+            return float(v) if number and field != "seed" else v
+        wind = value("wind_force_n")
+        if isinstance(wind, (list, tuple, array.array)):     # rclpy: list or array.array
+            wind = tuple(wind)
+        return DisturbanceConfig(
+            wind_force_n=wind, gust_std_n=value("gust_std_n"), gust_tau_s=value("gust_tau_s"),
+            pose_noise_std_m=value("pose_noise_std_m"),
+            yaw_noise_std_rad=value("yaw_noise_std_rad"), seed=value("seed"))
 
     def _make_interfaces(self) -> None:
         self._pose_pubs = {}
@@ -355,8 +399,8 @@ class SimNode(Node):
     def _publish_poses(self) -> None:
         t = self.sim.time
         for name in self.sim.drone_names:
-            st = self.sim.drone_state(name)
-            self._pose_pubs[name].publish(pose_msg(t, st.position, st.quaternion))
+            position, quaternion = self.sim.measured_pose(name)     # noisy, like mocap
+            self._pose_pubs[name].publish(pose_msg(t, position, quaternion))
         for name in self.sim.human_names:
             pos, quat = self.sim.human_pose(name)
             self._pose_pubs[name].publish(pose_msg(t, pos, quat))
@@ -412,6 +456,7 @@ class SimNode(Node):
             f"min_clearance={fmt(s['min_clearance_m'])} m "
             f"min_human_distance={fmt(s['min_human_distance_m'])} m "
             f"max_rod_error={fmt(s['max_rod_error_m'])} m rod_broke={s['rod_broke']} "
+            f"max_rod_force={fmt(s['max_rod_force_n'])} N "
             f"crashed={s['crashed']} speed={s['speed_x_real_time']}x")
         path = self.get_parameter("summary_path").value
         if path:
