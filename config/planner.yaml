@@ -19,6 +19,12 @@ planner_node:
     period_s: 0.1                 # one solve per period (s)
     setpoint_rate_hz: 20.0        # setpoint streaming rate (Hz, >= 10)
     command: full_state           # full_state (cmd_full_state) | position (cmd_position)
+    # Message types of the setpoint stream: "standard" (trajectory_msgs/
+    # MultiDOFJointTrajectory, geometry_msgs/PoseStamped; this project's
+    # simulator) or "crazyswarm2" (crazyflie_interfaces/FullState, Position
+    # with yaw in degrees; real Crazyflies via the Crazyswarm2 server, needs
+    # a sourced Crazyswarm2 workspace).  Same topic names either way.
+    command_interface: standard
     pose_timeout_s: 0.3           # older poses are stale -> fallback (s)
     keepout_margin_m: 0.15        # added to the keep-out radius in the planner (m)
     backend: ipopt                # ipopt | fatrop | altro; empty = the scenario's

@@ -30,6 +30,7 @@ def test_config_defaults_validate():
     ("drones", ["cf1", "cf1"], "drones"),
     ("certify", "yes", "certify: expected true or false"),
     ("command", "velocity", "command"),
+    ("command_interface", "crazyswarm", "command_interface: must be one of"),
     ("no_such_field", 1, "no_such_field: unknown parameter"),
 ])
 def test_config_errors_name_the_field(key, value, fragment):

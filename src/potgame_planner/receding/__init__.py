@@ -96,7 +96,8 @@ later than the whole horizon is discarded (a failure, ``too_late``).
 """
 from __future__ import annotations
 
-from .config import COMMANDS, HUMAN_MODELS, PlannerConfig, PlannerConfigError
+from .config import (COMMAND_INTERFACES, COMMANDS, HUMAN_MODELS, PlannerConfig,
+                     PlannerConfigError)
 from .lookahead import LookaheadClearance
 from .planner import RecedingPlanner
 from .problem import PlanningProblem, build_problem
@@ -104,7 +105,7 @@ from .result import MODES, PlanResult
 from .solver import LocalSolver, SolveOutcome, SolveRequest
 
 __all__ = [
-    "COMMANDS", "HUMAN_MODELS", "MODES",
+    "COMMAND_INTERFACES", "COMMANDS", "HUMAN_MODELS", "MODES",
     "PlannerConfig", "PlannerConfigError",
     "LookaheadClearance",
     "PlanningProblem", "build_problem",

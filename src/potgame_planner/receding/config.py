@@ -16,6 +16,7 @@ from ..settings import BACKENDS
 
 HUMAN_MODELS = ("bounded", "game")
 COMMANDS = ("full_state", "position")
+COMMAND_INTERFACES = ("standard", "crazyswarm2")
 
 
 class PlannerConfigError(ValueError):
@@ -138,6 +139,15 @@ class PlannerConfig:
         ``position`` (``/<cf>/cmd_position``: position and yaw only).  One
         stream at a time: a receiver that takes the newest setpoint of
         either topic would otherwise alternate between them.
+    command_interface : str
+        Message types of that stream (same topic names either way):
+        ``standard`` = ``trajectory_msgs/MultiDOFJointTrajectory`` /
+        ``geometry_msgs/PoseStamped`` (yaw as a quaternion), what this
+        project's simulator subscribes; ``crazyswarm2`` =
+        ``crazyflie_interfaces/FullState`` / ``crazyflie_interfaces/Position``
+        (yaw in degrees), what the Crazyswarm2 server subscribes (needs a
+        sourced Crazyswarm2 workspace); see
+        :mod:`potgame_planner.ros.crazyswarm`.
     solve_delay_s : float
         TEST HOOK: sleep this long (s) inside every solve, to test streaming
         and deadline handling while solves are slow.  Keep 0 in real use.
@@ -210,6 +220,9 @@ class PlannerConfig:
         "planner_node: solve in a worker process (CasADi re-acquires the GIL)", "bool"))
     command: str = field(default="full_state", metadata=_doc(
         "setpoint stream: full_state (cmd_full_state) | position (cmd_position)", "string"))
+    command_interface: str = field(default="standard", metadata=_doc(
+        "setpoint message types: standard (trajectory_msgs/geometry_msgs, this project's "
+        "simulator) | crazyswarm2 (crazyflie_interfaces FullState/Position)", "string"))
     solve_delay_s: float = field(default=0.0, metadata=_doc(
         "TEST HOOK: extra sleep in every solve (s); keep 0", "double"))
 
@@ -281,6 +294,10 @@ class PlannerConfig:
         if self.command not in COMMANDS:
             raise PlannerConfigError(f"{prefix}command", f"must be one of "
                                      f"{', '.join(COMMANDS)}, got {self.command!r}")
+        if self.command_interface not in COMMAND_INTERFACES:
+            raise PlannerConfigError(f"{prefix}command_interface", f"must be one of "
+                                     f"{', '.join(COMMAND_INTERFACES)}, "
+                                     f"got {self.command_interface!r}")
         if self.human_model not in HUMAN_MODELS:
             raise PlannerConfigError(f"{prefix}human_model", f"must be one of "
                                      f"{', '.join(HUMAN_MODELS)}, got {self.human_model!r}")

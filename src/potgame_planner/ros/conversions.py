@@ -14,7 +14,8 @@ Outgoing setpoints follow Crazyswarm2's streaming interfaces, world frame:
 - ``cmd_position`` as ``geometry_msgs/PoseStamped``: position (m) and the yaw
   as a quaternion (radians).  NOTE: the real Crazyswarm2 ``cmd_position``
   message (``crazyflie_interfaces/Position``: x, y, z, yaw) takes the yaw in
-  DEGREES; a hardware adapter must convert ``math.degrees(yaw)``.
+  DEGREES; ``command_interface: crazyswarm2`` publishes that type (and
+  ``crazyflie_interfaces/FullState``), see :mod:`potgame_planner.ros.crazyswarm`.
 """
 from __future__ import annotations
 

@@ -29,13 +29,17 @@ Subscribed:
 
 Published:
 
-- ``/<cf>/cmd_full_state`` (``trajectory_msgs/MultiDOFJointTrajectory``, one
-  point: ``transforms[0]`` position + yaw quaternion, ``velocities[0].linear``,
-  ``accelerations[0].linear``; ``joint_names = [cf]``; reliable, depth 1) or,
-  with ``command: position``, ``/<cf>/cmd_position`` (``geometry_msgs/PoseStamped``:
-  position + yaw quaternion, radians).  NOTE: the real Crazyswarm2
-  ``cmd_position`` (``crazyflie_interfaces/Position``) takes its yaw in
-  DEGREES; a hardware adapter must convert.  Setpoints stream at
+- ``/<cf>/cmd_full_state`` (reliable, depth 1) or, with ``command:
+  position``, ``/<cf>/cmd_position``.  Message types by ``command_interface``
+  (:mod:`potgame_planner.ros.crazyswarm`): ``standard`` (default, this
+  project's simulator) = ``trajectory_msgs/MultiDOFJointTrajectory`` (one
+  point: ``transforms[0]`` position + yaw quaternion,
+  ``velocities[0].linear``, ``accelerations[0].linear``; ``joint_names =
+  [cf]``) or ``geometry_msgs/PoseStamped`` (position + yaw quaternion);
+  ``crazyswarm2`` (the Crazyswarm2 server; needs ``crazyflie_interfaces``
+  from a sourced Crazyswarm2 workspace, else the node exits with status 2)
+  = ``crazyflie_interfaces/FullState`` or ``crazyflie_interfaces/Position``
+  (yaw in DEGREES, as the firmware reads it).  Setpoints stream at
   ``setpoint_rate_hz`` (default 20 Hz, >= 10 Hz as Crazyflies require),
   also while a solve runs and in every fallback mode; nothing is sent before
   the first drone poses arrive (mode ``idle``).
@@ -110,13 +114,13 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.clock import JumpThreshold
 from std_msgs.msg import String
-from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from ..potential import NotAPotentialGameError
 from ..receding import PlannerConfig, PlannerConfigError, RecedingPlanner
 from ..scenario import ScenarioError, load_scenario
-from .conversions import full_state_msg, path_msg, pose_from_msg, position_msg
+from .conversions import path_msg, pose_from_msg
+from .crazyswarm import command_stream
 from .markers import planner_markers
 from .parameters import unknown_parameter_error
 from .share import default_scenario_path
@@ -154,6 +158,8 @@ class PlannerNode(Node):
         unknown = unknown_parameter_error(self)
         if unknown:
             raise PlannerConfigError(*unknown)
+        # Before the OCP is built: a missing crazyflie_interfaces fails at once.
+        self._command = command_stream(self.config.command, self.config.command_interface)
         scenario = self.config.scenario or str(default_scenario_path())
         spec = load_scenario(scenario)
         cfg = self.config
@@ -182,13 +188,13 @@ class PlannerNode(Node):
             self._subs.append(self.create_subscription(
                 PoseStamped, f"/{name}/goal", lambda m, n=name: self._on_goal(n, m),
                 _RELIABLE_1))
-        if self.config.command == "full_state":
-            self._cmd_pubs = {n: self.create_publisher(MultiDOFJointTrajectory,
-                                                       f"/{n}/cmd_full_state", _RELIABLE_1)
-                              for n in p.drones}
-        else:
-            self._cmd_pubs = {n: self.create_publisher(PoseStamped, f"/{n}/cmd_position",
+        try:
+            cmd = self._command
+            self._cmd_pubs = {n: self.create_publisher(cmd.msg_type, f"/{n}/{cmd.topic}",
                                                        _RELIABLE_1) for n in p.drones}
+        except Exception:
+            self.planner.close()        # do not leave the solver worker behind
+            raise
         self._plan_pubs = {n: self.create_publisher(Path, f"/{n}/plan", _RELIABLE_1)
                            for n in p.drones}
         self._marker_pub = self.create_publisher(MarkerArray, "/planner/markers", _RELIABLE_1)
@@ -210,7 +216,8 @@ class PlannerNode(Node):
             f"scenario {spec.name!r} ({scenario}): drones {list(p.drones)}, humans "
             f"{list(p.humans)}, rod {list(p.rod) or 'none'}; T = {p.horizon} x {p.dt:g} s, "
             f"backend {p.settings.backend}, period {self.config.period_s:g} s, setpoints "
-            f"{self.config.setpoint_rate_hz:g} Hz on {self.config.command}, human model "
+            f"{self.config.setpoint_rate_hz:g} Hz on {self._command.topic} "
+            f"({self._command.msg_type.__name__}), human model "
             f"{self.config.human_model}, keep-out margin {self.config.keepout_margin_m:g} m, "
             f"use_sim_time {sim}; OCP built in {p.solver.build_time_s:.2f} s "
             f"{'in worker process ' + str(p.solver.pid) if cfg.solver_process else 'in-process'}")
@@ -334,10 +341,7 @@ class PlannerNode(Node):
             self.get_logger().error(f"setpoint failed: {e!r}", throttle_duration_sec=5.0)
             return
         for name, sp in setpoints.items():
-            if self.config.command == "full_state":
-                self._cmd_pubs[name].publish(full_state_msg(name, sp, now))
-            else:
-                self._cmd_pubs[name].publish(position_msg(sp, now))
+            self._cmd_pubs[name].publish(self._command.convert(name, sp, now))
             self.setpoints_sent += 1
 
     # ------------------------------------------------------------ output
