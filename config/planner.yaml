@@ -27,8 +27,8 @@ planner_node:
     command_interface: standard
     pose_timeout_s: 0.3           # older poses are stale -> fallback (s)
     keepout_margin_m: 0.15        # added to the keep-out radius in the planner (m)
-    backend: ipopt                # ipopt | fatrop | altro; empty = the scenario's
-    fallback_backend: ""          # second attempt when backend fails (empty = none)
+    backend: altro                # ipopt | fatrop | altro; empty = the scenario's
+    fallback_backend: ipopt       # second attempt when backend fails (empty = none)
     tol: 1.0e-4                   # KKT tolerance of each solve (0 = the scenario's)
     max_iter: 0                   # 0 = the scenario's
     max_solve_time_s: 0.25        # wall-time cap of one IPOPT call (s, 0 = none)

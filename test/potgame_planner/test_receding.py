@@ -284,4 +284,9 @@ def test_second_attempt_with_the_fallback_backend(rod_two_humans):
     out = solver.solve(req)
     assert out.status == "solved" and out.attempts == 2 and out.backend == "ipopt"
     assert out.solver_status.startswith("fatrop failed")
-    assert build_problem(rod_two_humans, PlannerConfig()).fallback_settings is None
+    # the default: altro first, IPOPT second; no second attempt with itself
+    assert build_problem(rod_two_humans, PlannerConfig()).fallback_settings.backend == "ipopt"
+    same = PlannerConfig(backend="ipopt", fallback_backend="ipopt")
+    assert build_problem(rod_two_humans, same).fallback_settings is None
+    assert build_problem(rod_two_humans,
+                         PlannerConfig(fallback_backend="")).fallback_settings is None

@@ -71,17 +71,26 @@ class PlannerConfig:
     keepout_margin_m : float
         Added to every keep-out cylinder radius in the planner (m).
     backend : str
-        Solver backend; empty = the scenario's.  Default ``ipopt``.  FATROP
-        is about twice as fast on this OCP (closed loop: 5 ms median / 11 ms
-        p95 per solve against IPOPT's 10 / 25 ms) but on hard instances
-        (people at 1.5 m/s closing in) it failed repeatedly, and its failing
-        solves ran 1000 iterations (~0.5 s) regardless of ``max_iter``,
-        where IPOPT solved every cycle.
+        Solver backend; empty = the scenario's.  Default ``altro`` (the
+        paper's AL-iLQR method, :mod:`potgame_planner.altro`) with
+        ``fallback_backend: ipopt``.  Measured in the closed loop
+        (``make demo``, six runs on the 2-core test machine, two with gusts
+        and pose noise): solve time p50 6-8 ms / p95 22-43 ms, 0 fallbacks,
+        0 deadline misses in 394 cycles; altro failed (mostly its active-set
+        projection) in 3-19 % of the cycles and IPOPT solved each of those
+        in the same cycle.  IPOPT alone: p50 21-26 ms / p95 41-62 ms, 1
+        deadline miss in 283 cycles.  The first start on a machine compiles
+        altro's functions with the C compiler (~9 s, cached under
+        ``~/.cache/potgame``); without a compiler they run in CasADi's
+        virtual machine (~7x slower).  FATROP was about twice as fast as
+        IPOPT, but on hard instances (people at 1.5 m/s closing in) its
+        failing solves ran 1000 iterations (~0.5 s) regardless of
+        ``max_iter``.
     fallback_backend : str
         When a solve with ``backend`` fails, the same problem (same initial
         guess) is solved again with this backend before the cycle falls
-        back; empty or equal to ``backend`` = no second attempt (e.g.
-        ``backend: fatrop`` with ``fallback_backend: ipopt``).
+        back; empty or equal to ``backend`` = no second attempt.  Default
+        ``ipopt``.
     tol : float
         Solver convergence (KKT) tolerance of each receding-horizon solve;
         0 = the scenario's.  A plan is re-solved every period, so 1e-4 is
@@ -171,9 +180,9 @@ class PlannerConfig:
         "a pose older than this (s) is stale", "double"))
     keepout_margin_m: float = field(default=0.15, metadata=_doc(
         "added to every keep-out cylinder radius in the planner (m)", "double"))
-    backend: str = field(default="ipopt", metadata=_doc(
+    backend: str = field(default="altro", metadata=_doc(
         "solver backend ipopt|fatrop|altro (empty: the scenario's)", "string"))
-    fallback_backend: str = field(default="", metadata=_doc(
+    fallback_backend: str = field(default="ipopt", metadata=_doc(
         "re-solve with this backend when the first one fails (empty: none)", "string"))
     tol: float = field(default=1e-4, metadata=_doc(
         "solver KKT tolerance of the receding solves (0: the scenario's)", "double"))
