@@ -268,6 +268,19 @@ def test_certify_reports_the_nash_gap(rod_two_humans, real_planner_factory):
     assert r.nash_gap is None and r.certified is None
 
 
+class _Always:
+    """A solver that returns the same outcome every time."""
+
+    def __init__(self, outcome):
+        self.outcome, self.build_time_s = outcome, 0.0
+
+    def solve(self, req):
+        return self.outcome
+
+    def close(self):
+        pass
+
+
 def test_second_attempt_with_the_fallback_backend(rod_two_humans):
     import dataclasses
 
@@ -284,6 +297,13 @@ def test_second_attempt_with_the_fallback_backend(rod_two_humans):
     out = solver.solve(req)
     assert out.status == "solved" and out.attempts == 2 and out.backend == "ipopt"
     assert out.solver_status.startswith("fatrop failed")
+    assert out.first_status not in (None, "solved")
+    # the planner counts why the primary failed
+    pl = RecedingPlanner(rod_two_humans, cfg, solver=_Always(out))
+    pl.update(0.0, *_poses(rod_two_humans, 0.0))
+    status = pl.status()
+    assert status["second_attempts"] == 1
+    assert status["first_attempt_failures"] == {out.first_status: 1}
     # the default: altro first, IPOPT second; no second attempt with itself
     assert build_problem(rod_two_humans, PlannerConfig()).fallback_settings.backend == "ipopt"
     same = PlannerConfig(backend="ipopt", fallback_backend="ipopt")

@@ -105,6 +105,8 @@ class RecedingPlanner:
                          "invalid_cycles": 0, "infeasible_starts": 0, "too_late": 0,
                          "second_attempts": 0}
         self.failures_by_status: Dict[str, int] = {}
+        # why the primary backend failed in the cycles the fallback backend re-solved
+        self.first_attempt_failures: Dict[str, int] = {}
         self.solve_times: List[float] = []
 
     def close(self) -> None:
@@ -294,6 +296,8 @@ class RecedingPlanner:
         out = self.solver.solve(SolveRequest(x0, goals, initial, bounds))
         if out.attempts > 1:
             self.counters["second_attempts"] += 1
+            key = out.first_status or "unknown"
+            self.first_attempt_failures[key] = self.first_attempt_failures.get(key, 0) + 1
         if out.states is not None:
             self.solve_times.append(out.solve_time_s)
             del self.solve_times[:-5000]
@@ -393,6 +397,7 @@ class RecedingPlanner:
             "cycles": self.counters["cycles"],
             **{k: v for k, v in self.counters.items() if k != "cycles"},
             "failures_by_status": dict(self.failures_by_status),
+            "first_attempt_failures": dict(self.first_attempt_failures),
             "solve_time_p50_s": _fmt(float(np.percentile(ts, 50))) if ts.size else None,
             "solve_time_p95_s": _fmt(float(np.percentile(ts, 95))) if ts.size else None,
             "solve_time_max_s": _fmt(float(ts.max())) if ts.size else None,

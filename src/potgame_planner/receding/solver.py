@@ -63,6 +63,9 @@ class SolveOutcome:
         The backend whose result this is.
     attempts : int
         1, or 2 when the fallback backend solved again.
+    first_status : str or None
+        With 2 attempts: the first backend's status (e.g.
+        ``projection_failed``), else ``None``.
     """
 
     status: str
@@ -76,6 +79,7 @@ class SolveOutcome:
     certified: Optional[bool] = None
     backend: str = ""
     attempts: int = 1
+    first_status: Optional[str] = None
 
 
 class LocalSolver:
@@ -139,7 +143,8 @@ class LocalSolver:
             iterations = first.iterations + sol.iterations
         out = SolveOutcome(sol.status, solver_status, iterations,
                            time.perf_counter() - t0, sol.max_violation, sol.states, sol.inputs,
-                           backend=sol.backend, attempts=1 if sol is first else 2)
+                           backend=sol.backend, attempts=1 if sol is first else 2,
+                           first_status=None if sol is first else first.status)
         if sol.success and self.certifier is not None:
             cert = self.certifier.certify(sol, req.x0, req.goals, self.ocp)
             out.nash_gap = cert.nash_gap if math.isfinite(cert.nash_gap) else None
