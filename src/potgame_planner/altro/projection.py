@@ -19,22 +19,30 @@ Because every step is a rollout of the nonlinear dynamics, the dynamics stay
 satisfied to rounding; the active rows converge quadratically (Gauss-Newton
 on a zero-residual problem).
 
-Two phases:
+Two passes, the second only if the first has not reached the tolerance:
 
-1. *Active set* (at most ``active_steps`` steps): ``A = {equalities} U
-   {inequalities with a positive AL multiplier and c > -eps} U {violated
-   inequalities}`` (a positive multiplier means active, by complementarity),
-   as in ALTRO; rows that become violated join ``A``.
-2. *Feasibility* (if phase 1 has not reached the tolerance): only the
-   equalities stay in equality mode, inequalities are penalised only where
-   violated.  This handles degenerate active sets (two active rows with
+1. ALTRO's: an *active-set* phase (at most ``active_steps`` steps) with
+   ``A = {equalities} U {inequalities with a positive AL multiplier and
+   c > -eps} U {violated inequalities}`` (a positive multiplier means
+   active, by complementarity); rows that become violated join ``A``.  Then
+   a *feasibility* phase: only the equalities stay in equality mode,
+   inequalities are penalised only where violated.  Each step ends with the
+   multiplier step above.
+2. *Rescue* (at most ``rescue_steps`` steps), from the most feasible point
+   of pass 1: the feasibility phase without multiplier steps (pure
+   Gauss-Newton on the penalised residual, which leaves an ``O(1/M)``
+   offset, ~1e-9 here).  Degenerate active sets -- two active rows with
    parallel gradients, e.g. a speed norm bound and a box bound both active
-   at ``u = (s, 0, 0)``), where forcing both to zero converges slowly.
+   at ``u = (s, 0, 0)``, or several swept keep-out points of one person --
+   make pass 1's multiplier steps overshoot and oscillate.  Measured in a
+   lockstep closed loop of the rod scenario (simulator and receding-horizon
+   planner without ROS, T = 5, 9 runs x 120 cycles, 8 of them with gusts
+   and pose noise): altro's failed solves went from 49 (44 of them
+   ``projection_failed``) to 13 (5), while the four-unicycle benchmark
+   stayed at 200/200.  Restarting the rescue from pass 1's most feasible
+   point instead of the AL solution left 33; pinning inputs whose box is a
+   point (a person's zero turn rate) as one equality row did not help.
 
-The most feasible point seen is returned.  The first-order change of the
-potential does not depend on the direction of the projection (at the AL
-solution ``grad P = -C' lam``, so ``dP = lam' c``), hence a plain Euclidean
-metric.
 """
 from __future__ import annotations
 
@@ -46,7 +54,8 @@ WX = 1.0      # proximity weight of the states (inputs: 1)
 
 
 def project(solver, tol: float, max_steps: int = 8, penalty: float = 1e6,
-            eps_active: float = 1e-3, active_steps: int = 3) -> tuple[int, float]:
+            eps_active: float = 1e-3, active_steps: int = 3,
+            rescue_steps: int = 8) -> tuple[int, float]:
     """Polish the workspace trajectory of ``solver`` in place.
 
     Parameters
@@ -57,13 +66,15 @@ def project(solver, tol: float, max_steps: int = 8, penalty: float = 1e6,
     tol : float
         Stop when the largest violation is at most this.
     max_steps : int
-        Gauss-Newton steps at most (both phases).
+        Gauss-Newton steps at most in pass 1 (both phases).
     penalty : float
         ``M``: penalty weight of the constraint rows during the projection.
     eps_active : float
         An inequality with a positive AL multiplier is active if ``c > -eps_active``.
     active_steps : int
         Steps of the active-set phase before the feasibility phase takes over.
+    rescue_steps : int
+        Gauss-Newton steps at most in pass 2 (0 = no rescue pass).
 
     Returns
     -------
@@ -72,7 +83,7 @@ def project(solver, tol: float, max_steps: int = 8, penalty: float = 1e6,
     violation : float
         Largest violation at the returned point.
     """
-    ws, fns = solver.ws, solver.fns
+    ws = solver.ws
     viol = solver.violation()
     if viol <= tol:
         return 0, viol
@@ -80,49 +91,70 @@ def project(solver, tol: float, max_steps: int = 8, penalty: float = 1e6,
     ineq, ineqT = ~solver.eq, ~solver.eqT
     active = solver.eq | (ineq & (((ws.Lam > 0) & (ws.C > -eps_active)) | (ws.C > 0)))
     activeT = solver.eqT | (ineqT & (((ws.LamT > 0) & (ws.CT > -eps_active)) | (ws.CT > 0)))
+    best = [viol, ws.X.copy(), ws.U.copy()]
     steps = 0
-    best = (viol, ws.X.copy(), ws.U.copy())
     try:
         ws.Xr[...] = ws.X
         ws.Ur[...] = ws.U
         ws.W[:] = (0.0, WX, 1.0)
-        ws.Lam[...] = 0.0
-        ws.LamT[...] = 0.0
-        ws.Mu[...] = penalty * solver.mask
-        ws.MuT[...] = penalty
-        while steps < max_steps:
-            if steps == active_steps:
-                # Feasibility phase: inequalities only penalised when violated.
-                active, activeT = solver.eq, solver.eqT
-                ws.Lam[...] = np.where(active, ws.Lam, np.maximum(ws.Lam, 0.0))
-                ws.LamT[:] = np.where(activeT, ws.LamT, np.maximum(ws.LamT, 0.0))
-            ws.S[...] = active
-            ws.ST[...] = activeT
-            ws.alpha[0] = 0.0
-            fns["forward"]()                          # merit of the current point
-            res = ilqr(ws, fns, float(ws.Jn[0]), tol=0.0, max_iter=1)
-            steps += res.iterations
-            fns["constraints"]()
-            viol = solver.violation()
-            if viol < best[0]:
-                best = (viol, ws.X.copy(), ws.U.copy())
-            if viol <= tol or res.failed:
-                break
-            if steps < active_steps:
-                active |= ineq & (ws.C > 0)
-                activeT |= ineqT & (ws.CT > 0)
+        steps = _gauss_newton(solver, tol, best, max_steps, penalty, active, activeT,
+                              active_steps, multiplier_steps=True)
+        if best[0] > tol and rescue_steps > 0:
+            ws.X[...] = ws.Xr                       # again from the AL solution
+            ws.U[...] = ws.Ur
+            steps += _gauss_newton(solver, tol, best, rescue_steps, penalty, solver.eq,
+                                   solver.eqT, 0, multiplier_steps=False)
+    finally:
+        for k, v in saved.items():
+            getattr(ws, k)[...] = v
+    ws.X[...] = best[1]                                 # the most feasible point seen
+    ws.U[...] = best[2]
+    solver.fns["constraints"]()
+    return steps, best[0]
+
+
+def _gauss_newton(solver, tol, best, max_steps, penalty, active, activeT, active_steps,
+                  multiplier_steps):
+    """One pass of projection steps from the workspace trajectory; updates ``best``.
+
+    ``active``/``activeT``: rows in equality mode during the first
+    ``active_steps`` steps (afterwards only the equalities).  Returns the
+    number of backward passes.
+    """
+    ws, fns = solver.ws, solver.fns
+    ineq, ineqT = ~solver.eq, ~solver.eqT
+    active, activeT = active.copy(), activeT.copy()
+    ws.Lam[...] = 0.0
+    ws.LamT[...] = 0.0
+    ws.Mu[...] = penalty * solver.mask
+    ws.MuT[...] = penalty
+    steps = 0
+    while steps < max_steps:
+        if steps == active_steps:
+            # Feasibility phase: inequalities only penalised when violated.
+            active, activeT = solver.eq, solver.eqT
+            ws.Lam[...] = np.where(active, ws.Lam, np.maximum(ws.Lam, 0.0))
+            ws.LamT[:] = np.where(activeT, ws.LamT, np.maximum(ws.LamT, 0.0))
+        ws.S[...] = active
+        ws.ST[...] = activeT
+        ws.alpha[0] = 0.0
+        fns["forward"]()                          # merit of the current point
+        res = ilqr(ws, fns, float(ws.Jn[0]), tol=0.0, max_iter=1)
+        steps += res.iterations
+        fns["constraints"]()
+        viol = solver.violation()
+        if viol < best[0]:
+            best[:] = [viol, ws.X.copy(), ws.U.copy()]
+        if viol <= tol or res.failed:
+            break
+        if steps < active_steps:
+            active |= ineq & (ws.C > 0)
+            activeT |= ineqT & (ws.CT > 0)
+        if multiplier_steps:
             # Multiplier step of the projection's own augmented Lagrangian: the
             # residual then shrinks geometrically without an ill-conditioning M.
             t = ws.Lam + ws.Mu * ws.C
             ws.Lam[...] = np.where(active, t, np.maximum(t, 0.0)) * solver.mask
             tT = ws.LamT + ws.MuT * ws.CT
             ws.LamT[:] = np.where(activeT, tT, np.maximum(tT, 0.0))
-    finally:
-        for k, v in saved.items():
-            getattr(ws, k)[...] = v
-    if best[0] < viol:                                  # keep the most feasible point
-        viol = best[0]
-        ws.X[...] = best[1]
-        ws.U[...] = best[2]
-        fns["constraints"]()
-    return steps, viol
+    return steps
