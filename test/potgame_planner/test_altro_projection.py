@@ -24,7 +24,7 @@ def al_point(four_unicycles, tmp_path_factory):
     ocp = PotentialOCP(four_unicycles.game(), s)
     solver = ocp._solver
     real = auglag.project
-    auglag.project = lambda slv, tol: (0, slv.violation())       # no polishing
+    auglag.project = lambda slv, tol, **kw: (0, slv.violation())     # no polishing
     try:
         ocp.solve(four_unicycles.x0, four_unicycles.goals)
     finally:
@@ -80,3 +80,12 @@ def test_no_pass_returns_the_start_and_a_failed_pass_never_makes_it_worse(al_poi
     # a negative tolerance cannot be met: both passes run to their caps
     steps, viol = projection.project(solver, -1.0, max_steps=1, rescue_steps=1)
     assert steps == 2 and viol <= start
+
+
+def test_no_step_starts_after_the_deadline(al_point):
+    import time
+    solver, snap = al_point
+    _restore(solver, snap)
+    start = solver.violation()
+    steps, viol = projection.project(solver, 1e-8, deadline=time.perf_counter() - 1.0)
+    assert steps == 0 and viol == pytest.approx(start)

@@ -289,6 +289,11 @@ def test_second_attempt_with_the_fallback_backend(rod_two_humans):
     cfg = PlannerConfig(backend="fatrop", fallback_backend="ipopt")
     prob = build_problem(rod_two_humans, cfg)
     assert prob.fallback_settings.backend == "ipopt"
+    # the cycle's time cap is shared: half per attempt
+    assert prob.settings.max_cpu_time == prob.fallback_settings.max_cpu_time \
+        == pytest.approx(cfg.max_solve_time_s / 2)
+    alone = build_problem(rod_two_humans, PlannerConfig(backend="ipopt", fallback_backend=""))
+    assert alone.settings.max_cpu_time == pytest.approx(cfg.max_solve_time_s)
     # a primary that cannot converge (one iteration) and a normal fallback
     prob = dataclasses.replace(prob, settings=dataclasses.replace(prob.settings, max_iter=1))
     solver = LocalSolver(prob, cfg)

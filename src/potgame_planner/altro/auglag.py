@@ -261,7 +261,7 @@ class AltroSolver:
         proj_steps = 0
         if status == "solved":
             target = 1e-3 * s.feasibility_tol
-            proj_steps, viol = project(self, target)
+            proj_steps, viol = project(self, target, deadline=deadline)
             iters += proj_steps
             if viol > target:
                 status = "projection_failed" if viol > s.feasibility_tol else "solved"

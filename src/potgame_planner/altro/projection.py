@@ -28,8 +28,8 @@ Two passes, the second only if the first has not reached the tolerance:
    a *feasibility* phase: only the equalities stay in equality mode,
    inequalities are penalised only where violated.  Each step ends with the
    multiplier step above.
-2. *Rescue* (at most ``rescue_steps`` steps), from the most feasible point
-   of pass 1: the feasibility phase without multiplier steps (pure
+2. *Rescue* (at most ``rescue_steps`` steps), again from the AL solution:
+   the feasibility phase without multiplier steps (pure
    Gauss-Newton on the penalised residual, which leaves an ``O(1/M)``
    offset, ~1e-9 here).  Degenerate active sets -- two active rows with
    parallel gradients, e.g. a speed norm bound and a box bound both active
@@ -43,8 +43,15 @@ Two passes, the second only if the first has not reached the tolerance:
    point instead of the AL solution left 33; pinning inputs whose box is a
    point (a person's zero turn rate) as one equality row did not help.
 
+The most feasible point seen is returned.  The first-order change of the
+potential does not depend on the direction of the projection (at the AL
+solution ``grad P = -C' lam``, so ``dP = lam' c``), hence a plain Euclidean
+metric.  Both passes stop at the solve's deadline.
+
 """
 from __future__ import annotations
+
+import time
 
 import numpy as np
 
@@ -55,7 +62,7 @@ WX = 1.0      # proximity weight of the states (inputs: 1)
 
 def project(solver, tol: float, max_steps: int = 8, penalty: float = 1e6,
             eps_active: float = 1e-3, active_steps: int = 3,
-            rescue_steps: int = 8) -> tuple[int, float]:
+            rescue_steps: int = 8, deadline: float | None = None) -> tuple[int, float]:
     """Polish the workspace trajectory of ``solver`` in place.
 
     Parameters
@@ -75,6 +82,8 @@ def project(solver, tol: float, max_steps: int = 8, penalty: float = 1e6,
         Steps of the active-set phase before the feasibility phase takes over.
     rescue_steps : int
         Gauss-Newton steps at most in pass 2 (0 = no rescue pass).
+    deadline : float, optional
+        ``time.perf_counter()`` value after which no further step starts.
 
     Returns
     -------
@@ -98,12 +107,12 @@ def project(solver, tol: float, max_steps: int = 8, penalty: float = 1e6,
         ws.Ur[...] = ws.U
         ws.W[:] = (0.0, WX, 1.0)
         steps = _gauss_newton(solver, tol, best, max_steps, penalty, active, activeT,
-                              active_steps, multiplier_steps=True)
-        if best[0] > tol and rescue_steps > 0:
+                              active_steps, True, deadline)
+        if best[0] > tol and rescue_steps > 0 and not _past(deadline):
             ws.X[...] = ws.Xr                       # again from the AL solution
             ws.U[...] = ws.Ur
             steps += _gauss_newton(solver, tol, best, rescue_steps, penalty, solver.eq,
-                                   solver.eqT, 0, multiplier_steps=False)
+                                   solver.eqT, 0, False, deadline)
     finally:
         for k, v in saved.items():
             getattr(ws, k)[...] = v
@@ -113,8 +122,12 @@ def project(solver, tol: float, max_steps: int = 8, penalty: float = 1e6,
     return steps, best[0]
 
 
+def _past(deadline) -> bool:
+    return deadline is not None and time.perf_counter() > deadline
+
+
 def _gauss_newton(solver, tol, best, max_steps, penalty, active, activeT, active_steps,
-                  multiplier_steps):
+                  multiplier_steps, deadline=None):
     """One pass of projection steps from the workspace trajectory; updates ``best``.
 
     ``active``/``activeT``: rows in equality mode during the first
@@ -129,7 +142,7 @@ def _gauss_newton(solver, tol, best, max_steps, penalty, active, activeT, active
     ws.Mu[...] = penalty * solver.mask
     ws.MuT[...] = penalty
     steps = 0
-    while steps < max_steps:
+    while steps < max_steps and not _past(deadline):
         if steps == active_steps:
             # Feasibility phase: inequalities only penalised when violated.
             active, activeT = solver.eq, solver.eqT

@@ -100,9 +100,11 @@ class PlannerConfig:
     max_iter : int
         Solver iteration cap per solve; 0 = the scenario's.
     max_solve_time_s : float
-        Wall-time cap of one solver call (s; 0 = none), IPOPT only (FATROP
-        is bounded by ``max_iter``).  A capped solve reports ``timeout`` and
-        the planner falls back.
+        Wall-time cap of one cycle's solve (s; 0 = none), honoured by IPOPT
+        and altro (FATROP is bounded by ``max_iter`` only).  With a
+        ``fallback_backend`` each of the two attempts gets half of it, so
+        both together stay within the cap.  A capped solve reports
+        ``timeout`` and the planner falls back.
     warm_start : bool
         Warm-start each solve from the previous plan shifted by the elapsed
         steps (else from a standing-still guess).
@@ -190,7 +192,7 @@ class PlannerConfig:
     max_iter: int = field(default=0, metadata=_doc(
         "solver iteration cap (0: the scenario's)", "integer"))
     max_solve_time_s: float = field(default=0.25, metadata=_doc(
-        "wall-time cap of one solver call (s, 0 = none)", "double"))
+        "wall-time cap of one cycle's solve, both attempts (s, 0 = none)", "double"))
     warm_start: bool = field(default=True, metadata=_doc(
         "warm-start from the previous plan shifted by the elapsed steps", "bool"))
     certify: bool = field(default=False, metadata=_doc(

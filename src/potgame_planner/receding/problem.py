@@ -127,9 +127,11 @@ def build_problem(spec: ScenarioSpec, config: PlannerConfig) -> PlanningProblem:
     if cfg.max_iter:
         settings.max_iter = cfg.max_iter
     settings.max_cpu_time = cfg.max_solve_time_s
-    settings.validate()
     fallback = None
     if cfg.fallback_backend and cfg.fallback_backend != settings.backend:
+        # the cap covers the cycle: each attempt gets half of it
+        settings.max_cpu_time = cfg.max_solve_time_s / 2
         fallback = dataclasses.replace(settings, backend=cfg.fallback_backend)
         fallback.validate()
+    settings.validate()
     return PlanningProblem(drones, humans, pspec, game, settings, fallback)

@@ -168,7 +168,16 @@ class PlannerNode(Node):
             timeout = 1.0 + 2.0 * (cfg.max_solve_time_s or 1.0) + cfg.solve_delay_s \
                 + (10.0 if cfg.certify else 0.0)
             factory = lambda: WorkerSolver(spec, cfg, timeout_s=timeout)  # noqa: E731
-        self.planner = RecedingPlanner(spec, cfg, solver_factory=factory)
+        try:
+            self.planner = RecedingPlanner(spec, cfg, solver_factory=factory)
+            self._start(spec, scenario)
+        except Exception:
+            self.destroy_node()      # stops any solver worker; main() never got the node
+            raise
+
+    def _start(self, spec, scenario: str) -> None:
+        """Subscriptions, publishers, timers and the planning thread."""
+        cfg = self.config
         p = self.planner
         self._lock = threading.Lock()
         self._drone_poses, self._human_poses = {}, {}
@@ -188,13 +197,9 @@ class PlannerNode(Node):
             self._subs.append(self.create_subscription(
                 PoseStamped, f"/{name}/goal", lambda m, n=name: self._on_goal(n, m),
                 _RELIABLE_1))
-        try:
-            cmd = self._command
-            self._cmd_pubs = {n: self.create_publisher(cmd.msg_type, f"/{n}/{cmd.topic}",
-                                                       _RELIABLE_1) for n in p.drones}
-        except Exception:
-            self.planner.close()        # do not leave the solver worker behind
-            raise
+        cmd = self._command
+        self._cmd_pubs = {n: self.create_publisher(cmd.msg_type, f"/{n}/{cmd.topic}",
+                                                   _RELIABLE_1) for n in p.drones}
         self._plan_pubs = {n: self.create_publisher(Path, f"/{n}/plan", _RELIABLE_1)
                            for n in p.drones}
         self._marker_pub = self.create_publisher(MarkerArray, "/planner/markers", _RELIABLE_1)

@@ -133,11 +133,12 @@ class SimNode(Node):
         self.summary_line = ""
         scenario_path = self.get_parameter("scenario").value or default_scenario_path()
         spec = load_scenario(scenario_path)
-        self.sim = Simulation(self._world_config(spec),
-                              watchdog_timeout_s=self._param("watchdog_timeout_s"))
-        unknown = unknown_parameter_error(self)    # after the per-human parameters
+        self._declare_human_parameters(spec)
+        unknown = unknown_parameter_error(self)    # before any world is built
         if unknown:
             raise ConfigError(*unknown)
+        self.sim = Simulation(self._world_config(spec),
+                              watchdog_timeout_s=self._param("watchdog_timeout_s"))
         self.timeout_s = self._param("timeout_s")
         rtf = self._param("real_time_factor", allow_zero=True)
         self.get_logger().info(
@@ -260,15 +261,18 @@ class SimNode(Node):
             raise ConfigError(name, f"must be > 0, got {value}")
         return float(value)
 
-    def _world_config(self, spec):
-        speeds = {}
+    def _declare_human_parameters(self, spec) -> None:
+        """``humans.<name>.speed_mps`` for every human of the scenario."""
         default_speed = self._param("human_speed_mps")
         for agent in spec.agents:
             if agent.dynamics == "human":
-                pname = f"humans.{agent.name}.speed_mps"
-                self._declare(pname, default_speed, ParameterType.PARAMETER_DOUBLE,
+                self._declare(f"humans.{agent.name}.speed_mps", default_speed,
+                              ParameterType.PARAMETER_DOUBLE,
                               f"walking speed of {agent.name} (m/s)")
-                speeds[agent.name] = self._param(pname)
+
+    def _world_config(self, spec):
+        speeds = {a.name: self._param(f"humans.{a.name}.speed_mps")
+                  for a in spec.agents if a.dynamics == "human"}
         rates = RatesConfig(self._param("physics_rate_hz"), self._param("control_rate_hz"))
         monitor = MonitorConfig(goal_tolerance_m=self._param("goal_tolerance_m"),
                                 arrival_dwell_s=self._param("arrival_dwell_s", allow_zero=True))
