@@ -8,9 +8,11 @@ Both nodes read their parameter files from the package's share directory
 (``share/potgame/config/sim.yaml`` and ``planner.yaml``) and the same
 scenario; the planner runs on the simulator's clock (``use_sim_time``).  The
 planner starts first; the simulator starts ``sim_start_delay`` seconds
-later so that the planner has built its OCP, and then holds its clock at 0
-until every drone's setpoint topic has a publisher (``start_when_connected``
-in sim.yaml), so DDS discovery time is not simulated.  ``human_start_delay``
+later (usually enough for the planner to build its OCP; the very first start
+on a machine also compiles the altro backend, ~9 s) and then holds its
+clock at 0 until every drone's setpoint topic has a publisher
+(``start_when_connected`` in sim.yaml), so neither the build nor DDS
+discovery time is simulated.  ``human_start_delay``
 lets the humans stand still for that many seconds of sim time (default 0:
 they walk from t = 0, as the scenario says).  When the simulator exits (the drones arrived, a crash, or its
 timeout) the whole launch shuts down.

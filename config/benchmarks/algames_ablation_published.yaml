@@ -1,5 +1,5 @@
 # ALGAMES with the published defaults instead of this project's choices
-# (docs/benchmarks.md, "ALGAMES choices"): rho0 = 1 for every constraint,
+# (docs/benchmarks.md, "ALGAMES as implemented"): rho0 = 1 for every constraint,
 # rho x10 every outer iteration up to 1e7, 20 outer x 20 Newton iterations,
 # squared-distance constraints, bow 0.1, no early exit of a stalled inner
 # loop, no continuation stage, no restarts.  50 samples of the same draws.

@@ -73,14 +73,14 @@ class PlannerConfig:
     backend : str
         Solver backend; empty = the scenario's.  Default ``altro`` (the
         paper's AL-iLQR method, :mod:`potgame_planner.altro`) with
-        ``fallback_backend: ipopt``.  Measured in the closed loop
-        (``make demo``, six runs on the 2-core test machine, two with gusts
-        and pose noise): solve time p50 6-8 ms / p95 22-43 ms, 0 fallbacks,
-        0 deadline misses in 394 cycles; altro failed in 3-19 % of the
-        cycles and IPOPT solved each of those in the same cycle.  After the
-        projection's rescue pass (four more runs): altro failed in 0-3 % of
-        the cycles, p95 17-26 ms.  IPOPT alone: p50 21-26 ms / p95 41-62 ms,
-        1 deadline miss in 283 cycles.  The first start on a machine compiles
+        ``fallback_backend: ipopt``.  Measured in the ROS closed loop on
+        the 2-core test machine (docs/benchmarks.md): with the projection's
+        rescue pass, four runs (two with gusts and pose noise), solve time
+        p50 5-7 ms / p95 17-26 ms, altro failed in 0-3 % of the 257 cycles
+        and IPOPT re-solved each in the same cycle, 0 fallbacks, 0 deadline
+        misses (before the rescue pass, six runs: altro failed in 5-19 % of
+        399 cycles, p95 22-49 ms).  IPOPT alone: p50 21-26 ms / p95
+        41-62 ms, 1 deadline miss in 283 cycles.  The first start on a machine compiles
         altro's functions with the C compiler (~9 s, cached under
         ``~/.cache/potgame``); without a compiler they run in CasADi's
         virtual machine (~7x slower).  FATROP was about twice as fast as
