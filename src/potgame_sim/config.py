@@ -42,6 +42,11 @@ class ConfigError(ValueError):
 
 
 def _check_vec(name: str, value, length: int) -> None:
+    # numbers only: float() would also take True and "1.5"
+    if isinstance(value, (str, bytes)) or any(
+            isinstance(v, (bool, str, bytes)) for v in (value if hasattr(value, "__iter__")
+                                                        else ())):
+        raise ConfigError(name, f"expected {length} numbers, got {value!r}")
     try:
         values = [float(v) for v in value]
     except (TypeError, ValueError):
