@@ -40,6 +40,12 @@ def time_msg(t: float) -> TimeMsg:
     return TimeMsg(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
+def stamp_world(header, t: float) -> None:
+    """Fill a ``std_msgs/Header`` in place: stamp ``t`` (s) and frame ``world``."""
+    header.stamp = time_msg(t)
+    header.frame_id = WORLD_FRAME
+
+
 def stamp_seconds(stamp) -> float:
     """Seconds of a ``builtin_interfaces/Time``."""
     return stamp.sec + stamp.nanosec * 1e-9
@@ -78,8 +84,7 @@ def pose_from_msg(msg: PoseStamped, received: float) -> Tuple[Optional[PoseSampl
 def full_state_msg(name: str, sp: Setpoint, t: float) -> MultiDOFJointTrajectory:
     """``cmd_full_state`` for drone ``name`` (see the module docstring)."""
     msg = MultiDOFJointTrajectory()
-    msg.header.stamp = time_msg(t)
-    msg.header.frame_id = WORLD_FRAME
+    stamp_world(msg.header, t)
     msg.joint_names = [name]
     pt = MultiDOFJointTrajectoryPoint()
     tf = Transform()
@@ -100,8 +105,7 @@ def full_state_msg(name: str, sp: Setpoint, t: float) -> MultiDOFJointTrajectory
 def position_msg(sp: Setpoint, t: float) -> PoseStamped:
     """``cmd_position`` as PoseStamped: position + yaw quaternion (radians)."""
     msg = PoseStamped()
-    msg.header.stamp = time_msg(t)
-    msg.header.frame_id = WORLD_FRAME
+    stamp_world(msg.header, t)
     msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = \
         (float(v) for v in sp.position)
     o = msg.pose.orientation
@@ -117,8 +121,7 @@ def path_msg(plan: Optional[Plan], name: str, t: float,
     a one-pose path at the hover point ``hold`` (or an empty path).
     """
     msg = Path()
-    msg.header.stamp = time_msg(t)
-    msg.header.frame_id = WORLD_FRAME
+    stamp_world(msg.header, t)
     poses = []
     if plan is not None:
         X = plan.states[name]
@@ -132,8 +135,7 @@ def path_msg(plan: Optional[Plan], name: str, t: float,
 
 def _pose(position, yaw: float, t: float) -> PoseStamped:
     ps = PoseStamped()
-    ps.header.stamp = time_msg(t)
-    ps.header.frame_id = WORLD_FRAME
+    stamp_world(ps.header, t)
     ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = (float(v) for v in position)
     o = ps.pose.orientation
     o.x, o.y, o.z, o.w = yaw_to_quaternion(float(yaw) if math.isfinite(yaw) else 0.0)

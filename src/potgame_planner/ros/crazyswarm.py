@@ -38,7 +38,7 @@ from typing import Any, Callable, NamedTuple
 from ..estimation import yaw_to_quaternion
 from ..receding import COMMAND_INTERFACES, PlannerConfigError
 from ..setpoints import Setpoint
-from .conversions import WORLD_FRAME, full_state_msg, position_msg, time_msg
+from .conversions import full_state_msg, position_msg, stamp_world
 
 FIELD = "command_interface"
 NOT_FOUND = ("crazyflie_interfaces not found: source your Crazyswarm2 workspace "
@@ -105,8 +105,7 @@ def full_state(sp: Setpoint, t: float, msgs=None):
     """
     msgs = msgs or crazyflie_msgs()
     msg = msgs.FullState()
-    msg.header.stamp = time_msg(t)
-    msg.header.frame_id = WORLD_FRAME
+    stamp_world(msg.header, t)
     p, v, a = msg.pose.position, msg.twist.linear, msg.acc
     p.x, p.y, p.z = (float(x) for x in sp.position)
     o = msg.pose.orientation
@@ -138,8 +137,7 @@ def position(sp: Setpoint, t: float, msgs=None):
     """
     msgs = msgs or crazyflie_msgs()
     msg = msgs.Position()
-    msg.header.stamp = time_msg(t)
-    msg.header.frame_id = WORLD_FRAME
+    stamp_world(msg.header, t)
     msg.x, msg.y, msg.z = (float(x) for x in sp.position)
     # The Crazyflie firmware (position setpoint packet, via Crazyswarm2's
     # cmd_position) takes yaw in degrees; the planner's yaw is in radians.
