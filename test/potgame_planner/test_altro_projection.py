@@ -89,3 +89,34 @@ def test_no_step_starts_after_the_deadline(al_point):
     start = solver.violation()
     steps, viol = projection.project(solver, 1e-8, deadline=time.perf_counter() - 1.0)
     assert steps == 0 and viol == pytest.approx(start)
+
+
+def test_rescue_pass_solves_a_degenerate_receding_instance(rod_two_humans, monkeypatch):
+    """A recorded closed-loop solve on which ALTRO's pass alone fails (see the JSON)."""
+    import json
+    from pathlib import Path
+
+    from potgame_planner.receding import PlannerConfig, build_problem
+
+    data = json.loads((Path(__file__).parent / "data" / "degenerate_projection.json")
+                      .read_text())
+    arr = lambda d: {k: np.asarray(v, float) for k, v in d.items()}       # noqa: E731
+    prob = build_problem(rod_two_humans, PlannerConfig(solver_process=False))
+    ocp = PotentialOCP(prob.game, prob.settings)
+    request = dict(initial=(arr(data["initial_states"]), arr(data["initial_inputs"])),
+                   input_bounds={k: (np.asarray(lo, float), np.asarray(hi, float))
+                                 for k, (lo, hi) in data["input_bounds"].items()})
+    x0, goals = arr(data["x0"]), arr(data["goals"])
+    real = projection.project
+    monkeypatch.setattr(auglag, "project",
+                        lambda s, tol, **kw: real(s, tol, rescue_steps=0, **kw))
+    first = ocp.solve(x0, goals, **request)
+    assert first.status == "projection_failed", (
+        "pass 1 alone now solves this instance: record a new degenerate one "
+        "(the test would no longer exercise the rescue pass)")
+    monkeypatch.setattr(auglag, "project", real)
+    sol = ocp.solve(x0, goals, **request)
+    assert sol.status == "solved" and sol.max_violation <= prob.settings.feasibility_tol
+    for k in range(1, prob.game.horizon + 1):                  # the rod holds
+        d = np.linalg.norm(sol.states["cf1"][k, :3] - sol.states["cf2"][k, :3])
+        assert abs(d - 0.5) <= 1e-4

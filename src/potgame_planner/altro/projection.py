@@ -31,7 +31,8 @@ Two passes, the second only if the first has not reached the tolerance:
 2. *Rescue* (at most ``rescue_steps`` steps), again from the AL solution:
    the feasibility phase without multiplier steps (pure
    Gauss-Newton on the penalised residual, which leaves an ``O(1/M)``
-   offset, ~1e-9 here).  Degenerate active sets -- two active rows with
+   offset, ~1e-7 on the receding rod problem, well inside its 1e-5
+   feasibility tolerance).  Degenerate active sets -- two active rows with
    parallel gradients, e.g. a speed norm bound and a box bound both active
    at ``u = (s, 0, 0)``, or several swept keep-out points of one person --
    make pass 1's multiplier steps overshoot and oscillate.  Measured in a
