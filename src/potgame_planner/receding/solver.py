@@ -124,6 +124,7 @@ class LocalSolver:
         t0 = time.perf_counter()
         if self.config.solve_delay_s > 0:
             time.sleep(self.config.solve_delay_s)
+        first = None
         try:
             sol = self.ocp.solve(req.x0, req.goals, initial=req.initial,
                                  input_bounds=req.input_bounds)
@@ -134,7 +135,9 @@ class LocalSolver:
                                               input_bounds=req.input_bounds)
         except (ValueError, RuntimeError) as e:     # e.g. non-finite parameters
             return SolveOutcome("error", solver_status=str(e),
-                                solve_time_s=time.perf_counter() - t0)
+                                solve_time_s=time.perf_counter() - t0,
+                                attempts=1 if first is None else 2,
+                                first_status=None if first is None else first.status)
         solver_status = sol.solver_status
         iterations = sol.iterations
         if sol is not first:

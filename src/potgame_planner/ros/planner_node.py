@@ -333,7 +333,8 @@ class PlannerNode(Node):
         except Exception as e:         # never let a bug stop the setpoint stream
             if not self.context.ok():  # shutting down: publishers are gone
                 return
-            self.internal_errors += 1
+            with self._lock:           # also counted by the executor thread
+                self.internal_errors += 1
             self.get_logger().error(f"planning cycle failed: {e!r}\n{traceback.format_exc()}",
                                     throttle_duration_sec=5.0)
 
@@ -342,7 +343,8 @@ class PlannerNode(Node):
         try:
             setpoints = self.planner.setpoint(now)
         except Exception as e:
-            self.internal_errors += 1
+            with self._lock:
+                self.internal_errors += 1
             self.get_logger().error(f"setpoint failed: {e!r}", throttle_duration_sec=5.0)
             return
         for name, sp in setpoints.items():
