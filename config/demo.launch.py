@@ -9,7 +9,7 @@ Both nodes read their parameter files from the package's share directory
 scenario; the planner runs on the simulator's clock (``use_sim_time``).  The
 planner starts first; the simulator starts ``sim_start_delay`` seconds
 later (usually enough for the planner to build its OCP; the very first start
-on a machine also compiles the altro backend, ~9 s) and then holds its
+on a machine also compiles the altro backend, ~12 s) and then holds its
 clock at 0 until every drone's setpoint topic has a publisher
 (``start_when_connected`` in sim.yaml), so neither the build nor DDS
 discovery time is simulated.  ``human_start_delay``

@@ -294,6 +294,30 @@ def test_compiled_path_caches_and_matches_vm(tmp_path):
     assert third._solver.codegen["path"] != info["path"]
 
 
+@pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None,
+                    reason="the compiled path needs a C compiler (gcc/cc); the VM fallback "
+                           "is tested without one")
+def test_rejected_native_flags_fall_back_to_portable_ones(tmp_path, monkeypatch):
+    monkeypatch.setattr(codegen, "CFLAGS", ("-march=no-such-cpu", "-fPIC", "-shared"))
+    game, x0, goals = _crossing()
+    ocp = PotentialOCP(game, SolverSettings(backend="altro", altro_cache_dir=str(tmp_path)))
+    info = ocp._solver.codegen
+    assert info["compiled"] and info["flags"] == " ".join(codegen.PORTABLE_CFLAGS)
+    assert ocp.solve(x0, goals).status == "solved"
+
+
+def test_native_libraries_are_keyed_by_the_host_cpu(monkeypatch):
+    game, _, _ = _crossing()
+    funcs = AltroSolver(PotentialOCP(game, SolverSettings(backend="altro",
+                                                          altro_codegen="off"))).funcs
+    here = codegen.structure_key(funcs, codegen.CFLAGS)
+    portable = codegen.structure_key(funcs, codegen.PORTABLE_CFLAGS)
+    monkeypatch.setattr(codegen, "host_cpu", lambda: "another CPU | flags: sse2")
+    assert codegen.structure_key(funcs, codegen.CFLAGS) != here      # a library per CPU
+    assert codegen.structure_key(funcs, codegen.PORTABLE_CFLAGS) == portable
+    assert here != portable
+
+
 def test_unusable_cache_dir_falls_back_to_vm(tmp_path, caplog):
     blocker = tmp_path / "file"
     blocker.write_text("not a directory")

@@ -81,7 +81,7 @@ class PlannerConfig:
         misses (before the rescue pass, six runs: altro failed in 5-19 % of
         399 cycles, p95 22-49 ms).  IPOPT alone: p50 21-26 ms / p95
         41-62 ms, 1 deadline miss in 283 cycles.  The first start on a machine compiles
-        altro's functions with the C compiler (~9 s, cached under
+        altro's functions with the C compiler (~12 s, cached under
         ``~/.cache/potgame``); without a compiler they run in CasADi's
         virtual machine (~7x slower).  FATROP was about twice as fast as
         IPOPT, but on hard instances (people at 1.5 m/s closing in) its
