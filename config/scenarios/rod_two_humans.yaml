@@ -34,4 +34,8 @@ constraints:
   - {type: cylinder_clearance, agents: [cf1, cf2], around: [h1, h2], radius: 0.6324555320, height: 2.0}
   - {type: min_distance, agents: [h1, h2], distance: 0.3, dims: [0, 1]}
   - {type: max_speed, agents: [cf1, cf2], speed: 1.2, dims: [0, 1, 2]}
-solver: {backend: ipopt, tol: 1.0e-6, max_iter: 200}
+# altro_penalty_init: the altro backend's first AL penalty. 1e3 instead of the
+# library's 100 for this receding-horizon problem: in a lockstep closed loop
+# (9 runs x 120 cycles) altro then failed in 1 cycle instead of 13 (four
+# unicycles keep 100: with 1e3 only 192/200 of their solves were certified).
+solver: {backend: ipopt, tol: 1.0e-6, max_iter: 200, altro_penalty_init: 1000.0}

@@ -74,13 +74,14 @@ class PlannerConfig:
         Solver backend; empty = the scenario's.  Default ``altro`` (the
         paper's AL-iLQR method, :mod:`potgame_planner.altro`) with
         ``fallback_backend: ipopt``.  Measured in the ROS closed loop on
-        the 2-core test machine (docs/benchmarks.md): with the projection's
-        rescue pass, four runs (two with gusts and pose noise), solve time
-        p50 5-7 ms / p95 17-26 ms, altro failed in 0-3 % of the 257 cycles
-        and IPOPT re-solved each in the same cycle, 0 fallbacks, 0 deadline
-        misses (before the rescue pass, six runs: altro failed in 5-19 % of
-        399 cycles, p95 22-49 ms).  IPOPT alone: p50 21-26 ms / p95
-        41-62 ms, 1 deadline miss in 283 cycles.  The first start on a machine compiles
+        the 2-core test machine (docs/benchmarks.md), rod scenario (its
+        ``altro_penalty_init: 1000``), four runs, two with gusts and pose
+        noise: solve time p50 5-6 ms / p95 11-14 ms, altro failed in 2 of
+        258 cycles and IPOPT re-solved each in the same cycle, 0 fallbacks,
+        0 deadline misses (before the projection's rescue pass and that
+        penalty, six runs: altro failed in 5-19 % of 399 cycles, p95
+        22-49 ms).  IPOPT alone: p50 21-26 ms / p95 41-62 ms, 1 deadline
+        miss in 283 cycles.  The first start on a machine compiles
         altro's functions with the C compiler (~12 s, cached under
         ``~/.cache/potgame``); without a compiler they run in CasADi's
         virtual machine (~7x slower).  FATROP was about twice as fast as
