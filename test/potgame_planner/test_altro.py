@@ -304,6 +304,10 @@ def test_rejected_native_flags_fall_back_to_portable_ones(tmp_path, monkeypatch)
     info = ocp._solver.codegen
     assert info["compiled"] and info["flags"] == " ".join(codegen.PORTABLE_CFLAGS)
     assert ocp.solve(x0, goals).status == "solved"
+    # the next start loads the portable library without trying the native flags again
+    monkeypatch.setattr(codegen, "_build", lambda *a, **k: pytest.fail("rebuilt"))
+    again = PotentialOCP(game, SolverSettings(backend="altro", altro_cache_dir=str(tmp_path)))
+    assert again._solver.codegen["cached"] and again._solver.codegen["path"] == info["path"]
 
 
 def test_native_libraries_are_keyed_by_the_host_cpu(monkeypatch):

@@ -135,25 +135,28 @@ def compile_functions(funcs: Dict[str, ca.Function], mode: str = "auto",
             _warned["no_compiler"] = True
         return funcs, info
     root = Path(cache_dir) if cache_dir else default_cache_dir()
+    candidates = [(flags, structure_key(funcs, flags)) for flags in (CFLAGS, PORTABLE_CFLAGS)]
+    # a cached library of any candidate first (a compiler that rejects the
+    # native flags would otherwise be retried on every start)
+    found = [(f, k) for f, k in candidates if (root / f"altro_{k}.so").exists()]
     errors = []
-    for flags in (CFLAGS, PORTABLE_CFLAGS):
-        key = structure_key(funcs, flags)
-        lib = root / f"altro_{key}.so"
-        if lib.exists():
-            info["cached"] = True
-            break
-        t0 = time.perf_counter()
-        try:
-            _build(funcs, key, root, cc, lib, flags)
-        except (OSError, RuntimeError) as e:
-            errors.append(f"{' '.join(flags)}: {str(e).strip()[:300]}")
-            continue
-        info["compile_time_s"] = time.perf_counter() - t0
-        break
+    if found:
+        (flags, key), info["cached"] = found[0], True
     else:
-        info["reason"] = f"compilation failed: {'; '.join(errors)}"
-        log.warning("altro: %s; using CasADi's virtual machine", info["reason"])
-        return funcs, info
+        for flags, key in candidates:
+            t0 = time.perf_counter()
+            try:
+                _build(funcs, key, root, cc, root / f"altro_{key}.so", flags)
+            except (OSError, RuntimeError) as e:
+                errors.append(f"{' '.join(flags)}: {str(e).strip()[:300]}")
+                continue
+            info["compile_time_s"] = time.perf_counter() - t0
+            break
+        else:
+            info["reason"] = f"compilation failed: {'; '.join(errors)}"
+            log.warning("altro: %s; using CasADi's virtual machine", info["reason"])
+            return funcs, info
+    lib = root / f"altro_{key}.so"
     out = {name: ca.external(f.name(), str(lib)) for name, f in funcs.items()}
     info.update(compiled=True, path=str(lib), flags=" ".join(flags))
     return out, info
