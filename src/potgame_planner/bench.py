@@ -194,9 +194,16 @@ def _distance_checks(game, sol, slack: float):
 
 
 def _positions(game, states) -> np.ndarray:
-    """(N, T+1, p) array of every agent's position components."""
-    return np.stack([np.asarray(states[a.name])[:, list(a.dynamics.position_indices)]
-                     for a in game.agents])
+    """(N, T+1, p) array of every agent's position components.
+
+    ``p`` is the largest position dimension; agents with fewer (a person in
+    the plane next to a drone in space) are padded with zeros, which leaves
+    the distance between two trajectories of the same agent unchanged.
+    """
+    parts = [np.asarray(states[a.name], float)[:, list(a.dynamics.position_indices)]
+             for a in game.agents]
+    p = max(x.shape[1] for x in parts)
+    return np.stack([np.pad(x, ((0, 0), (0, p - x.shape[1]))) for x in parts])
 
 
 def evaluate(game, method: Method, sol, x0, goals, certifier, residuals, tol: Tolerances):

@@ -224,3 +224,20 @@ def test_joint_residuals_call_nan_trajectories_infeasible(four_unicycles):
     assert np.isfinite(res.violation(states, inputs, four_unicycles.x0))
     inputs["a4"][7, 1] = np.nan        # a late part: Python's max() used to drop it
     assert res.violation(states, inputs, four_unicycles.x0) == np.inf
+
+
+def test_agreement_handles_agents_with_different_position_sizes(rod_two_humans):
+    # drones move in space, people in the plane: stacking them used to raise
+    from potgame_planner import bench
+    from potgame_planner.initial_guess import straight_bowed_guess
+    game = rod_two_humans.game()
+    states, _ = straight_bowed_guess(game, rod_two_humans.x0, rod_two_humans.goals, 0.1)
+    pos = bench._positions(game, states)
+    assert pos.shape == (len(game.agents), game.horizon + 1, 3)
+    h = game.names.index("h1")
+    assert np.allclose(pos[h, :, :2], states["h1"][:, :2]) and np.allclose(pos[h, :, 2], 0)
+    moved = {n: v.copy() for n, v in states.items()}
+    moved["cf1"][:, 2] += 0.25                      # one drone 25 cm higher
+    rec = [{"sample": 0, "methods": {"a": {"nash_gap": 0.0}, "b": {"nash_gap": 0.0}}}]
+    out = bench.agreement(["a", "b"], rec, {"a": {0: pos}, "b": {0: bench._positions(game, moved)}})
+    assert out["a vs b"]["max_distance_m"] == pytest.approx(0.25)
