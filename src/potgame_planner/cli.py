@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -114,9 +115,25 @@ def cmd_bench(args) -> int:
         return _fail(str(e))
 
 
+EXIT_INTERRUPTED, EXIT_INTERNAL = 130, 3
+
+
 def main(argv=None) -> int:
+    """Run one command; exit status 0 ok, 1 solve/certificate failed, 2 bad input,
+    3 internal error (a bug: one line, or the traceback with ``POTGAME_DEBUG=1``),
+    130 interrupted."""
     args = _parser().parse_args(argv)
-    return args.func(args)
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:
+        print("potgame: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as e:          # a bug, not bad input: say so in one line
+        if os.environ.get("POTGAME_DEBUG"):
+            raise
+        print(f"potgame: internal error: {type(e).__name__}: {e} (rerun with "
+              f"POTGAME_DEBUG=1 for the traceback, and please report it)", file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

@@ -90,3 +90,39 @@ def test_failed_solve_exits_nonzero_and_says_so(tmp_path, capsys):
     result = json.loads(out.read_text())
     assert result["status"] != "solved" and result["max_violation"] > 0.1
     assert "status" in capsys.readouterr().out
+
+
+def test_a_bug_is_one_line_not_a_traceback(monkeypatch, capsys):
+    # any unforeseen exception inside a command: exit 3, one line naming it
+    def broken(args):
+        raise ZeroDivisionError("division by zero")
+    monkeypatch.delenv("POTGAME_DEBUG", raising=False)
+    monkeypatch.setattr(cli, "_parser", _parser_with(cli, broken))
+    assert cli.main(["solve", "x.yaml"]) == cli.EXIT_INTERNAL
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "internal error: ZeroDivisionError" in err
+    monkeypatch.setenv("POTGAME_DEBUG", "1")
+    with pytest.raises(ZeroDivisionError):
+        cli.main(["solve", "x.yaml"])
+
+
+def test_ctrl_c_is_reported_not_a_traceback(monkeypatch, capsys):
+    def interrupted(args):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(cli, "_parser", _parser_with(cli, interrupted))
+    assert cli.main(["solve", "x.yaml"]) == cli.EXIT_INTERRUPTED
+    assert capsys.readouterr().err.strip() == "potgame: interrupted"
+
+
+def _parser_with(cli, func):
+    """The real parser, with every command routed to ``func``."""
+    real = cli._parser
+
+    def parser():
+        p = real()
+        p.set_defaults(func=func)
+        sub = next(a for a in p._actions if a.__class__.__name__ == "_SubParsersAction")
+        for sp in sub.choices.values():
+            sp.set_defaults(func=func)
+        return p
+    return parser
