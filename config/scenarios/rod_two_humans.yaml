@@ -39,3 +39,9 @@ constraints:
 # (9 runs x 120 cycles) altro then failed in 1 cycle instead of 13 (four
 # unicycles keep 100: with 1e3 only 192/200 of their solves were certified).
 solver: {backend: ipopt, tol: 1.0e-6, max_iter: 200, altro_penalty_init: 1000.0}
+# Random initial conditions for `potgame bench`: every start + U(-0.2, 0.2) m
+# per position component and U(-0.2, 0.2) rad on headings; the two drones
+# move by one shared offset, so the rod's 0.5 m holds at the start.
+bench:
+  samples: 50
+  perturb: {position: 0.2, heading: 0.2, together: [[cf1, cf2]]}

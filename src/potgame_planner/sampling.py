@@ -9,6 +9,8 @@ The ``bench:`` section of a scenario file says how to draw them::
         heading: 0.3           # U(-a, a) rad added to the heading
         heading_towards_goal: true   # heading = direction from the (perturbed)
                                      # start to the goal, then perturbed
+        together: [[cf1, cf2]]       # groups moved by one shared position
+                                     # offset (a rod pair stays 0.5 m apart)
 
 Sample ``i`` of seed ``s`` is drawn from its own generator
 ``numpy.random.default_rng([s, i])``, so it does not depend on how many
@@ -25,7 +27,7 @@ from .dynamics import make_dynamics
 from .scenario import ScenarioError, ScenarioSpec
 
 _BENCH_KEYS = {"samples", "perturb"}
-_PERTURB_KEYS = {"position", "heading", "heading_towards_goal"}
+_PERTURB_KEYS = {"position", "heading", "heading_towards_goal", "together"}
 
 
 @dataclass(frozen=True)
@@ -42,12 +44,16 @@ class BenchSpec:
         Half-width (rad) of the uniform heading perturbation.
     heading_towards_goal : bool
         Point each agent's heading at its goal before perturbing it.
+    together : tuple of tuple of str
+        Groups of agents (same position size) whose positions get one shared
+        offset, drawn for the group's first agent.
     """
 
     samples: int = 200
     position: float = 0.0
     heading: float = 0.0
     heading_towards_goal: bool = False
+    together: tuple = ()
 
 
 def _nonneg(source: str, where: str, v: Any) -> float:
@@ -88,7 +94,31 @@ def parse_bench(spec: ScenarioSpec) -> BenchSpec:
     if (heading > 0 or towards) and not any(
             make_dynamics(a.dynamics, a.dim).heading_index is not None for a in spec.agents):
         raise ScenarioError(f"{src}: bench.perturb.heading: no agent has a heading state")
-    return BenchSpec(samples, position, heading, towards)
+    together = _groups(spec, perturb.get("together", []) or [])
+    return BenchSpec(samples, position, heading, towards, together)
+
+
+def _groups(spec: ScenarioSpec, raw: Any) -> tuple:
+    src, where = spec.source, "bench.perturb.together"
+    agents = {a.name: a for a in spec.agents}
+    if not isinstance(raw, list) or not all(isinstance(g, list) for g in raw):
+        raise ScenarioError(f"{src}: {where}: expected a list of agent-name lists, "
+                            f"e.g. [[cf1, cf2]], got {raw!r}")
+    seen = set()
+    for i, group in enumerate(raw):
+        for name in group:
+            if name not in agents:
+                raise ScenarioError(f"{src}: {where}[{i}]: unknown agent {name!r} "
+                                    f"(agents: {', '.join(agents)})")
+            if name in seen:
+                raise ScenarioError(f"{src}: {where}[{i}]: {name!r} is in two groups")
+            seen.add(name)
+        sizes = {len(make_dynamics(agents[n].dynamics, agents[n].dim).position_indices)
+                 for n in group}
+        if len(sizes) > 1:
+            raise ScenarioError(f"{src}: {where}[{i}]: the agents' positions differ in size "
+                                f"({sorted(sizes)}); one offset cannot move them together")
+    return tuple(tuple(g) for g in raw)
 
 
 def draw_initial_states(spec: ScenarioSpec, bench: BenchSpec, seed: int,
@@ -112,11 +142,16 @@ def perturbed_start(spec: ScenarioSpec, bench: BenchSpec,
     """One draw: every agent's start, position and heading perturbed (see module doc)."""
     x0: Dict[str, np.ndarray] = {}
     goals: Mapping[str, np.ndarray] = spec.goals
+    leader = {n: g[0] for g in bench.together for n in g}
+    offsets: Dict[str, np.ndarray] = {}
     for a in spec.agents:
         dyn = make_dynamics(a.dynamics, a.dim)
         x = np.asarray(a.x0, float).copy()
         pos = list(dyn.position_indices)
-        x[pos] += rng.uniform(-bench.position, bench.position, len(pos))
+        key = leader.get(a.name, a.name)
+        if key not in offsets:          # one draw per group (or per lone agent)
+            offsets[key] = rng.uniform(-bench.position, bench.position, len(pos))
+        x[pos] += offsets[key]
         h = dyn.heading_index
         if h is not None:
             if bench.heading_towards_goal and len(pos) >= 2:

@@ -241,3 +241,29 @@ def test_agreement_handles_agents_with_different_position_sizes(rod_two_humans):
     rec = [{"sample": 0, "methods": {"a": {"nash_gap": 0.0}, "b": {"nash_gap": 0.0}}}]
     out = bench.agreement(["a", "b"], rec, {"a": {0: pos}, "b": {0: bench._positions(game, moved)}})
     assert out["a vs b"]["max_distance_m"] == pytest.approx(0.25)
+
+
+
+def test_grouped_agents_share_one_position_offset(rod_two_humans):
+    b = parse_bench(rod_two_humans)
+    assert b.together == (("cf1", "cf2"),)
+    for x0 in draw_initial_states(rod_two_humans, b, 0, 20):
+        d1 = x0["cf1"][:3] - np.asarray(rod_two_humans.x0["cf1"])[:3]
+        d2 = x0["cf2"][:3] - np.asarray(rod_two_humans.x0["cf2"])[:3]
+        assert np.allclose(d1, d2) and np.all(np.abs(d1) <= b.position)
+        assert np.linalg.norm(x0["cf1"][:3] - x0["cf2"][:3]) == pytest.approx(0.5)
+        assert not np.allclose(x0["h1"][:2], rod_two_humans.x0["h1"][:2])   # others move
+
+
+@pytest.mark.parametrize("together, fragment", [
+    ([["cf1", "cf9"]], "unknown agent 'cf9'"),
+    ([["cf1", "cf2"], ["cf2", "h1"]], "'cf2' is in two groups"),
+    ([["cf1", "h1"]], "positions differ in size"),
+    ("cf1", "expected a list of agent-name lists"),
+])
+def test_bad_groups_name_the_field(rod_two_humans, together, fragment):
+    spec = copy.copy(rod_two_humans)
+    spec.bench = {"perturb": {"position": 0.1, "together": together}}
+    with pytest.raises(ScenarioError, match="bench.perturb.together") as e:
+        parse_bench(spec)
+    assert fragment in str(e.value)
