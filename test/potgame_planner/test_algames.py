@@ -187,3 +187,25 @@ def test_algames_new_settings_are_validated():
         AlgamesSettings(distance_homotopy=(-0.1,)).validate()
     with pytest.raises(ValueError, match="homotopy_outer"):
         AlgamesSettings(homotopy_outer=0).validate()
+
+
+def test_box_bounds_implied_by_max_speed_are_left_out_and_still_hold():
+    from potgame_planner.constraints import MaxSpeed
+    agents = [Agent(n, integrator(2), QuadraticCost(Q, R, QF), u_min=[-1.0, -1.0],
+                    u_max=[1.0, 1.0]) for n in ("a", "b")]
+    with_speed = Game(agents, tuple(pairwise_min_distance(["a", "b"], 0.3))
+                      + (MaxSpeed("a", 1.0, (0, 1)), MaxSpeed("b", 1.0, (0, 1))),
+                      dt=DT, horizon=T)
+    box_only = Game(agents, pairwise_min_distance(["a", "b"], 0.3), dt=DT, horizon=T)
+    rows = AlgamesSolver(with_speed).sizes["constraints"]
+    box_rows = AlgamesSolver(box_only).sizes["constraints"]
+    # + one speed row per agent and step, - its four box rows per step (implied)
+    assert rows == box_rows + 2 * T - 2 * 4 * T
+    x0 = {"a": np.array([0.0, 0.0]), "b": np.array([0.0, 1.0])}
+    goals = {"a": np.array([4.0, 0.0]), "b": np.array([4.0, 1.0])}      # too far: full speed
+    sol = AlgamesSolver(with_speed).solve(x0, goals)
+    assert sol.status == "solved"
+    for n in ("a", "b"):
+        speed = np.linalg.norm(sol.inputs[n], axis=1)
+        assert speed.max() == pytest.approx(1.0, abs=1e-5)       # the norm bound is active
+        assert np.all(np.abs(sol.inputs[n]) <= 1.0 + 1e-6)       # so the box holds too

@@ -38,6 +38,10 @@ compiled function evaluates ``G``, its Jacobian and the Newton step.
 Where this implementation departs from the published defaults (each choice
 measured on the four-unicycle benchmark, see docs/benchmarks.md):
 
+* input box bounds implied by a ``max_speed`` row are left out (same
+  feasible set; otherwise both are active at ``u = (s, 0, 0)`` and their
+  shared multiplier converges at a crawl -- the rod game went from 8/50 to
+  50/50);
 * distance constraints enter in norm form ``d - |r|`` (same feasible set as
   the library's squared form, whose gradient vanishes when two agents
   coincide -- a stationary point Newton's method converged to);
@@ -73,8 +77,8 @@ from typing import Dict, Mapping, Tuple
 import casadi as ca
 import numpy as np
 
-from ..constraints import (INPUT, STATE, CylinderClearance, CylinderObstacle, MinDistance,
-                           SphereObstacle)
+from ..constraints import (INPUT, STATE, CylinderClearance, CylinderObstacle, MaxSpeed,
+                           MinDistance, SphereObstacle)
 from ..game import Game
 from ..initial_guess import straight_bowed_guess
 from ..potential import build_potential
@@ -314,11 +318,25 @@ class AlgamesSolver:
         xhi = np.concatenate([a.state_bounds()[1] for a in game.agents])
         ulo = np.concatenate([a.input_bounds()[0] for a in game.agents])
         uhi = np.concatenate([a.input_bounds()[1] for a in game.agents])
-        for lo, hi, V in ((ulo, uhi, U), (xlo, xhi, Xf[:, 1:])):
+        # An input box bound implied by a max_speed row (|u[dims]| <= s with
+        # the box at least +-s) is left out: same feasible set, but both rows
+        # active at u = (s, 0, 0) split one multiplier between two parallel
+        # gradients, and the multiplier updates then crawl (rod game: the
+        # violation shrank 2 % per outer iteration).
+        cap = np.full(ulo.size, np.inf)
+        islices = game.input_slices()
+        for c in game.constraints:
+            if isinstance(c, MaxSpeed):
+                for j in c.dims:
+                    r = islices[c.a].start + j
+                    cap[r] = min(cap[r], c.speed)
+        implied_hi, implied_lo = uhi >= cap, ulo <= -cap
+        for lo, hi, V, skip_lo, skip_hi in ((ulo, uhi, U, implied_lo, implied_hi),
+                                            (xlo, xhi, Xf[:, 1:], None, None)):
             for r in range(lo.size):
-                if np.isfinite(hi[r]):
+                if np.isfinite(hi[r]) and not (skip_hi is not None and skip_hi[r]):
                     add(V[r, :] - hi[r], False)
-                if np.isfinite(lo[r]):
+                if np.isfinite(lo[r]) and not (skip_lo is not None and skip_lo[r]):
                     add(lo[r] - V[r, :], False)
         C = ca.vertcat(*rows) if rows else ca.SX.zeros(0, 1)
         return C, np.asarray(eq, dtype=bool), np.asarray(dist, dtype=bool)
