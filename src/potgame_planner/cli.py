@@ -17,7 +17,7 @@ from .potential import NotAPotentialGameError
 from .scenario import ScenarioError, load_scenario
 from .settings import BACKENDS
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -113,9 +113,6 @@ def cmd_bench(args) -> int:
         return run_from_args(args)
     except (ScenarioError, BenchError, NotAPotentialGameError) as e:
         return _fail(str(e))
-
-
-EXIT_INTERRUPTED, EXIT_INTERNAL = 130, 3
 
 
 def main(argv=None) -> int:
