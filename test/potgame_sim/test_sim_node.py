@@ -76,6 +76,15 @@ def _stop(proc):
             proc.wait()
 
 
+def _spin_until_exit(executor, proc, limit_s: float = 60.0) -> None:
+    """Spin until the node process exits (or ``limit_s``), then drain late messages."""
+    t0 = time.monotonic()
+    while proc.poll() is None and time.monotonic() - t0 < limit_s:
+        executor.spin_once(timeout_sec=0.01)
+    for _ in range(20):
+        executor.spin_once(timeout_sec=0.01)
+
+
 def _full_state(position, frame="world"):
     msg = MultiDOFJointTrajectory()
     msg.header.frame_id = frame
@@ -234,11 +243,7 @@ def test_with_setpoint_publishers_the_run_starts_and_time_advances(ros, tmp_path
     proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=0.0", "timeout_s:=1.0",
                                           "connect_timeout_s:=30.0")
     try:
-        t0 = time.monotonic()
-        while proc.poll() is None and time.monotonic() - t0 < 60.0:
-            executor.spin_once(timeout_sec=0.01)
-        for _ in range(20):
-            executor.spin_once(timeout_sec=0.01)
+        _spin_until_exit(executor, proc)
     finally:
         _stop(proc)
     text = log.read_text()
@@ -311,11 +316,7 @@ def test_monitor_carries_the_rod_force_and_poses_are_measured(ros, tmp_path):
         "disturbance.pose_noise_std_m:=0.01", "disturbance.seed:=5",
         "disturbance.wind_force_n:=[0.0,0.0,0.0]")
     try:
-        t0 = time.monotonic()
-        while proc.poll() is None and time.monotonic() - t0 < 60.0:
-            executor.spin_once(timeout_sec=0.01)
-        for _ in range(20):
-            executor.spin_once(timeout_sec=0.01)
+        _spin_until_exit(executor, proc)
     finally:
         _stop(proc)
     text = log.read_text()
