@@ -215,6 +215,39 @@ class MaxSpeed(Constraint):
         return f"max_speed({self.a}) <= {self.speed:g}"
 
 
+def max_speed_caps(constraints: Sequence[Constraint], agents: Sequence) -> np.ndarray:
+    """The bound ``max_speed`` rows put on each input component of ``agents``.
+
+    A box bound ``|u_j| <= b`` with ``b >= cap_j`` is implied by the norm
+    bound (``|u_j| <= |u[dims]| <= speed``): solvers that handle constraints
+    as rows leave it out, because both rows active at ``u = (s, 0, 0)`` have
+    parallel gradients that share one multiplier, and multiplier updates
+    then converge at a crawl.  Same feasible set.
+
+    Parameters
+    ----------
+    constraints : sequence of Constraint
+        Only the :class:`MaxSpeed` rows of agents in ``agents`` count.
+    agents : sequence of Agent
+        Their inputs concatenated in this order index the result.
+
+    Returns
+    -------
+    ndarray (sum of input sizes,)
+        The smallest speed bounding each component, ``inf`` where none does.
+    """
+    start, offset = 0, {}
+    for a in agents:
+        offset[a.name] = start
+        start += a.dynamics.input_dim
+    cap = np.full(start, np.inf)
+    for c in constraints:
+        if isinstance(c, MaxSpeed) and c.a in offset:
+            for j in c.dims:
+                cap[offset[c.a] + j] = min(cap[offset[c.a] + j], c.speed)
+    return cap
+
+
 def pairwise_min_distance(names: Sequence[str], distance: float,
                           dims: Sequence[int] = (0, 1)) -> list[MinDistance]:
     """One :class:`MinDistance` for every unordered pair of ``names``."""

@@ -30,7 +30,7 @@ from typing import List
 import casadi as ca
 import numpy as np
 
-from ..constraints import INPUT, STATE, MaxSpeed
+from ..constraints import INPUT, STATE, max_speed_caps
 
 #: Replaces an infinite bound value inside the parameter vector.
 BIG = 1e20
@@ -110,14 +110,8 @@ class AltroProblem:
         xlo_b = np.concatenate([agents[a].state_bounds()[0] for a in self.free])
         xhi_b = np.concatenate([agents[a].state_bounds()[1] for a in self.free])
         self.u_lo_default, self.u_hi_default = ulo_b, uhi_b
-        # A box bound implied by a max_speed row (|u[dims]| <= s and the box is
-        # at least +-s) is redundant; dropping it keeps the constraint
-        # gradients independent where both would be active (u = (s, 0, 0)).
-        cap = np.full(nu, np.inf)
-        for c in in_cons:
-            if isinstance(c, MaxSpeed) and c.a in self.free:
-                for j in c.dims:
-                    cap[us[c.a].start + j] = min(cap[us[c.a].start + j], c.speed)
+        # Box bounds implied by a max_speed row get no row (see max_speed_caps).
+        cap = max_speed_caps(in_cons, [agents[a] for a in self.free])
         self.u_speed_cap = cap
         self.u_lo_rows = np.flatnonzero(np.isfinite(ulo_b) & ~(ulo_b <= -cap))
         self.u_hi_rows = np.flatnonzero(np.isfinite(uhi_b) & ~(uhi_b >= cap))

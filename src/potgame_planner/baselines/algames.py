@@ -77,8 +77,8 @@ from typing import Dict, Mapping, Tuple
 import casadi as ca
 import numpy as np
 
-from ..constraints import (INPUT, STATE, CylinderClearance, CylinderObstacle, MaxSpeed,
-                           MinDistance, SphereObstacle)
+from ..constraints import (INPUT, STATE, CylinderClearance, CylinderObstacle, MinDistance,
+                           SphereObstacle, max_speed_caps)
 from ..game import Game
 from ..initial_guess import straight_bowed_guess
 from ..potential import build_potential
@@ -318,18 +318,9 @@ class AlgamesSolver:
         xhi = np.concatenate([a.state_bounds()[1] for a in game.agents])
         ulo = np.concatenate([a.input_bounds()[0] for a in game.agents])
         uhi = np.concatenate([a.input_bounds()[1] for a in game.agents])
-        # An input box bound implied by a max_speed row (|u[dims]| <= s with
-        # the box at least +-s) is left out: same feasible set, but both rows
-        # active at u = (s, 0, 0) split one multiplier between two parallel
-        # gradients, and the multiplier updates then crawl (rod game: the
-        # violation shrank 2 % per outer iteration).
-        cap = np.full(ulo.size, np.inf)
-        islices = game.input_slices()
-        for c in game.constraints:
-            if isinstance(c, MaxSpeed):
-                for j in c.dims:
-                    r = islices[c.a].start + j
-                    cap[r] = min(cap[r], c.speed)
+        # Box bounds implied by a max_speed row get no row (see max_speed_caps;
+        # rod game: the violation had shrunk 2 % per outer iteration).
+        cap = max_speed_caps(game.constraints, game.agents)
         implied_hi, implied_lo = uhi >= cap, ulo <= -cap
         for lo, hi, V, skip_lo, skip_hi in ((ulo, uhi, U, implied_lo, implied_hi),
                                             (xlo, xhi, Xf[:, 1:], None, None)):
