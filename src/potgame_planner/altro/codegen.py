@@ -89,14 +89,21 @@ def structure_key(funcs: Dict[str, ca.Function], flags=CFLAGS) -> str:
     With ``-march=native`` in ``flags`` the host CPU (:func:`host_cpu`) is
     part of the key.
     """
+    return _key(_serialized(funcs), flags)
+
+
+def _serialized(funcs: Dict[str, ca.Function]) -> bytes:
+    """The functions' names and serialisations (the flag-independent part of a key)."""
+    return b"".join(name.encode() + funcs[name].serialize().encode() for name in sorted(funcs))
+
+
+def _key(serialized: bytes, flags) -> str:
     h = hashlib.sha256()
     h.update(ca.__version__.encode())
     h.update(" ".join(flags).encode())
     if "-march=native" in flags:
         h.update(host_cpu().encode())
-    for name in sorted(funcs):
-        h.update(name.encode())
-        h.update(funcs[name].serialize().encode())
+    h.update(serialized)
     return h.hexdigest()[:20]
 
 
@@ -135,7 +142,8 @@ def compile_functions(funcs: Dict[str, ca.Function], mode: str = "auto",
             _warned["no_compiler"] = True
         return funcs, info
     root = Path(cache_dir) if cache_dir else default_cache_dir()
-    candidates = [(flags, structure_key(funcs, flags)) for flags in (CFLAGS, PORTABLE_CFLAGS)]
+    body = _serialized(funcs)                 # serialise once for both keys
+    candidates = [(flags, _key(body, flags)) for flags in (CFLAGS, PORTABLE_CFLAGS)]
     # a cached library of any candidate first (a compiler that rejects the
     # native flags would otherwise be retried on every start)
     found = [(f, k) for f, k in candidates if (root / f"altro_{k}.so").exists()]
