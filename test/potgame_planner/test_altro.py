@@ -3,14 +3,14 @@
 Every test checks properties of the returned trajectories (constraints,
 dynamics, equilibrium certificate), never stored numbers.  Compiled
 functions go to a per-session temporary cache, so each run exercises code
-generation from scratch.  The only test that needs a C compiler (the
-compiled path itself) is skipped without one: gcc/cc is optional, the
+generation from scratch.  The two tests that need a C compiler (the
+compiled path itself and its fallback to portable flags) are skipped
+without one: gcc/cc is optional, the
 virtual-machine fallback is what runs then, and it is tested here with the
 option ``altro_codegen: off`` and with the compiler lookup patched away.
 """
 import copy
 import logging
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -21,11 +21,15 @@ from potgame_planner import integrator
 from potgame_planner.altro import AltroSolver, shift_solution
 from potgame_planner.altro import codegen
 from potgame_planner.certificate import EquilibriumCertifier
-from potgame_planner.constraints import CylinderClearance, CylinderObstacle, FixedDistance
+from potgame_planner.constraints import CylinderObstacle, FixedDistance
 from potgame_planner.ocp import TrajectoryOCP
 from potgame_planner.scenario import ScenarioError, parse_scenario
 
 HAVE_CC = codegen.find_compiler() is not None
+# gcc/cc is optional: without one the VM fallback runs, and it is tested here
+needs_compiler = pytest.mark.skipif(
+    not HAVE_CC, reason="the compiled path needs a C compiler ($CC, gcc or cc); the VM "
+                        "fallback is tested without one")
 
 
 @pytest.fixture(scope="module")
@@ -57,31 +61,14 @@ def test_backend_is_dispatched(unicycles):
     assert sol.backend == "altro"
 
 
-def test_four_unicycles_solved_with_constraints_held(unicycles, four_unicycles):
+def test_four_unicycles_solved_with_constraints_held(unicycles, check_four_unicycles):
     game, ocp, sol = unicycles
-    assert sol.status == "solved", sol.summary()
-    assert sol.max_violation <= 1e-5
-    names = game.names
-    for k in range(1, game.horizon + 1):
-        for i, a in enumerate(names):
-            for b in names[i + 1:]:
-                d = np.linalg.norm(sol.states[a][k, :2] - sol.states[b][k, :2])
-                assert d >= 0.3 - 1e-4, (a, b, k, d)
-    for a in names:
-        assert np.all(np.abs(sol.inputs[a]) <= 3 + 1e-6)
-        assert np.allclose(sol.states[a][0], four_unicycles.x0[a])
-        assert np.linalg.norm(sol.states[a][-1, :2] - four_unicycles.goals[a][:2]) < 0.1
-    # The agents interact: some separation constraint is active.
-    assert min(sol.min_distances.values()) == pytest.approx(0.3, abs=1e-3)
+    check_four_unicycles(game, sol)
 
 
-def test_trajectories_follow_the_dynamics(unicycles):
+def test_trajectories_follow_the_dynamics(unicycles, check_dynamics):
     game, ocp, sol = unicycles
-    for a in game.agents:
-        f = a.dynamics.discrete(game.dt)
-        X, U = sol.states[a.name], sol.inputs[a.name]
-        for k in range(game.horizon):
-            assert np.allclose(np.asarray(f(X[k], U[k])).ravel(), X[k + 1], atol=1e-8)
+    check_dynamics(game, sol, atol=1e-8)
 
 
 def test_same_local_solution_quality_as_ipopt(unicycles, four_unicycles):
@@ -157,19 +144,12 @@ def test_warm_start_from_another_backend_uses_its_multipliers(unicycles, four_un
     assert warm.iterations < sol.iterations
 
 
-def test_rod_scenario_keeps_rod_length_and_clearance(rod_two_humans, cache_dir):
+def test_rod_scenario_keeps_rod_length_and_clearance(rod_two_humans, cache_dir, check_rod):
     game = rod_two_humans.game()
     ocp = PotentialOCP(game, _altro(rod_two_humans.solver, cache_dir))
     sol = ocp.solve(rod_two_humans.x0, rod_two_humans.goals)
-    assert sol.status == "solved", sol.summary()
-    for k in range(1, game.horizon + 1):
-        d = np.linalg.norm(sol.states["cf1"][k, :3] - sol.states["cf2"][k, :3])
-        assert abs(d - 0.5) <= 1e-4
-        for drone in ("cf1", "cf2"):
-            assert np.linalg.norm(sol.inputs[drone][k - 1, :3]) <= 1.2 + 1e-6
+    check_rod(game, sol)
     for c in game.constraints:
-        if isinstance(c, CylinderClearance):
-            assert sol.min_distances[c.label()] >= c.radius - 1e-4
         if isinstance(c, FixedDistance):
             assert sol.min_distances[c.label()] == pytest.approx(0.5, abs=1e-4)
     for h in ("h1", "h2"):
@@ -273,9 +253,7 @@ def test_vm_fallback_without_compiler_logs_once(monkeypatch, caplog, tmp_path):
     assert b.solve(x0, goals).status == "solved"
 
 
-@pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None,
-                    reason="the compiled path needs a C compiler (gcc/cc); the VM fallback "
-                           "is tested without one")
+@needs_compiler
 def test_compiled_path_caches_and_matches_vm(tmp_path):
     game, x0, goals = _crossing()
     settings = SolverSettings(backend="altro", altro_cache_dir=str(tmp_path))
@@ -294,9 +272,7 @@ def test_compiled_path_caches_and_matches_vm(tmp_path):
     assert third._solver.codegen["path"] != info["path"]
 
 
-@pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None,
-                    reason="the compiled path needs a C compiler (gcc/cc); the VM fallback "
-                           "is tested without one")
+@needs_compiler
 def test_rejected_native_flags_fall_back_to_portable_ones(tmp_path, monkeypatch):
     monkeypatch.setattr(codegen, "CFLAGS", ("-march=no-such-cpu", "-fPIC", "-shared"))
     game, x0, goals = _crossing()

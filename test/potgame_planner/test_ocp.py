@@ -6,7 +6,6 @@ import pytest
 
 from potgame_planner import (Agent, FixedDistance, Game, MinDistance, PotentialOCP, QuadraticCost,
                              SolverSettings, integrator)
-from potgame_planner.constraints import CylinderClearance
 
 BACKENDS = ["ipopt", "fatrop"]
 
@@ -24,32 +23,14 @@ def unicycle_solution(request, four_unicycles):
     return game, ocp, ocp.solve(four_unicycles.x0, four_unicycles.goals)
 
 
-def test_four_unicycles_solved_with_constraints_held(unicycle_solution, four_unicycles):
+def test_four_unicycles_solved_with_constraints_held(unicycle_solution, check_four_unicycles):
     game, ocp, sol = unicycle_solution
-    assert sol.status == "solved", sol.summary()
-    assert sol.max_violation <= 1e-5
-    names = game.names
-    for k in range(1, game.horizon + 1):
-        for i, a in enumerate(names):
-            for b in names[i + 1:]:
-                d = np.linalg.norm(sol.states[a][k, :2] - sol.states[b][k, :2])
-                assert d >= 0.3 - 1e-4, (a, b, k, d)
-    for a in names:
-        assert np.all(np.abs(sol.inputs[a]) <= 3 + 1e-6)
-        assert np.allclose(sol.states[a][0], four_unicycles.x0[a])
-        # Goal reached (the terminal weight is 100): within 10 cm.
-        assert np.linalg.norm(sol.states[a][-1, :2] - four_unicycles.goals[a][:2]) < 0.1
-    # Some collision constraint is active: the agents really interact.
-    assert min(sol.min_distances.values()) == pytest.approx(0.3, abs=1e-3)
+    check_four_unicycles(game, sol)
 
 
-def test_trajectories_follow_the_dynamics(unicycle_solution):
+def test_trajectories_follow_the_dynamics(unicycle_solution, check_dynamics):
     game, ocp, sol = unicycle_solution
-    for a in game.agents:
-        f = a.dynamics.discrete(game.dt)
-        X, U = sol.states[a.name], sol.inputs[a.name]
-        for k in range(game.horizon):
-            assert np.allclose(np.asarray(f(X[k], U[k])).ravel(), X[k + 1], atol=1e-6)
+    check_dynamics(game, sol, atol=1e-6)
 
 
 def test_warm_start_from_previous_solution_converges_faster(unicycle_solution, four_unicycles):
@@ -70,19 +51,11 @@ def test_build_once_solve_many_with_new_initial_states(unicycle_solution, four_u
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
-def test_rod_scenario_keeps_rod_length_and_clearance(rod_two_humans, backend):
+def test_rod_scenario_keeps_rod_length_and_clearance(rod_two_humans, backend, check_rod):
     game = rod_two_humans.game()
     sol = PotentialOCP(game, _settings(rod_two_humans, backend)).solve(rod_two_humans.x0,
                                                                        rod_two_humans.goals)
-    assert sol.status == "solved", sol.summary()
-    for k in range(1, game.horizon + 1):
-        d = np.linalg.norm(sol.states["cf1"][k, :3] - sol.states["cf2"][k, :3])
-        assert abs(d - 0.5) <= 1e-4
-        for drone in ("cf1", "cf2"):
-            assert np.linalg.norm(sol.inputs[drone][k - 1, :3]) <= 1.2 + 1e-6
-    for c in game.constraints:
-        if isinstance(c, CylinderClearance):
-            assert sol.min_distances[c.label()] >= c.radius - 1e-4
+    check_rod(game, sol)
 
 
 def _crossing_game(T=8):
