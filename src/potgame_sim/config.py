@@ -43,14 +43,15 @@ class ConfigError(ValueError):
 
 def _check_vec(name: str, value, length: int) -> None:
     # numbers only: float() would also take True and "1.5"
-    if isinstance(value, (str, bytes)) or any(
-            isinstance(v, (bool, str, bytes)) for v in (value if hasattr(value, "__iter__")
-                                                        else ())):
-        raise ConfigError(name, f"expected {length} numbers, got {value!r}")
+    bad = ConfigError(name, f"expected {length} numbers, got {value!r}")
     try:
-        values = [float(v) for v in value]
+        items = list(value)
+        if isinstance(value, (str, bytes)) or any(isinstance(v, (bool, str, bytes))
+                                                  for v in items):
+            raise TypeError
+        values = [float(v) for v in items]
     except (TypeError, ValueError):
-        raise ConfigError(name, f"expected {length} numbers, got {value!r}") from None
+        raise bad from None
     if len(values) != length:
         raise ConfigError(name, f"expected {length} numbers, got {len(values)}")
     if not all(math.isfinite(v) for v in values):

@@ -145,8 +145,10 @@ class _Recorder:
         self.poses: Dict[str, Dict[float, tuple]] = {b: {} for b in bodies}
         self._lock = threading.Lock()
         self._subs = [
-            self.node.create_subscription(String, "/planner/status", self._on_status, reliable),
-            self.node.create_subscription(String, "/sim/monitor", self._on_monitor, reliable)]
+            self.node.create_subscription(String, "/planner/status",
+                                          lambda m: self._append_json(self.status, m), reliable),
+            self.node.create_subscription(String, "/sim/monitor",
+                                          lambda m: self._append_json(self.monitor, m), reliable)]
         for b in bodies:
             self._subs.append(self.node.create_subscription(
                 PoseStamped, f"/{b}/pose", lambda m, n=b: self._on_pose(n, m),
@@ -162,21 +164,14 @@ class _Recorder:
         except Exception:       # context shut down
             pass
 
-    def _on_status(self, msg):
+    def _append_json(self, target: list, msg) -> None:
+        """Parse a JSON ``std_msgs/String`` into ``target`` (malformed ones are skipped)."""
         try:
             d = json.loads(msg.data)
         except ValueError:
             return
         with self._lock:
-            self.status.append(d)
-
-    def _on_monitor(self, msg):
-        try:
-            d = json.loads(msg.data)
-        except ValueError:
-            return
-        with self._lock:
-            self.monitor.append(d)
+            target.append(d)
 
     def _on_pose(self, name, msg):
         t = round(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, 4)

@@ -6,8 +6,8 @@ from typing import List, Tuple
 
 from rclpy.node import Node
 
-# Declared by rclpy itself, or read by rclpy from overrides (QoS overrides).
-_RCLPY_OWNED = ("use_sim_time",)
+# Read by rclpy itself from the overrides, never declared by the node.
+# (use_sim_time needs no exemption: every rclpy Node declares it.)
 _RCLPY_PREFIXES = ("qos_overrides.",)
 
 
@@ -27,8 +27,7 @@ def undeclared_overrides(node: Node) -> List[str]:
     """
     overrides = getattr(node, "_parameter_overrides", None) or {}
     return sorted(name for name in overrides
-                  if not node.has_parameter(name) and name not in _RCLPY_OWNED
-                  and not name.startswith(_RCLPY_PREFIXES))
+                  if not node.has_parameter(name) and not name.startswith(_RCLPY_PREFIXES))
 
 
 def unknown_parameter_error(node: Node) -> Tuple[str, str] | None:
