@@ -32,6 +32,21 @@ Schema (``config/scenarios/*.yaml``)::
 ``agents: all`` means every agent (for ``min_distance``: every pair).  Every
 error names the file and the field, e.g. ``agents[1].x0: expected 3 numbers,
 got 2``.
+
+Roles (the one definition the planner, the simulator and the demo use)
+----------------------------------------------------------------------
+- a **drone** is an ``integrator`` agent of dimension 6, state
+  ``[px, py, pz, roll, pitch, yaw]`` (the paper's quadrotor model):
+  :func:`is_drone`, :attr:`ScenarioSpec.drones`;
+- a **person** is a ``human`` agent, state ``[px, py, r, theta]``:
+  :func:`is_person`, :attr:`ScenarioSpec.people`;
+- a **rod** is a ``fixed_distance`` constraint between two drones over all
+  three position components (``dims`` ``[0, 1, 2]``): :class:`RodSpec`,
+  :attr:`ScenarioSpec.rods`.
+
+Other agents (``unicycle``, integrators of other sizes) belong to offline
+games only; the planner node refuses them and the simulator has no body for
+them.
 """
 from __future__ import annotations
 
@@ -62,6 +77,10 @@ _CONSTRAINT_KEYS = {
     "cylinder_obstacle": {"agents", "center", "radius", "height"},
     "max_speed": {"agents", "speed", "dims"},
 }
+
+
+DRONE_STATE_DIM = 6
+"""State size of a drone: ``[px, py, pz, roll, pitch, yaw]``."""
 
 
 class ScenarioError(ValueError):
@@ -102,6 +121,32 @@ class ConstraintSpec:
     speed: float | None = None
 
 
+def is_drone(agent: "AgentSpec") -> bool:
+    """A drone: an ``integrator`` agent with the 6-D state ``[px, py, pz, roll, pitch, yaw]``."""
+    return agent.dynamics == "integrator" and agent.dim == DRONE_STATE_DIM
+
+
+def is_person(agent: "AgentSpec") -> bool:
+    """A person: a ``human`` agent, state ``[px, py, r, theta]``."""
+    return agent.dynamics == "human"
+
+
+@dataclass(frozen=True)
+class RodSpec:
+    """A rod carried by two drones: a ``fixed_distance`` pair over ``[px, py, pz]``.
+
+    Attributes
+    ----------
+    drones : tuple of str, shape (2,)
+        The carrying drones, in the constraint's order.
+    length : float
+        Distance between the drones' centres (m).
+    """
+
+    drones: tuple
+    length: float
+
+
 @dataclass
 class ScenarioSpec:
     """A validated scenario file."""
@@ -120,6 +165,24 @@ class ScenarioSpec:
             if a.name == name:
                 return a
         raise KeyError(name)
+
+    @property
+    def drones(self) -> List[AgentSpec]:
+        """The drone agents (:func:`is_drone`), in file order."""
+        return [a for a in self.agents if is_drone(a)]
+
+    @property
+    def people(self) -> List[AgentSpec]:
+        """The person agents (:func:`is_person`), in file order."""
+        return [a for a in self.agents if is_person(a)]
+
+    @property
+    def rods(self) -> List[RodSpec]:
+        """Every rod: a ``fixed_distance`` between two drones over all of ``[px, py, pz]``."""
+        drones = {a.name for a in self.drones}
+        return [RodSpec(tuple(c.agents), float(c.distance)) for c in self.constraints
+                if c.type == "fixed_distance" and len(c.agents) == 2
+                and set(c.agents) <= drones and set(c.dims or ()) >= {0, 1, 2}]
 
     @property
     def x0(self) -> Dict[str, np.ndarray]:
