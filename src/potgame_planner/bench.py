@@ -44,7 +44,8 @@ from .constraints import CylinderClearance, FixedDistance, MinDistance
 from .ocp import PotentialOCP
 from .sampling import draw_initial_states, parse_bench
 from .scenario import ScenarioSpec, load_scenario
-from .settings import BACKENDS, SolverSettings
+from .backends import backend_names
+from .settings import SolverSettings
 
 DEFAULT_METHODS = ("potential:ipopt", "potential:fatrop", "algames", "ibr")
 _PRESET_KEYS = {"scenario", "samples", "seed", "methods", "json", "plot", "tol", "options",
@@ -101,7 +102,7 @@ def parse_methods(text: str | Sequence[str]) -> List[str]:
             raise BenchError(f"--methods: unknown method {t!r} (expected potential[:ipopt|"
                              f":fatrop], certified[:ipopt|:fatrop], algames, "
                              f"ibr[:ipopt|:fatrop])")
-        if backend and (kind == "algames" or backend not in BACKENDS):
+        if backend and (kind == "algames" or backend not in backend_names()):
             raise BenchError(f"--methods: {t!r}: unknown backend {backend!r}")
         if t in out:
             raise BenchError(f"--methods: {t!r} given twice")

@@ -15,7 +15,7 @@ from pathlib import Path
 from . import __version__
 from .potential import NotAPotentialGameError
 from .scenario import ScenarioError, load_scenario
-from .settings import BACKENDS
+from .backends import backend_names
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
@@ -28,7 +28,7 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("solve", help="solve one scenario file")
     s.add_argument("scenario", help="scenario YAML (see config/scenarios/)")
-    s.add_argument("--backend", choices=BACKENDS, help="override solver.backend")
+    s.add_argument("--backend", choices=backend_names(), help="override solver.backend")
     s.add_argument("--json", metavar="OUT.json", help="write trajectories and diagnostics")
     s.add_argument("--plot", metavar="OUT.png", help="draw paths with separation discs")
     s.add_argument("--certify", action="store_true",

@@ -192,6 +192,8 @@ class Game:
         return StageView(self.split_state(x), None if u is None else self.split_input(u),
                          self.split_state(goal), me)
 
-    def constraints_of(self, name: str) -> Tuple[Constraint, ...]:
-        """Every constraint that involves agent ``name`` (its own problem's set)."""
-        return tuple(c for c in self.constraints if name in c.agents)
+    def constraints_of(self, names: Sequence[str]) -> Tuple[Constraint, ...]:
+        """Every constraint that involves at least one of the agents ``names``
+        (in game order): the constraint set of their joint problem."""
+        names = set(names)
+        return tuple(c for c in self.constraints if names.intersection(c.agents))

@@ -28,23 +28,13 @@ from typing import Dict, Mapping, Sequence, Tuple
 import casadi as ca
 import numpy as np
 
+from .backends import Guess, Instance, Result, make_backend
 from .constraints import INPUT, STATE
 from .game import Game
 from .initial_guess import straight_bowed_guess
 from .potential import build_potential
 from .settings import SolverSettings
 from .solution import Solution, evaluate_costs, min_distances
-
-_IPOPT_STATUS = {
-    "Solve_Succeeded": "solved",
-    "Solved_To_Acceptable_Level": "acceptable",
-    "Infeasible_Problem_Detected": "infeasible",
-    "Maximum_Iterations_Exceeded": "max_iter",
-    "Maximum_CpuTime_Exceeded": "timeout",
-    "Maximum_WallTime_Exceeded": "timeout",
-    "Restoration_Failed": "restoration_failed",
-    "Search_Direction_Becomes_Too_Small": "tiny_step",
-}
 
 
 class TrajectoryOCP:
@@ -79,37 +69,52 @@ class TrajectoryOCP:
 
     # ---------------------------------------------------------------- build
     def _build(self):
-        game, T = self.game, self.game.horizon
-        agents = {a.name: a for a in game.agents}
-        n, m = game.state_dim, game.input_dim
-        nf = sum(agents[a].dynamics.state_dim for a in self.free)
-        mf = sum(agents[a].dynamics.input_dim for a in self.free)
-        nfix = n - nf
-        mfix = m - mf
-        self._nf, self._mf = nf, mf
+        """Symbols, constraint rows, cost, bounds, functions, then the backend."""
+        agents = {a.name: a for a in self.game.agents}
+        n, m = self.game.state_dim, self.game.input_dim
+        self._nf = sum(agents[a].dynamics.state_dim for a in self.free)
+        self._mf = sum(agents[a].dynamics.input_dim for a in self.free)
+        sym = self._symbols(n - self._nf, m - self._mf)
+        gg = self._constraint_rows(sym, agents)
+        f = self._cost(sym)
+        w = self._decision_vector(sym)
+        self._box_bounds(agents)
+        self._w, self._p, self._g, self._f = w, sym["p"], gg, f
+        self._nw = w.numel()
+        self._functions()
+        self._index_maps(agents)
+        self._backend = make_backend(self.settings.backend, self)
 
-        x0 = ca.SX.sym("x0", n)
-        goal = ca.SX.sym("goal", n)
+    def _symbols(self, nfix: int, mfix: int) -> dict:
+        """Parameters ``p = [x0, goal, vec(Xfix), vec(Ufix)]``, the free
+        agents' stage variables ``X``, ``U`` and the joint vectors ``xj``, ``uj``."""
+        game, T = self.game, self.game.horizon
+        x0 = ca.SX.sym("x0", game.state_dim)
+        goal = ca.SX.sym("goal", game.state_dim)
         Xfix = ca.SX.sym("Xfix", nfix, T + 1)
         Ufix = ca.SX.sym("Ufix", mfix, T)
         p = ca.vertcat(x0, goal, ca.vec(Xfix), ca.vec(Ufix))
         self._np = p.numel()
-
-        X = [ca.SX.sym(f"X{k}", nf) for k in range(T + 1)]
-        U = [ca.SX.sym(f"U{k}", mf) for k in range(T)]
-
+        X = [ca.SX.sym(f"X{k}", self._nf) for k in range(T + 1)]
+        U = [ca.SX.sym(f"U{k}", self._mf) for k in range(T)]
         xj = [self.joint_vector(X[k], Xfix[:, k], "state") for k in range(T + 1)]
         uj = [self.joint_vector(U[k], Ufix[:, k], "input") for k in range(T)]
+        return {"x0": x0, "goal": goal, "p": p, "X": X, "U": U, "xj": xj, "uj": uj}
 
+    def _constraint_rows(self, sym: dict, agents) -> ca.SX:
+        """``g`` stage by stage (see the module docstring); sets the row bounds,
+        the equality flags and the stage of every row."""
+        game, T = self.game, self.game.horizon
+        X, U, xj, uj = sym["X"], sym["U"], sym["xj"], sym["uj"]
         # Only constraints that involve a free agent matter here.
-        cons = [c for c in game.constraints if any(a in self.free for a in c.agents)]
+        cons = game.constraints_of(self.free)
         state_cons = [c for c in cons if c.stage == STATE]
         input_cons = [c for c in cons if c.stage == INPUT]
-
         # Per-agent step functions for the free agents (own dynamics only).
         steps = {a: agents[a].dynamics.discrete(game.dt) for a in self.free}
         xs_slices, us_slices = self._free_slices(agents)
-
+        sl = game.state_slices()
+        free_x0 = ca.vertcat(*[sym["x0"][sl[a]] for a in self.free])
         g, lbg, ubg, eq, stage_of_row = [], [], [], [], []
 
         def add(expr, is_eq, k):
@@ -123,7 +128,6 @@ class TrajectoryOCP:
 
         def add_path(k):
             if k == 0:
-                free_x0 = joint_to_free(x0)
                 add(X[0] - free_x0, True, 0)
             if k < T:
                 for c in input_cons:
@@ -132,30 +136,37 @@ class TrajectoryOCP:
                 for c in state_cons:
                     add(c.expr(game.split_state(xj[k]), None), c.equality, k)
 
-        def joint_to_free(vec):
-            sl = game.state_slices()
-            return ca.vertcat(*[vec[sl[a]] for a in self.free])
-
         for k in range(T):
             nxt = [steps[a](X[k][xs_slices[a]], U[k][us_slices[a]]) for a in self.free]
             add(X[k + 1] - ca.vertcat(*nxt), True, k)
             add_path(k)
         add_path(T)
+        self._lbg, self._ubg = np.concatenate(lbg), np.concatenate(ubg)
+        self._equality = eq
+        self._stage_of_row = np.asarray(stage_of_row)
+        return ca.vertcat(*g)
 
-        # Cost: the summed running/terminal costs of the free agents.  With all
-        # agents free this is the potential P, R of Theorem 2.
+    def _cost(self, sym: dict):
+        """The summed running/terminal costs of the free agents.  With all
+        agents free this is the potential P, R of Theorem 2."""
+        T, goal, xj, uj = self.game.horizon, sym["goal"], sym["xj"], sym["uj"]
         L = sum(self.potential.agent_running[a](xj[k], uj[k], goal)
                 for a in self.free for k in range(T))
         S = sum(self.potential.agent_terminal[a](xj[T], goal) for a in self.free)
-        f = L + S
+        return L + S
 
-        w_parts = []
-        for k in range(T):
-            w_parts += [X[k], U[k]]
-        w_parts.append(X[T])
-        w = ca.vertcat(*w_parts)
+    def _decision_vector(self, sym: dict) -> ca.SX:
+        """``w = [X_0, U_0, ..., X_{T-1}, U_{T-1}, X_T]``."""
+        parts = []
+        for x, u in zip(sym["X"], sym["U"]):
+            parts += [x, u]
+        parts.append(sym["X"][-1])
+        return ca.vertcat(*parts)
 
-        # Variable bounds: inputs at 0..T-1, states at 1..T.
+    def _box_bounds(self, agents) -> None:
+        """Variable bounds: inputs at 0..T-1, states at 1..T (``X_0`` is free:
+        the initial-state row fixes it)."""
+        T, nf = self.game.horizon, self._nf
         xlo = np.concatenate([agents[a].state_bounds()[0] for a in self.free])
         xhi = np.concatenate([agents[a].state_bounds()[1] for a in self.free])
         ulo = np.concatenate([agents[a].input_bounds()[0] for a in self.free])
@@ -169,20 +180,34 @@ class TrajectoryOCP:
                 ubx.append(uhi)
         self._lbx, self._ubx = np.concatenate(lbx), np.concatenate(ubx)
 
-        gg = ca.vertcat(*g)
-        self._lbg, self._ubg = np.concatenate(lbg), np.concatenate(ubg)
-        self._equality = eq
-        self._stage_of_row = np.asarray(stage_of_row)
-        self._w, self._p, self._g, self._f = w, p, gg, f
-        self._nw = w.numel()
+    def _functions(self) -> None:
+        """Numeric functions of the stacked NLP: ``g``, ``f`` and the
+        Lagrangian gradient (for :meth:`kkt_residual`)."""
+        w, p, gg, f = self._w, self._p, self._g, self._f
         self._g_fun = ca.Function("g", [w, p], [gg])
         self._f_fun = ca.Function("f", [w, p], [f])
         lam_g = ca.SX.sym("lam_g", gg.numel())
         lam_x = ca.SX.sym("lam_x", self._nw)
         lag = f + ca.dot(lam_g, gg) + ca.dot(lam_x, w)
         self._grad_lag = ca.Function("grad_lag", [w, p, lam_g, lam_x], [ca.gradient(lag, w)])
-        self._index_maps(agents)
-        self._solver = self._make_solver({"x": w, "p": p, "f": f, "g": gg})
+
+    # ------------------------------------------------------ backend interface
+    @property
+    def backend(self):
+        """The :class:`~potgame_planner.backends.Backend` of ``settings.backend``."""
+        return self._backend
+
+    def nlp(self) -> dict:
+        """The stacked NLP ``{"x": w, "p": p, "f": f, "g": g}`` (CasADi SX)."""
+        return {"x": self._w, "p": self._p, "f": self._f, "g": self._g}
+
+    def constraint_bounds(self) -> Tuple[np.ndarray, np.ndarray]:
+        """Row bounds ``(lbg, ubg)`` of ``g`` (ng,): ``g <= 0`` and ``h = 0``."""
+        return self._lbg, self._ubg
+
+    def equality_rows(self) -> list:
+        """Per row of ``g``: whether it is an equality (FATROP's ``equality``)."""
+        return list(self._equality)
 
     def joint_vector(self, free_vec, fixed_vec, kind: str):
         """Assemble a joint state (``kind="state"``) or input vector in game order.
@@ -222,32 +247,6 @@ class TrajectoryOCP:
                                        for k in range(T + 1)])
             self._u_idx[a] = np.array([[k * stride + nf + i for i in range(us[a].start, us[a].stop)]
                                        for k in range(T)])
-
-    def _make_solver(self, nlp):
-        s = self.settings
-        if s.backend == "altro":
-            from .altro import AltroSolver
-            return AltroSolver(self)
-        if s.backend == "ipopt":
-            ipopt = {"tol": s.tol, "max_iter": s.max_iter, "print_level": s.print_level,
-                     "sb": "yes", "constr_viol_tol": s.feasibility_tol / 10,
-                     "mu_strategy": "adaptive"}
-            if s.max_cpu_time > 0:
-                ipopt["max_wall_time"] = float(s.max_cpu_time)
-            if s.warm_start_duals:
-                ipopt["warm_start_init_point"] = "yes"
-            opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
-            return ca.nlpsol("potgame_ipopt", "ipopt", nlp, opts)
-        fatrop = {"tol": s.tol, "max_iter": s.max_iter, "print_level": s.print_level,
-                  "constr_viol_tol": s.feasibility_tol / 10, "mu_init": 1e-1}
-        if s.print_level == 0:
-            fatrop["print_level"] = 0
-        opts = {"structure_detection": "auto", "equality": self._equality,
-                "fatrop": fatrop, "print_time": False, "error_on_fail": False,
-                "expand": True}
-        if s.print_level == 0:
-            opts["verbose"] = False
-        return ca.nlpsol("potgame_fatrop", "fatrop", nlp, opts)
 
     # ------------------------------------------------------------ numerics
     def pack(self, states: Mapping[str, np.ndarray], inputs: Mapping[str, np.ndarray]):
@@ -370,61 +369,41 @@ class TrajectoryOCP:
         """
         p = self.params(x0, goals, fixed_states, fixed_inputs)
         lbx, ubx = self.variable_bounds(input_bounds)
-        if self.settings.backend == "altro":
-            return self._solver.solve(p, (lbx, ubx), x0, goals, initial, warm_start,
-                                      fixed_states, fixed_inputs)
-        args = {"p": p, "lbx": lbx, "ubx": ubx, "lbg": self._lbg, "ubg": self._ubg}
+        problem = Instance(self, p, lbx, ubx, fixed_states or {}, fixed_inputs or {})
         if warm_start is not None:
-            args["x0"] = warm_start.w
-            if self.settings.warm_start_duals and warm_start.lam_g is not None:
-                args["lam_g0"] = warm_start.lam_g
-                args["lam_x0"] = warm_start.lam_x
+            guess = Guess(np.asarray(warm_start.w, float), warm_start)
         else:
             if initial is None:
                 initial = straight_bowed_guess(self.game, x0, goals, self.settings.init_bow)
-            args["x0"] = self.pack(*initial)
-        t0 = time.perf_counter()
-        res = self._solver(**args)
-        elapsed = time.perf_counter() - t0
-        stats = self._solver.stats()
-        return self._solution(res, stats, p, elapsed, goals, fixed_states, fixed_inputs,
-                              (lbx, ubx))
+            guess = Guess(self.pack(*initial))
+        return self._backend.solve(problem, x0, goals, guess)
 
-    def _solution(self, res, stats, p, elapsed, goals, fixed_states, fixed_inputs,
-                  bounds=None):
-        w = np.asarray(res["x"]).reshape(-1)
-        lam_g = np.asarray(res["lam_g"]).reshape(-1)
-        lam_x = np.asarray(res["lam_x"]).reshape(-1)
-        viol = self.violation(w, p, bounds)
-        raw = str(stats.get("return_status", ""))
-        ok = bool(stats.get("success", False))
-        if self.settings.backend == "ipopt":
-            status = _IPOPT_STATUS.get(raw, raw.lower() or "failed")
-        elif self.settings.backend == "altro":
-            status = "solved" if ok else (raw or "failed")
-        else:
-            # FATROP reports a numeric return code (0 = converged).
-            raw = f"fatrop return code {raw}"
-            status = "solved" if ok else "failed"
-        if status in ("solved", "acceptable") and viol > self.settings.feasibility_tol:
-            status = "infeasible"
-        elif status == "acceptable" and viol <= self.settings.feasibility_tol:
-            status = "solved"
+    def make_solution(self, problem: Instance, goals: Mapping[str, np.ndarray],
+                      result: Result) -> Solution:
+        """The :class:`Solution` of a backend's ``result`` on ``problem``.
+
+        A converged status (``"solved"``, ``"acceptable"``) becomes
+        ``"solved"`` only if the largest violation (against this solve's
+        bounds) is at most ``settings.feasibility_tol``, else ``"infeasible"``.
+        """
+        w = np.asarray(result.w, float).reshape(-1)
+        viol = self.violation(w, problem.p, (problem.lbx, problem.ubx))
+        status = result.status
+        if status in ("solved", "acceptable"):
+            status = "solved" if viol <= self.settings.feasibility_tol else "infeasible"
         states, inputs = self.unpack(w)
         all_states = dict(states)
         all_inputs = dict(inputs)
         for a in self.fixed:
-            all_states[a] = np.asarray(fixed_states[a], float)
-            all_inputs[a] = np.asarray(fixed_inputs[a], float)
+            all_states[a] = np.asarray(problem.fixed_states[a], float)
+            all_inputs[a] = np.asarray(problem.fixed_inputs[a], float)
         costs = evaluate_costs(self.game, self.potential, all_states, all_inputs, goals)
-        iters = stats.get("iter_count", stats.get("iterations"))
-        iters = -1 if iters is None else int(iters)
         return Solution(
-            status=status, solver_status=raw, iterations=iters, solve_time_s=elapsed,
-            backend=self.settings.backend, states=all_states, inputs=all_inputs, costs=costs,
-            objective=float(res["f"]), max_violation=viol,
-            min_distances=min_distances(self.game, all_states), w=w, lam_g=lam_g, lam_x=lam_x,
-            free=self.free)
+            status=status, solver_status=result.solver_status, iterations=result.iterations,
+            solve_time_s=result.solve_time_s, backend=self.settings.backend,
+            states=all_states, inputs=all_inputs, costs=costs, objective=result.objective,
+            max_violation=viol, min_distances=min_distances(self.game, all_states), w=w,
+            lam_g=result.lam_g, lam_x=result.lam_x, free=self.free)
 
 
 class PotentialOCP(TrajectoryOCP):

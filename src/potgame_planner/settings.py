@@ -1,11 +1,21 @@
 """Solver settings: one documented dataclass, the single source of defaults."""
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, fields
+from dataclasses import InitVar, dataclass, fields
 
-BACKENDS = ("ipopt", "fatrop", "altro")
+from potgame_shared import fields as F
+
+from .backends import backend_names, backend_spec
+
+#: The registered backends (:mod:`potgame_planner.backends`).
+BACKENDS = backend_names()
 ALTRO_CODEGEN = ("auto", "off")
+#: Fields that were renamed: old name -> new name (scenario files get a hint).
+RENAMED = {"max_cpu_time": "max_wall_time_s"}
+
+
+def _error(field: str, message: str) -> ValueError:
+    return ValueError(f"{field} {message}")
 
 
 @dataclass
@@ -27,8 +37,9 @@ class SolverSettings:
         A returned point counts as ``"solved"`` only if its largest violation
         (dynamics, bounds, constraints; metres for distance constraints) is at
         most this.
-    max_cpu_time : float
-        Wall-clock cap of one solve in seconds (0 = none).
+    max_wall_time_s : float
+        Wall-clock cap of one solve in seconds (0 = none).  Backends that
+        cannot stop on time (``fatrop``) refuse a positive cap.
     print_level : int
         Solver verbosity (0 = silent).
     init_bow : float
@@ -71,7 +82,7 @@ class SolverSettings:
     tol: float = 1e-6
     max_iter: int = 500
     feasibility_tol: float = 1e-5
-    max_cpu_time: float = 0.0
+    max_wall_time_s: float = 0.0
     print_level: int = 0
     init_bow: float = 0.1
     warm_start_duals: bool = False
@@ -83,64 +94,42 @@ class SolverSettings:
     altro_inner_tol: float = 1e-5
     altro_codegen: str = "auto"
     altro_cache_dir: str = ""
+    # Old names, accepted only to say what they became (never stored).
+    max_cpu_time: InitVar[object] = None
 
-    def __post_init__(self):
+    def __post_init__(self, max_cpu_time=None):
+        if max_cpu_time is not None:
+            raise ValueError("solver.max_cpu_time was renamed to solver.max_wall_time_s "
+                             "(the cap was always wall-clock seconds)")
         self.validate()
 
     def validate(self) -> None:
-        if self.backend not in BACKENDS:
-            raise ValueError(f"solver.backend must be one of {', '.join(BACKENDS)}, "
-                             f"got {self.backend!r}")
-        def real(name):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ValueError(f"solver.{name} must be a finite number, got {v!r}")
-            return v
+        """Check every field; raise ``ValueError`` naming the field (``solver.<name>``)."""
+        def name(field):
+            return f"solver.{field}"
 
-        def integer(name):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int):
-                raise ValueError(f"solver.{name} must be an integer, got {v!r}")
-            return v
-
-        for name in ("tol", "feasibility_tol"):
-            if not real(name) > 0:
-                raise ValueError(f"solver.{name} must be positive, got {getattr(self, name)!r}")
-        if integer("max_iter") < 1:
-            raise ValueError(f"solver.max_iter must be a positive integer, got {self.max_iter!r}")
-        if real("max_cpu_time") < 0:
-            raise ValueError(f"solver.max_cpu_time must be >= 0, got {self.max_cpu_time!r}")
-        if integer("print_level") < 0:
-            raise ValueError(f"solver.print_level must be a non-negative integer, "
-                             f"got {self.print_level!r}")
-        if not 0 <= real("init_bow") <= 1:
-            raise ValueError(f"solver.init_bow must be in [0, 1], got {self.init_bow!r}")
-        if not isinstance(self.warm_start_duals, bool):
-            raise ValueError(f"solver.warm_start_duals must be true or false, "
-                             f"got {self.warm_start_duals!r}")
-        self._validate_altro()
-
-    def _validate_altro(self) -> None:
-        def number(name, ok, what):
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not ok(v):
-                raise ValueError(f"solver.{name} must be {what}, got {v!r}")
-        number("altro_penalty_init", lambda v: v > 0, "a positive number")
-        number("altro_penalty_scaling", lambda v: v > 1, "a number > 1")
-        number("altro_penalty_max", lambda v: v >= self.altro_penalty_init,
-               "a number >= altro_penalty_init")
-        number("altro_constraint_tol", lambda v: v > 0, "a positive number")
-        number("altro_inner_tol", lambda v: v > 0, "a positive number")
-        v = self.altro_max_outer
-        if not isinstance(v, int) or isinstance(v, bool) or v < 1:
-            raise ValueError(f"solver.altro_max_outer must be a positive integer, got {v!r}")
-        if self.altro_codegen not in ALTRO_CODEGEN:
-            raise ValueError(f"solver.altro_codegen must be one of {', '.join(ALTRO_CODEGEN)}, "
-                             f"got {self.altro_codegen!r}")
-        if not isinstance(self.altro_cache_dir, str):
-            raise ValueError(f"solver.altro_cache_dir must be a string (a directory), "
-                             f"got {self.altro_cache_dir!r}")
+        F.choice(name("backend"), self.backend, backend_names(), error=_error)
+        for field in ("tol", "feasibility_tol", "altro_penalty_init", "altro_constraint_tol",
+                      "altro_inner_tol"):
+            F.number(name(field), getattr(self, field), above=0, error=_error)
+        F.number(name("max_wall_time_s"), self.max_wall_time_s, minimum=0, error=_error)
+        F.number(name("init_bow"), self.init_bow, minimum=0, maximum=1, error=_error)
+        F.number(name("altro_penalty_scaling"), self.altro_penalty_scaling, above=1,
+                 error=_error)
+        F.number(name("altro_penalty_max"), self.altro_penalty_max,
+                 minimum=self.altro_penalty_init, error=_error)
+        for field in ("max_iter", "altro_max_outer"):
+            F.integer(name(field), getattr(self, field), minimum=1, error=_error)
+        F.integer(name("print_level"), self.print_level, minimum=0, error=_error)
+        F.boolean(name("warm_start_duals"), self.warm_start_duals, error=_error)
+        F.choice(name("altro_codegen"), self.altro_codegen, ALTRO_CODEGEN, error=_error)
+        F.text(name("altro_cache_dir"), self.altro_cache_dir, error=_error)
+        if self.max_wall_time_s > 0 and not backend_spec(self.backend).enforces_wall_time:
+            raise _error(name("max_wall_time_s"),
+                         f"the {self.backend} backend cannot enforce a wall-time cap "
+                         f"(set 0 or pick another backend), got {self.max_wall_time_s:g}")
 
     @classmethod
     def field_names(cls):
-        return [f.name for f in fields(cls)]
+        """Keys a ``solver:`` mapping may have (renamed ones too, to get their message)."""
+        return [f.name for f in fields(cls)] + list(RENAMED)

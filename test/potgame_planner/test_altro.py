@@ -57,7 +57,7 @@ def unicycles(four_unicycles, cache_dir):
 
 def test_backend_is_dispatched(unicycles):
     game, ocp, sol = unicycles
-    assert isinstance(ocp._solver, AltroSolver)
+    assert isinstance(ocp.backend, AltroSolver)
     assert sol.backend == "altro"
 
 
@@ -233,7 +233,7 @@ def _crossing(T=10):
 def test_vm_fallback_when_switched_off():
     game, x0, goals = _crossing()
     ocp = PotentialOCP(game, SolverSettings(backend="altro", altro_codegen="off"))
-    assert ocp._solver.codegen["compiled"] is False
+    assert ocp.backend.codegen["compiled"] is False
     sol = ocp.solve(x0, goals)
     assert sol.status == "solved"
     assert min(sol.min_distances.values()) >= 0.5 - 1e-4
@@ -247,7 +247,7 @@ def test_vm_fallback_without_compiler_logs_once(monkeypatch, caplog, tmp_path):
     with caplog.at_level(logging.WARNING, logger="potgame.altro"):
         a = PotentialOCP(game, settings)
         b = PotentialOCP(game, settings)
-    assert not a._solver.codegen["compiled"] and "compiler" in a._solver.codegen["reason"]
+    assert not a.backend.codegen["compiled"] and "compiler" in a.backend.codegen["reason"]
     assert sum("no C compiler" in r.getMessage() for r in caplog.records) == 1
     assert not list(tmp_path.iterdir())                     # nothing compiled
     assert b.solve(x0, goals).status == "solved"
@@ -258,10 +258,10 @@ def test_compiled_path_caches_and_matches_vm(tmp_path):
     game, x0, goals = _crossing()
     settings = SolverSettings(backend="altro", altro_cache_dir=str(tmp_path))
     first = PotentialOCP(game, settings)
-    info = first._solver.codegen
+    info = first.backend.codegen
     assert info["compiled"] and not info["cached"] and Path(info["path"]).exists()
     second = PotentialOCP(game, settings)                 # same structure: loaded, not built
-    assert second._solver.codegen["cached"] and second._solver.codegen["path"] == info["path"]
+    assert second.backend.codegen["cached"] and second.backend.codegen["path"] == info["path"]
     vm = PotentialOCP(game, SolverSettings(backend="altro", altro_codegen="off"))
     s1, s2, s3 = (o.solve(x0, goals) for o in (first, second, vm))
     assert s1.status == s2.status == s3.status == "solved"
@@ -269,7 +269,7 @@ def test_compiled_path_caches_and_matches_vm(tmp_path):
     # A different structure gets a different library.
     other, _, _ = _crossing(T=12)
     third = PotentialOCP(other, settings)
-    assert third._solver.codegen["path"] != info["path"]
+    assert third.backend.codegen["path"] != info["path"]
 
 
 @needs_compiler
@@ -277,13 +277,13 @@ def test_rejected_native_flags_fall_back_to_portable_ones(tmp_path, monkeypatch)
     monkeypatch.setattr(codegen, "CFLAGS", ("-march=no-such-cpu", "-fPIC", "-shared"))
     game, x0, goals = _crossing()
     ocp = PotentialOCP(game, SolverSettings(backend="altro", altro_cache_dir=str(tmp_path)))
-    info = ocp._solver.codegen
+    info = ocp.backend.codegen
     assert info["compiled"] and info["flags"] == " ".join(codegen.PORTABLE_CFLAGS)
     assert ocp.solve(x0, goals).status == "solved"
     # the next start loads the portable library without trying the native flags again
     monkeypatch.setattr(codegen, "_build", lambda *a, **k: pytest.fail("rebuilt"))
     again = PotentialOCP(game, SolverSettings(backend="altro", altro_cache_dir=str(tmp_path)))
-    assert again._solver.codegen["cached"] and again._solver.codegen["path"] == info["path"]
+    assert again.backend.codegen["cached"] and again.backend.codegen["path"] == info["path"]
 
 
 def test_native_libraries_are_keyed_by_the_host_cpu(monkeypatch):
@@ -306,6 +306,6 @@ def test_unusable_cache_dir_falls_back_to_vm(tmp_path, caplog):
         ocp = PotentialOCP(game, SolverSettings(backend="altro",
                                                 altro_cache_dir=str(blocker / "cache")))
     if HAVE_CC:
-        assert not ocp._solver.codegen["compiled"]
+        assert not ocp.backend.codegen["compiled"]
         assert "virtual machine" in caplog.text
     assert ocp.solve(x0, goals).status == "solved"

@@ -22,7 +22,7 @@ def al_point(four_unicycles, tmp_path_factory):
     s.altro_constraint_tol = 1e-2      # stop the AL loop early: a point to polish
     s.validate()
     ocp = PotentialOCP(four_unicycles.game(), s)
-    solver = ocp._solver
+    solver = ocp.backend
     real = auglag.project
     auglag.project = lambda slv, tol, **kw: (0, slv.violation())     # no polishing
     try:

@@ -65,25 +65,29 @@ def _crossing_game(T=8):
     return Game(agents, [MinDistance("p", "q", 0.5)], dt=0.1, horizon=T)
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-def test_fatrop_stage_structure_and_ipopt_agree(backend):
+def test_fatrop_stage_structure_and_ipopt_agree():
     game = _crossing_game()
-    ocp = PotentialOCP(game, SolverSettings(backend=backend))
     # Offsets make the passing side unambiguous, so both backends find the
     # same local solution.
     x0 = {"p": [0.0, -0.1], "q": [1.0, 0.1]}
     goals = {"p": [1.0, -0.1], "q": [0.0, 0.1]}
-    sol = ocp.solve(x0, goals)
-    assert sol.status == "solved"
-    if backend == "fatrop":
-        stats = ocp._solver.stats()
-        T, n, m = game.horizon, game.state_dim, game.input_dim
-        # FATROP must see the OCP stage by stage: N stages, n states, m inputs.
-        assert stats["N"] == T
-        assert list(stats["nx"]) == [n] * (T + 1)
-        assert list(stats["nu"]) == [m] * T + [0]
-        ref = PotentialOCP(game, SolverSettings(backend="ipopt")).solve(x0, goals)
-        assert sol.objective == pytest.approx(ref.objective, rel=1e-5)
+    fatrop = PotentialOCP(game, SolverSettings(backend="fatrop"))
+    sols = {"fatrop": fatrop.solve(x0, goals),
+            "ipopt": PotentialOCP(game, SolverSettings(backend="ipopt")).solve(x0, goals)}
+    assert all(sol.status == "solved" for sol in sols.values())
+    stats = fatrop.backend.stats()
+    T, n, m = game.horizon, game.state_dim, game.input_dim
+    # FATROP must see the OCP stage by stage: N stages, n states, m inputs.
+    assert stats["N"] == T
+    assert list(stats["nx"]) == [n] * (T + 1)
+    assert list(stats["nu"]) == [m] * T + [0]
+    # the same local solution: objective, trajectories and multipliers
+    a, b = sols["fatrop"], sols["ipopt"]
+    assert a.objective == pytest.approx(b.objective, rel=1e-6)
+    for name in game.names:
+        assert np.allclose(a.states[name], b.states[name], atol=1e-4)
+        assert np.allclose(a.inputs[name], b.inputs[name], atol=1e-3)
+    assert all(a.costs[k] == pytest.approx(b.costs[k], rel=1e-5) for k in game.names)
 
 
 def test_stage_wise_variable_order():
@@ -113,7 +117,8 @@ def test_infeasible_problem_is_reported_not_solved():
 @pytest.mark.parametrize("field, value", [("backend", "altro9"), ("tol", -1.0),
                                           ("max_iter", 0), ("feasibility_tol", 0.0),
                                           ("tol", float("inf")), ("feasibility_tol", float("inf")),
-                                          ("max_cpu_time", float("nan")), ("max_cpu_time", True),
+                                          ("max_wall_time_s", float("nan")),
+                                          ("max_wall_time_s", True), ("max_wall_time_s", -1.0),
                                           ("print_level", True), ("init_bow", True),
                                           ("warm_start_duals", "no")])
 def test_bad_solver_settings_rejected(field, value):
@@ -150,3 +155,54 @@ def test_static_obstacles_from_a_scenario_are_avoided():
     # Both obstacles are in the way: the agents really went around them.
     assert d.min() < 0.41 and w.min() < 0.31
     assert np.linalg.norm(sol.states["d"][-1] - [2, 0, 1]) < 0.1
+
+
+@pytest.mark.parametrize("backend", ["ipopt", "altro"])
+def test_wall_time_cap_reaches_the_backend(four_unicycles, backend, tmp_path):
+    s = _settings(four_unicycles, backend)
+    s.max_wall_time_s, s.altro_cache_dir = 1e-6, str(tmp_path)
+    sol = PotentialOCP(four_unicycles.game(), s).solve(four_unicycles.x0, four_unicycles.goals)
+    assert sol.status == "timeout", sol.solver_status
+
+
+def test_fatrop_refuses_a_wall_time_cap_it_cannot_enforce():
+    with pytest.raises(ValueError, match=r"^solver\.max_wall_time_s .*fatrop backend cannot "
+                                         r"enforce a wall-time cap"):
+        SolverSettings(backend="fatrop", max_wall_time_s=0.1)
+    assert SolverSettings(backend="fatrop", max_wall_time_s=0.0).backend == "fatrop"
+
+
+def test_renamed_max_cpu_time_is_a_one_line_error(four_unicycles):
+    import yaml
+
+    from potgame_planner.scenario import ScenarioError, parse_scenario
+    data = yaml.safe_load(open(four_unicycles.source))
+    data["solver"] = {"max_cpu_time": 0.5}
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(data)
+    assert "max_cpu_time was renamed to solver.max_wall_time_s" in str(err.value)
+    assert "\n" not in str(err.value)
+
+
+def test_a_registered_backend_plugs_in_without_changes(four_unicycles):
+    """A new solver: registered by name, validated, solved through the common path."""
+    from potgame_planner.backends import (BackendSpec, IpoptBackend, backend_names, register,
+                                          unregister)
+
+    class Echo(IpoptBackend):              # IPOPT under another name and status word
+        def status_of(self, stats):
+            word, raw = super().status_of(stats)
+            return word, f"echo {raw}"
+
+    register(BackendSpec("echo", Echo, enforces_wall_time=True))
+    try:
+        assert "echo" in backend_names()
+        game = four_unicycles.game()
+        sol = PotentialOCP(game, SolverSettings(backend="echo")).solve(four_unicycles.x0,
+                                                                      four_unicycles.goals)
+        assert sol.backend == "echo" and sol.solver_status == "echo Solve_Succeeded"
+        assert sol.success and sol.max_violation <= 1e-5
+    finally:
+        unregister("echo")
+    with pytest.raises(ValueError, match="solver.backend must be one of"):
+        SolverSettings(backend="echo")

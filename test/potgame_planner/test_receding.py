@@ -286,22 +286,31 @@ def test_second_attempt_with_the_fallback_backend(rod_two_humans):
 
     from potgame_planner.initial_guess import hold_guess
     from potgame_planner.receding import LocalSolver, SolveRequest, build_problem
-    cfg = PlannerConfig(backend="fatrop", fallback_backend="ipopt")
+    cfg = PlannerConfig(backend="altro", fallback_backend="ipopt")
     prob = build_problem(rod_two_humans, cfg)
     assert prob.fallback_settings.backend == "ipopt"
     # the cycle's time cap is shared: half per attempt
-    assert prob.settings.max_cpu_time == prob.fallback_settings.max_cpu_time \
+    assert prob.settings.max_wall_time_s == prob.fallback_settings.max_wall_time_s \
         == pytest.approx(cfg.max_solve_time_s / 2)
     alone = build_problem(rod_two_humans, PlannerConfig(backend="ipopt", fallback_backend=""))
-    assert alone.settings.max_cpu_time == pytest.approx(cfg.max_solve_time_s)
+    assert alone.settings.max_wall_time_s == pytest.approx(cfg.max_solve_time_s)
+    req = SolveRequest(rod_two_humans.x0, rod_two_humans.goals,
+                       hold_guess(prob.game, rod_two_humans.x0), None)
+    # both backends really receive their half: with a 2 us cycle both attempts time out
+    tiny = dataclasses.replace(cfg, max_solve_time_s=2e-6)
+    out = LocalSolver(build_problem(rod_two_humans, tiny), tiny).solve(req)
+    assert out.attempts == 2 and out.first_status == "timeout" and out.status == "timeout"
+    # FATROP cannot stop on time: a capped FATROP planner is refused, naming the field
+    for fatrop in (PlannerConfig(backend="fatrop", fallback_backend="ipopt"),
+                   PlannerConfig(backend="altro", fallback_backend="fatrop")):
+        with pytest.raises(ValueError, match=r"max_wall_time_s .*fatrop backend cannot"):
+            build_problem(rod_two_humans, fatrop)
     # a primary that cannot converge (one iteration) and a normal fallback
     prob = dataclasses.replace(prob, settings=dataclasses.replace(prob.settings, max_iter=1))
     solver = LocalSolver(prob, cfg)
-    req = SolveRequest(rod_two_humans.x0, rod_two_humans.goals,
-                       hold_guess(prob.game, rod_two_humans.x0), None)
     out = solver.solve(req)
     assert out.status == "solved" and out.attempts == 2 and out.backend == "ipopt"
-    assert out.solver_status.startswith("fatrop failed")
+    assert out.solver_status.startswith("altro ")
     assert out.first_status not in (None, "solved")
     # the planner counts why the primary failed
     pl = RecedingPlanner(rod_two_humans, cfg, solver=_Always(out))

@@ -40,7 +40,7 @@ from typing import Mapping
 
 import numpy as np
 
-from ..initial_guess import straight_bowed_guess
+from ..backends import Guess, Instance, Result
 from .codegen import compile_functions
 from .ilqr import Workspace, build_functions, ilqr
 from .problem import AltroProblem
@@ -152,53 +152,27 @@ class AltroSolver:
         self.fns["forward"]()
         ws.X[...] = ws.Xn
 
-    def _initial_controls(self, x0, goals, initial, warm_start, ulo, uhi):
+    def _initial_controls(self, guess: Guess):
+        """Inputs ``U (nu, T)`` to roll out, and the AL state to start from (or None)."""
         prob, s = self.prob, self.settings
-        duals = None
-        if warm_start is not None:
-            aw = warm_start.altro_warm
-            if isinstance(aw, AltroWarmStart) and aw.Lam.shape == self.ws.Lam.shape:
-                return aw.U, aw
-            _, U = prob.unpack(warm_start.w)
-            if warm_start.lam_g is not None and warm_start.lam_x is not None:
-                Lam, LamT = prob.from_nlp_duals(np.asarray(warm_start.lam_g),
-                                                np.asarray(warm_start.lam_x))
-                mu = s.altro_penalty_init
-                duals = AltroWarmStart(U, Lam * self.mask, mu * self.mask,
-                                       LamT, np.full(prob.n_st, mu))
-            return U, duals
-        if initial is None:
-            initial = straight_bowed_guess(self.ocp.game, x0, goals, s.init_bow)
-        _, inputs = initial
-        U = np.vstack([np.asarray(inputs[a], float).reshape(prob.T, -1).T for a in prob.free])
-        return U, None
+        warm = guess.warm
+        _, U = prob.unpack(guess.w)
+        if warm is None:
+            return U, None
+        aw = warm.altro_warm
+        if isinstance(aw, AltroWarmStart) and aw.Lam.shape == self.ws.Lam.shape:
+            return aw.U, aw
+        if warm.lam_g is None or warm.lam_x is None:
+            return U, None
+        # another backend's solution: its NLP multipliers, the initial penalty
+        Lam, LamT = prob.from_nlp_duals(np.asarray(warm.lam_g), np.asarray(warm.lam_x))
+        mu = s.altro_penalty_init
+        return U, AltroWarmStart(U, Lam * self.mask, mu * self.mask, LamT,
+                                 np.full(prob.n_st, mu))
 
-    # -------------------------------------------------------------- solve
-    def solve(self, p: np.ndarray, bounds, x0: Mapping, goals: Mapping, initial=None,
-              warm_start=None, fixed_states=None, fixed_inputs=None):
-        """Solve the OCP; same contract as :meth:`TrajectoryOCP.solve`.
-
-        Parameters
-        ----------
-        p : ndarray
-            ``TrajectoryOCP.params(...)`` of this solve.
-        bounds : (lbx, ubx)
-            Variable bounds of this solve (``TrajectoryOCP.variable_bounds``).
-        x0, goals, initial, warm_start, fixed_states, fixed_inputs
-            As in :meth:`TrajectoryOCP.solve`.
-
-        Returns
-        -------
-        Solution
-            With ``altro_warm`` (:class:`AltroWarmStart`) and ``altro_stats``
-            (dict) attached.
-        """
-        prob, ws, fns, s = self.prob, self.ws, self.fns, self.settings
-        ulo, uhi = prob.input_box(*bounds)
-        x0f, P, PT = prob.stage_params(p, ulo, uhi)
-        U0, duals = self._initial_controls(x0, goals, initial, warm_start, ulo, uhi)
-        t0 = time.perf_counter()
-        deadline = t0 + s.max_cpu_time if s.max_cpu_time > 0 else None
+    def _load(self, x0f, P, PT, duals) -> None:
+        """This solve's data and starting multipliers/penalties into the workspace."""
+        ws, s = self.ws, self.settings
         ws.x0[:] = x0f
         ws.P[...] = P
         ws.PT[:] = PT
@@ -207,7 +181,7 @@ class AltroSolver:
         ws.Ur[...] = 0.0
         ws.S[...] = self.eq
         ws.ST[:] = self.eqT
-        mu0, phi, mu_max = s.altro_penalty_init, s.altro_penalty_scaling, s.altro_penalty_max
+        mu0, mu_max = s.altro_penalty_init, s.altro_penalty_max
         if duals is not None:
             ws.Lam[...] = duals.Lam * self.mask
             ws.Mu[...] = np.clip(duals.Mu, mu0, mu_max) * self.mask
@@ -218,10 +192,22 @@ class AltroSolver:
             ws.LamT[:] = 0.0
             ws.Mu[...] = mu0 * self.mask
             ws.MuT[:] = mu0
-        self._rollout(np.clip(U0, np.clip(ulo.T, -1e20, 1e20), np.clip(uhi.T, -1e20, 1e20)))
+
+    def _update_multipliers(self) -> None:
+        """``lam <- lam + mu c``, clipped at 0 for inequalities."""
+        ws = self.ws
+        t = ws.Lam + ws.Mu * ws.C
+        ws.Lam[...] = np.where(self.eq, t, np.maximum(t, 0.0)) * self.mask
+        tT = ws.LamT + ws.MuT * ws.CT
+        ws.LamT[:] = np.where(self.eqT, tT, np.maximum(tT, 0.0))
+
+    def _augmented_lagrangian(self, deadline):
+        """Step 2 of the module docstring -> ``(status, iterations, outer, violation)``."""
+        ws, fns, s = self.ws, self.fns, self.settings
         fns["constraints"]()
         viol = self.violation()
-        con_tol = s.altro_constraint_tol
+        con_tol, phi, mu_max = s.altro_constraint_tol, s.altro_penalty_scaling, \
+            s.altro_penalty_max
         iters, outer, status = 0, 0, "max_outer_iterations"
         rows_prev, rowsT_prev = 0.0, 0.0
         for outer in range(1, s.altro_max_outer + 1):
@@ -232,10 +218,7 @@ class AltroSolver:
             fns["constraints"]()
             viol = self.violation()
             comp, rows, rowsT = self.complementarity(per_row=True)
-            t = ws.Lam + ws.Mu * ws.C
-            ws.Lam[...] = np.where(self.eq, t, np.maximum(t, 0.0)) * self.mask
-            tT = ws.LamT + ws.MuT * ws.CT
-            ws.LamT[:] = np.where(self.eqT, tT, np.maximum(tT, 0.0))
+            self._update_multipliers()
             if res.failed:
                 status = "ilqr_failed"
                 break
@@ -256,24 +239,58 @@ class AltroSolver:
             rows_prev, rowsT_prev = rows, rowsT
             ws.Mu[...] = np.where(grow, np.minimum(ws.Mu * phi, mu_max), ws.Mu)
             ws.MuT[:] = np.where(growT, np.minimum(ws.MuT * phi, mu_max), ws.MuT)
+        return status, iters, outer, viol
+
+    def _polish(self, status: str, viol: float, deadline):
+        """Step 3: the projection after a converged AL loop -> ``(status, steps, violation)``."""
+        s = self.settings
+        if status != "solved":
+            return status, 0, viol
+        target = 1e-3 * s.feasibility_tol
+        steps, viol = project(self, target, deadline=deadline)
+        if viol > target:
+            status = "projection_failed" if viol > s.feasibility_tol else "solved"
+        return status, steps, viol
+
+    # -------------------------------------------------------------- solve
+    def solve(self, problem: Instance, x0: Mapping, goals: Mapping, guess: Guess):
+        """Solve the OCP (the :class:`~potgame_planner.backends.Backend` protocol).
+
+        Parameters
+        ----------
+        problem : Instance
+            Parameters and variable bounds of this solve.
+        x0, goals : mapping name -> ndarray (n_i,)
+        guess : Guess
+            Its inputs are rolled out from ``x0``; an ALTRO warm start's
+            multipliers and penalties (or another backend's NLP multipliers)
+            are reused.
+
+        Returns
+        -------
+        Solution
+            With ``altro_warm`` (:class:`AltroWarmStart`) and ``altro_stats``
+            (dict) attached.
+        """
+        prob, ws, fns, s = self.prob, self.ws, self.fns, self.settings
+        ulo, uhi = prob.input_box(problem.lbx, problem.ubx)
+        x0f, P, PT = prob.stage_params(problem.p, ulo, uhi)
+        U0, duals = self._initial_controls(guess)
+        t0 = time.perf_counter()
+        deadline = t0 + s.max_wall_time_s if s.max_wall_time_s > 0 else None
+        self._load(x0f, P, PT, duals)
+        self._rollout(np.clip(U0, np.clip(ulo.T, -1e20, 1e20), np.clip(uhi.T, -1e20, 1e20)))
+        status, iters, outer, viol_al = self._augmented_lagrangian(deadline)
         t_al = time.perf_counter()
-        viol_al = viol
-        proj_steps = 0
-        if status == "solved":
-            target = 1e-3 * s.feasibility_tol
-            proj_steps, viol = project(self, target, deadline=deadline)
-            iters += proj_steps
-            if viol > target:
-                status = "projection_failed" if viol > s.feasibility_tol else "solved"
+        status, proj_steps, viol = self._polish(status, viol_al, deadline)
+        iters += proj_steps
         fns["adjoint"]()
         elapsed = time.perf_counter() - t0
         lam_g, lam_x = prob.to_nlp_duals(ws.Lam, ws.LamT, -ws.costate)
         w = prob.pack(ws.X, ws.U)
-        objective = float(self.ocp._f_fun(w, p))
-        res_d = {"x": w, "lam_g": lam_g, "lam_x": lam_x, "f": objective}
-        stats = {"return_status": status, "success": status == "solved", "iter_count": iters}
-        sol = self.ocp._solution(res_d, stats, p, elapsed, goals, fixed_states, fixed_inputs,
-                                 bounds)
+        sol = problem.solution(goals, Result(
+            w=w, lam_g=lam_g, lam_x=lam_x, objective=float(self.ocp._f_fun(w, problem.p)),
+            status=status, solver_status=status, iterations=iters, solve_time_s=elapsed))
         sol.altro_warm = AltroWarmStart(ws.U.copy(), ws.Lam.copy(), ws.Mu.copy(),
                                         ws.LamT.copy(), ws.MuT.copy())
         sol.altro_stats = {"outer_iterations": outer, "ilqr_iterations": iters - proj_steps,

@@ -102,7 +102,7 @@ class AltroProblem:
         self.term_cost = ca.Function("altro_S", [x, p], [S])
 
         # ---- constraint rows (same constraint list and order as TrajectoryOCP)
-        cons = [c for c in game.constraints if any(a in self.free for a in c.agents)]
+        cons = game.constraints_of(self.free)
         in_cons = [c for c in cons if c.stage == INPUT]
         st_cons = [c for c in cons if c.stage == STATE]
         ulo_b = np.concatenate([agents[a].input_bounds()[0] for a in self.free])

@@ -126,11 +126,11 @@ def build_problem(spec: ScenarioSpec, config: PlannerConfig) -> PlanningProblem:
         settings.tol = cfg.tol
     if cfg.max_iter:
         settings.max_iter = cfg.max_iter
-    settings.max_cpu_time = cfg.max_solve_time_s
+    settings.max_wall_time_s = cfg.max_solve_time_s
     fallback = None
     if cfg.fallback_backend and cfg.fallback_backend != settings.backend:
         # the cap covers the cycle: each attempt gets half of it
-        settings.max_cpu_time = cfg.max_solve_time_s / 2
+        settings.max_wall_time_s = cfg.max_solve_time_s / 2
         fallback = dataclasses.replace(settings, backend=cfg.fallback_backend)
         fallback.validate()
     settings.validate()
