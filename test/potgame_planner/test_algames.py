@@ -177,7 +177,11 @@ def test_algames_restarts_only_after_a_failed_attempt(crossing):
                                                  restart_bows=(0.1, 0.4)))
     sol = solver.solve(x0, goals)
     assert not sol.success and sol.status == "max_outer"   # every attempt failed: the first kept
-    assert sol.solve_time_s > 0
+    assert solver.last_stats["attempts"] == 3              # the first and both restarts
+    assert solver.last_stats["outer_iterations"] == 1      # the first attempt's statistics
+    # a first attempt that succeeds is not restarted
+    ok = AlgamesSolver(game, AlgamesSettings(distance_homotopy=(), restart_bows=(0.1, 0.4)))
+    assert ok.solve(x0, goals).success and ok.last_stats["attempts"] == 1
 
 
 def test_algames_new_settings_are_validated():

@@ -134,7 +134,17 @@ def test_bench_smoke_writes_every_key(smoke):
     for name, s in data["methods"].items():
         assert SUMMARY_KEYS <= set(s), name
         assert 0 <= s["successes"] <= s["raw_successes"] <= 5
-        assert 0 < s["median_s"] <= s["max_s"]
+        # the summary is the records' statistics
+        times = [r["methods"][name]["solve_time_s"] for r in data["records"]]
+        assert s["median_s"] == pytest.approx(np.median(times))
+        assert s["max_s"] == max(times) and s["mean_s"] == pytest.approx(np.mean(times))
+        assert s["successes"] == sum(r["methods"][name]["success"] for r in data["records"])
+    # every potential OCP solve of the smoke samples is a certified equilibrium
+    # (docs/benchmarks.md: 200/200); the game solvers succeed on ~98 %
+    for name in ("potential:ipopt", "potential:fatrop"):
+        assert data["methods"][name]["successes"] == data["methods"][name]["certified"] == 5
+    for name in ("algames", "ibr"):
+        assert data["methods"][name]["successes"] >= 4, name
     assert len(data["records"]) == 5
     for r in data["records"]:
         for name, m in r["methods"].items():

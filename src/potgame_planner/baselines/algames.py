@@ -505,7 +505,8 @@ class AlgamesSolver:
             ``backend == "algames"``; ``iterations`` counts Newton steps;
             ``status`` is ``"solved"`` (converged and feasible),
             ``"infeasible"``, ``"max_outer"``, ``"diverged"`` or ``"timeout"``.
-            Outer iterations and residuals are in :attr:`last_stats`.
+            Outer iterations and residuals are in :attr:`last_stats`, with
+            ``attempts`` (1 + the restarts made).
         """
         s, game = self.settings, self.game
         t0 = time.perf_counter()
@@ -513,14 +514,17 @@ class AlgamesSolver:
             initial = straight_bowed_guess(game, x0, goals, s.init_bow)
         sol = self._solve_from(x0, goals, initial, t0)
         first, first_stats = sol, self.last_stats
+        attempts = 1
         for bow in s.restart_bows:
             if sol.status == "solved":
                 break
             if s.max_time and time.perf_counter() - t0 > s.max_time:
                 break
             sol = self._solve_from(x0, goals, straight_bowed_guess(game, x0, goals, bow), t0)
+            attempts += 1
         if sol.status != "solved":
             sol, self.last_stats = first, first_stats
+        self.last_stats["attempts"] = attempts
         sol.solve_time_s = time.perf_counter() - t0
         return sol
 
