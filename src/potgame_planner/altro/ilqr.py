@@ -144,48 +144,74 @@ def build_functions(prob) -> Dict[str, ca.Function]:
         ``backward``, ``forward``, ``constraints``, ``adjoint``; argument
         order as in :meth:`Workspace.bind`.
     """
-    T, nx, nu, npar, nc, nst = prob.T, prob.nx, prob.nu, prob.np_stage, prob.nc, prob.n_st
+    sym = _stage_symbols(prob)
+    stage = _stage_expansion(prob, sym)
+    term = _terminal_expansion(prob, sym)
+    bstep, bterm = _riccati_step(prob, sym, stage, term)
+    fstep, fterm = _forward_step(prob, sym, stage, term)
+    astep, aterm = _adjoint_step(prob, sym, stage, term)
+    return _horizon_functions(prob, bstep, bterm, fstep, fterm, astep, aterm)
+
+
+def _stage_symbols(prob) -> dict:
+    """Stage variables ``x (nx)``, ``u (nu)``, ``z = [x; u]``, parameters ``p``,
+    multipliers/penalties/modes of the stage (``nc``) and terminal (``n_st``)
+    rows, reference ``xr``, ``ur`` and weights ``w = (wP, wx, wu)``."""
+    nx, nu, npar, nc, nst = prob.nx, prob.nu, prob.np_stage, prob.nc, prob.n_st
     x, u = ca.SX.sym("x", nx), ca.SX.sym("u", nu)
     p = ca.SX.sym("p", npar)
     lam, mu, s = ca.SX.sym("lam", nc), ca.SX.sym("mu", nc), ca.SX.sym("s", nc)
     lamT, muT, sT = ca.SX.sym("lamT", nst), ca.SX.sym("muT", nst), ca.SX.sym("sT", nst)
     xr, ur = ca.SX.sym("xr", nx), ca.SX.sym("ur", nu)
     w = ca.SX.sym("w", 3)                      # (wP, wx, wu)
-    z = ca.vertcat(x, u)
+    return dict(x=x, u=u, p=p, lam=lam, mu=mu, s=s, lamT=lamT, muT=muT, sT=sT, xr=xr, ur=ur,
+                w=w, z=ca.vertcat(x, u))
 
-    # ---- stage expansion
-    L = w[0] * prob.stage_cost(x, u, p) + 0.5 * w[1] * ca.sumsqr(x - xr) \
-        + 0.5 * w[2] * ca.sumsqr(u - ur)
+
+def _stage_expansion(prob, sym) -> dict:
+    """AL stage cost ``ell``, its gradient/Hessian blocks and the dynamics Jacobians."""
+    nx = prob.nx
+    x, u, p, w, z = sym["x"], sym["u"], sym["p"], sym["w"], sym["z"]
+    L = w[0] * prob.stage_cost(x, u, p) + 0.5 * w[1] * ca.sumsqr(x - sym["xr"]) \
+        + 0.5 * w[2] * ca.sumsqr(u - sym["ur"])
     c = prob.stage_con(x, u, p)
-    psi, lt, act = _al_terms(c, lam, mu, s)
+    psi, lt, act = _al_terms(c, sym["lam"], sym["mu"], sym["s"])
     ell = L + ca.sum1(psi)
     Jc = ca.jacobian(c, z)
     g = ca.gradient(L, z) + ca.mtimes(Jc.T, lt)
-    H = ca.hessian(L, z)[0] + ca.mtimes([Jc.T, ca.diag(mu * act), Jc]) \
+    H = ca.hessian(L, z)[0] + ca.mtimes([Jc.T, ca.diag(sym["mu"] * act), Jc]) \
         + _convex_curvature(c, z, lt, [x, u, p])
     fx = prob.f(x, u)
     A, B = ca.jacobian(fx, x), ca.jacobian(fx, u)
-    gx, gu = g[:nx], g[nx:]
-    Hxx, Huu, Hux = H[:nx, :nx], H[nx:, nx:], H[nx:, :nx]
+    return dict(ell=ell, Jc=Jc, A=A, B=B, gx=g[:nx], gu=g[nx:], Hxx=H[:nx, :nx],
+                Huu=H[nx:, nx:], Hux=H[nx:, :nx])
 
-    # ---- terminal expansion
-    LT = w[0] * prob.term_cost(x, p) + 0.5 * w[1] * ca.sumsqr(x - xr)
+
+def _terminal_expansion(prob, sym) -> dict:
+    """AL terminal cost ``ellT``, its gradient ``gT`` and Hessian ``HT``."""
+    x, p, w = sym["x"], sym["p"], sym["w"]
+    LT = w[0] * prob.term_cost(x, p) + 0.5 * w[1] * ca.sumsqr(x - sym["xr"])
     cT = prob.term_con(x, p)
-    psiT, ltT, actT = _al_terms(cT, lamT, muT, sT)
+    psiT, ltT, actT = _al_terms(cT, sym["lamT"], sym["muT"], sym["sT"])
     ellT = LT + ca.sum1(psiT)
     JT = ca.jacobian(cT, x)
     gT = ca.gradient(LT, x) + ca.mtimes(JT.T, ltT)
-    HT = ca.hessian(LT, x)[0] + ca.mtimes([JT.T, ca.diag(muT * actT), JT]) \
+    HT = ca.hessian(LT, x)[0] + ca.mtimes([JT.T, ca.diag(sym["muT"] * actT), JT]) \
         + _convex_curvature(cT, x, ltT, [x, p])
+    return dict(ellT=ellT, JT=JT, gT=gT, HT=HT)
 
-    # ---- one Riccati step (stage k, given V_{k+1})
+
+def _riccati_step(prob, sym, stage, term):
+    """One Riccati step (stage k, given ``V_{k+1}``) and the terminal value."""
+    nx, nu = prob.nx, prob.nu
+    A, B = stage["A"], stage["B"]
     Vx, Vxx, rho = ca.SX.sym("Vx", nx), ca.SX.sym("Vxx", nx, nx), ca.SX.sym("rho")
-    Qx = gx + ca.mtimes(A.T, Vx)
-    Qu = gu + ca.mtimes(B.T, Vx)
+    Qx = stage["gx"] + ca.mtimes(A.T, Vx)
+    Qu = stage["gu"] + ca.mtimes(B.T, Vx)
     VA, VB = ca.mtimes(Vxx, A), ca.mtimes(Vxx, B)
-    Qxx = Hxx + ca.mtimes(A.T, VA)
-    Quu = Huu + ca.mtimes(B.T, VB)
-    Qux = Hux + ca.mtimes(B.T, VA)
+    Qxx = stage["Hxx"] + ca.mtimes(A.T, VA)
+    Quu = stage["Huu"] + ca.mtimes(B.T, VB)
+    Qux = stage["Hux"] + ca.mtimes(B.T, VA)
     Quu = 0.5 * (Quu + Quu.T)
     # Factored gains: Q_uu + rho I = L L', y = L^-1 Q_u, Y = L^-1 Q_ux, so that
     # d = -L'^-1 y and K = -L'^-1 Y (applied in the rollout, never formed), and
@@ -199,31 +225,49 @@ def build_functions(prob) -> Dict[str, ca.Function]:
     d = _upper_solve(Lc, -y, nu)
     dv = ca.vertcat(-ca.sumsqr(y), ca.dot(d, ca.mtimes(Quu, d)))
     Lmat = ca.vertcat(*[ca.horzcat(*row) for row in Lc])
-    stage_args = [x, u, p, lam, mu, s, xr, ur, w]
+    stage_args = [sym[k] for k in ("x", "u", "p", "lam", "mu", "s", "xr", "ur", "w")]
     bstep = ca.Function("altro_bstep", [Vx, Vxx] + stage_args + [rho],
                         [Vx_new, Vxx_new, Lmat, Y, y, dv, pmin])
-    bterm = ca.Function("altro_bterm", [x, p, lamT, muT, sT, xr, w], [gT, HT])
+    bterm = ca.Function("altro_bterm", [sym[k] for k in ("x", "p", "lamT", "muT", "sT", "xr",
+                                                         "w")], [term["gT"], term["HT"]])
+    return bstep, bterm
 
-    # ---- forward step
+
+def _forward_step(prob, sym, stage, term):
+    """One closed-loop rollout step with its merit, and the terminal merit."""
+    nx, nu = prob.nx, prob.nu
+    x, u = sym["x"], sym["u"]
     xb, ub = ca.SX.sym("xb", nx), ca.SX.sym("ub", nu)
     Lk, Yk, yk = ca.SX.sym("L", nu, nu), ca.SX.sym("Y", nu, nx), ca.SX.sym("y", nu)
     alpha = ca.SX.sym("alpha")
     Lrows = [[Lk[i, j] for j in range(nu)] for i in range(nu)]
     un = ub - _upper_solve(Lrows, alpha * yk + ca.mtimes(Yk, x - xb), nu)
-    ell_un = ca.substitute(ell, u, un)
-    fstep = ca.Function("altro_fstep", [x, xb, ub, Lk, Yk, yk, p, lam, mu, s, xr, ur, w, alpha],
-                        [prob.f(x, un), un, ell_un])
-    fterm = ca.Function("altro_fterm", [x, p, lamT, muT, sT, xr, w], [ellT])
+    ell_un = ca.substitute(stage["ell"], u, un)
+    fstep = ca.Function("altro_fstep", [x, xb, ub, Lk, Yk, yk] + [
+        sym[k] for k in ("p", "lam", "mu", "s", "xr", "ur", "w")] + [alpha],
+        [prob.f(x, un), un, ell_un])
+    fterm = ca.Function("altro_fterm", [sym[k] for k in ("x", "p", "lamT", "muT", "sT", "xr",
+                                                         "w")], [term["ellT"]])
+    return fstep, fterm
 
-    # ---- adjoint step (costates with given multipliers: lam~ = lam)
+
+def _adjoint_step(prob, sym, stage, term):
+    """Costates of the dynamics with given multipliers (``lam~ = lam``)."""
+    x, u, p, w, z = sym["x"], sym["u"], sym["p"], sym["w"], sym["z"]
+    nx, A, B = prob.nx, stage["A"], stage["B"]
     lamA = ca.SX.sym("lamA", nx)
-    g_lam = ca.gradient(w[0] * prob.stage_cost(x, u, p), z) + ca.mtimes(Jc.T, lam)
-    astep = ca.Function("altro_astep", [lamA, x, u, p, lam, w],
+    g_lam = ca.gradient(w[0] * prob.stage_cost(x, u, p), z) + ca.mtimes(stage["Jc"].T,
+                                                                        sym["lam"])
+    astep = ca.Function("altro_astep", [lamA, x, u, p, sym["lam"], w],
                         [g_lam[:nx] + ca.mtimes(A.T, lamA), g_lam[nx:] + ca.mtimes(B.T, lamA)])
-    gT_lam = ca.gradient(w[0] * prob.term_cost(x, p), x) + ca.mtimes(JT.T, lamT)
-    aterm = ca.Function("altro_aterm", [x, p, lamT, w], [gT_lam])
+    gT_lam = ca.gradient(w[0] * prob.term_cost(x, p), x) + ca.mtimes(term["JT"].T, sym["lamT"])
+    aterm = ca.Function("altro_aterm", [x, p, sym["lamT"], w], [gT_lam])
+    return astep, aterm
 
-    # ---- horizon-wide MX wrappers
+
+def _horizon_functions(prob, bstep, bterm, fstep, fterm, astep, aterm):
+    """Horizon-wide MX wrappers (``mapaccum`` over the stages) of the stage functions."""
+    T, nx, nu, npar, nc, nst = prob.T, prob.nx, prob.nu, prob.np_stage, prob.nc, prob.n_st
     X = ca.MX.sym("X", nx, T + 1)
     U = ca.MX.sym("U", nu, T)
     P = ca.MX.sym("P", npar, T)
