@@ -36,6 +36,7 @@ from typing import Callable, Dict, List, Mapping, Sequence
 import numpy as np
 import yaml
 
+from .altro.codegen import find_compiler
 from .baselines import JointResiduals
 from .baselines.algames import AlgamesSettings, AlgamesSolver
 from .baselines.ibr import IBRSettings, IterativeBestResponse
@@ -236,17 +237,26 @@ def _stat(values, fn):
     return float(fn(vals)) if vals else None
 
 
+def time_stats(times_s: Sequence[float]) -> Dict[str, float]:
+    """Mean, std, median, p95, p99, max and min of solve times (s); NaN when empty."""
+    t = np.asarray(times_s, float)
+    keys = ("mean_s", "std_s", "median_s", "p95_s", "p99_s", "max_s", "min_s")
+    if t.size == 0:
+        return {k: float("nan") for k in keys}
+    vals = (t.mean(), t.std(), np.median(t), np.percentile(t, 95), np.percentile(t, 99),
+            t.max(), t.min())
+    return {k: float(v) for k, v in zip(keys, vals)}
+
+
 def summarize(records: List[dict], name: str, method: Method, warmup_s: float) -> dict:
     """Per-method summary over all samples (times over all samples, incl. failures)."""
     rs = [r["methods"][name] for r in records]
-    t = np.array([r["solve_time_s"] for r in rs])
     claimed = [r for r in rs if r["raw_success"]]
     ok = [r for r in rs if r["success"]]
     return {
         "samples": len(rs), "successes": len(ok), "raw_successes": len(claimed),
         "feasible": sum(r["feasible"] for r in rs), "certified": sum(r["certified"] for r in rs),
-        "mean_s": float(t.mean()), "std_s": float(t.std()), "median_s": float(np.median(t)),
-        "p95_s": float(np.percentile(t, 95)), "max_s": float(t.max()), "min_s": float(t.min()),
+        **time_stats([r["solve_time_s"] for r in rs]),
         "mean_s_successes": _stat([r["solve_time_s"] for r in ok], np.mean),
         "mean_iterations": float(np.mean([r["iterations"] for r in rs])),
         "worst_violation": _stat([r["violation"] for r in claimed], np.max),
@@ -287,7 +297,8 @@ def agreement(names: List[str], records: List[dict], positions: Dict, same_tol: 
 
 
 def machine_info() -> dict:
-    """CPU model, core count, load and library versions (for the report)."""
+    """CPU model, core count, load, library versions and the C compiler that
+    ``altro`` code generation would use (for the report)."""
     import casadi
     cpu = platform.processor() or "unknown"
     try:
@@ -303,7 +314,8 @@ def machine_info() -> dict:
         load = None
     return {"cpu": cpu, "cores": os.cpu_count(), "platform": platform.platform(),
             "python": platform.python_version(), "casadi": casadi.__version__,
-            "numpy": np.__version__, "load_average_start": load}
+            "numpy": np.__version__, "compiler": find_compiler() or "none",
+            "load_average_start": load}
 
 
 # ----------------------------------------------------------------- runner

@@ -1,18 +1,14 @@
-"""Measurements of the ALTRO backend against FATROP and IPOPT.
+#!/usr/bin/env python3
+"""Measurements of the ALTRO backend beyond ``potgame bench``.
 
-``python -m potgame_planner.altro.measure [--part four|rod|scaling|all] [--samples N]``
-prints the machine, then one table per part:
+``python scripts/altro_measure.py [--part rod|scaling|profile|all]`` prints the
+machine (``potgame bench``'s :func:`~potgame_planner.bench.machine_info`), then
+one table per part.  The paper's four-unicycle benchmark is ``potgame bench``
+itself::
 
-``four``
-    The paper's benchmark: four unicycles swap corners; each start is its
-    corner + U(-0.3, 0.3) m per axis, heading towards its goal +
-    U(-0.3, 0.3) rad (``numpy.random.default_rng(seed)``; per agent: two
-    position draws, then one heading draw).  Every backend solves every
-    sample in the same run (interleaved, so they see the same load).  A
-    sample is a *success* if the solve is ``"solved"``, every pairwise
-    distance is >= 0.3 m - 1e-4 at every step, and the equilibrium
-    certificate holds (best responses solved by IPOPT, an independent judge;
-    relative gap <= 1e-4).
+    potgame bench config/scenarios/four_unicycles.yaml \
+        --methods potential:altro,potential:fatrop,potential:ipopt
+
 ``rod``
     Receding horizon on ``rod_two_humans`` (T = 5): solve, apply the first
     step, shift the solution (trajectory, multipliers, penalties), re-solve,
@@ -26,66 +22,39 @@ prints the machine, then one table per part:
     (four_unicycles weights, bounds and 0.3 m separation, T = 50); a few
     instances per N with small perturbations; median solve time and the
     growth exponent from a least-squares fit of log(time) on log(N).
+``profile``
+    Where an ALTRO solve spends its time (per compiled function), on the
+    four unicycles from ``potgame bench``'s random starts and on N = 8, 16.
 
 Timings are the solver's own ``solve_time_s`` (wall clock of one solve,
 excluding the Python initial guess and the result bookkeeping, the same for
-every backend).
+every backend); statistics are :func:`~potgame_planner.bench.time_stats`.
 """
 from __future__ import annotations
 
 import argparse
 import copy
-import os
-import platform
 import time
 from pathlib import Path
-from typing import Dict, List, Sequence
+from typing import Dict, Sequence
 
 import numpy as np
 
-from ..certificate import EquilibriumCertifier
-from ..constraints import pairwise_min_distance
-from ..costs import QuadraticCost
-from ..dynamics import unicycle
-from ..game import Agent, Game
-from ..ocp import PotentialOCP
-from ..scenario import load_scenario
-from ..settings import SolverSettings
-from .auglag import shift_solution
-from .codegen import find_compiler
+from potgame_planner.altro import shift_solution
+from potgame_planner.bench import machine_info, time_stats
+from potgame_planner.constraints import pairwise_min_distance
+from potgame_planner.costs import QuadraticCost
+from potgame_planner.dynamics import unicycle
+from potgame_planner.game import Agent, Game
+from potgame_planner.ocp import PotentialOCP
+from potgame_planner.sampling import draw_initial_states, parse_bench
+from potgame_planner.scenario import load_scenario
+from potgame_planner.settings import SolverSettings
 
-SCENARIOS = Path(__file__).resolve().parents[3] / "config" / "scenarios"
+SCENARIOS = Path(__file__).resolve().parents[1] / "config" / "scenarios"
 
 
 # ------------------------------------------------------------------ helpers
-def machine_info() -> Dict[str, str]:
-    """CPU, core count, load average, Python/CasADi versions, compiler."""
-    import casadi
-    cpu = platform.processor() or "?"
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
-    return {"cpu": cpu, "cores": str(os.cpu_count()), "load_avg_1_5_15": "%.2f %.2f %.2f" % load,
-            "python": platform.python_version(), "casadi": casadi.__version__,
-            "compiler": find_compiler() or "none", "platform": platform.platform()}
-
-
-def summarize(times_s: Sequence[float]) -> Dict[str, float]:
-    """Mean, std, median, p95, p99, max of solve times, in ms."""
-    t = 1e3 * np.asarray(times_s, float)
-    if t.size == 0:
-        return {k: float("nan") for k in ("mean", "std", "median", "p95", "p99", "max")}
-    return {"mean": float(t.mean()), "std": float(t.std()), "median": float(np.median(t)),
-            "p95": float(np.percentile(t, 95)), "p99": float(np.percentile(t, 99)),
-            "max": float(t.max())}
-
-
 def _settings(spec_settings: SolverSettings, backend: str, **extra) -> SolverSettings:
     s = copy.deepcopy(spec_settings)
     s.backend = backend
@@ -95,82 +64,14 @@ def _settings(spec_settings: SolverSettings, backend: str, **extra) -> SolverSet
     return s
 
 
-def perturbed_starts(spec, samples: int, seed: int = 0, position: float = 0.3,
-                     heading: float = 0.3) -> List[Dict[str, np.ndarray]]:
-    """The paper's random initial conditions for a unicycle scenario.
-
-    Returns ``samples`` dicts name -> ``[px, py, theta]``: nominal start +
-    U(-position, position) per axis, heading towards the goal +
-    U(-heading, heading).
-    """
-    rng = np.random.default_rng(seed)
-    out = []
-    for _ in range(samples):
-        x0 = {}
-        for a in spec.agents:
-            p = np.asarray(a.x0[:2], float) + rng.uniform(-position, position, 2)
-            g = np.asarray(a.goal[:2], float)
-            th = float(np.arctan2(g[1] - p[1], g[0] - p[0]) + rng.uniform(-heading, heading))
-            x0[a.name] = np.array([p[0], p[1], th])
-        out.append(x0)
-    return out
+def ms_stats(times_s: Sequence[float]) -> Dict[str, float]:
+    """:func:`~potgame_planner.bench.time_stats` in ms, keys without ``_s``."""
+    return {k[:-2]: 1e3 * v for k, v in time_stats(times_s).items()}
 
 
-def _min_pair_distance(game: Game, states) -> float:
-    names = game.names
-    best = np.inf
-    for i, a in enumerate(names):
-        for b in names[i + 1:]:
-            d = np.linalg.norm(states[a][1:, :2] - states[b][1:, :2], axis=1)
-            best = min(best, float(d.min()))
-    return best
-
-
-# ------------------------------------------------------------ four unicycles
-def four_unicycles(samples: int = 200, seed: int = 0,
-                   backends: Sequence[str] = ("altro", "fatrop", "ipopt"),
-                   certify: bool = True, log=print) -> Dict[str, dict]:
-    """The paper's 200-sample benchmark for each backend (see module docstring).
-
-    Returns
-    -------
-    dict backend -> {"times": list (s), "iterations": list, "solved": int,
-    "certified": int, "separated": int, "success": int, "stats": summarize(...)}
-    """
-    spec = load_scenario(SCENARIOS / "four_unicycles.yaml")
-    game = spec.game()
-    ocps = {b: PotentialOCP(game, _settings(spec.solver, b)) for b in backends}
-    judge = EquilibriumCertifier(game, SolverSettings(backend="ipopt"), tol=1e-4) \
-        if certify else None
-    for ocp in ocps.values():                         # warm-up (lazy allocations)
-        ocp.solve(spec.x0, spec.goals)
-    res = {b: {"times": [], "iterations": [], "solved": 0, "certified": 0, "separated": 0,
-               "success": 0, "failures": []} for b in backends}
-    starts = perturbed_starts(spec, samples, seed)
-    for i, x0 in enumerate(starts):
-        for b, ocp in ocps.items():
-            sol = ocp.solve(x0, spec.goals)
-            r = res[b]
-            r["times"].append(sol.solve_time_s)
-            r["iterations"].append(sol.iterations)
-            sep = _min_pair_distance(game, sol.states) >= 0.3 - 1e-4
-            cert = False
-            if judge is not None and sol.success:
-                cert = judge.certify(sol, x0, spec.goals, ocp).certified
-            r["solved"] += sol.success
-            r["separated"] += bool(sol.success and sep)
-            r["certified"] += bool(cert)
-            ok = bool(sol.success and sep and (cert or judge is None))
-            r["success"] += ok
-            if not ok:
-                r["failures"].append((i, sol.status, sol.max_violation,
-                                      None if sol.certificate is None
-                                      else sol.certificate.nash_gap))
-        if log and (i + 1) % 25 == 0:
-            log(f"  ... {i + 1}/{samples} samples")
-    for b in backends:
-        res[b]["stats"] = summarize(res[b]["times"])
-    return res
+def min_separation(sol) -> float:
+    """Smallest pairwise distance (m) over steps 1..T (every MinDistance row)."""
+    return min(sol.min_distances.values())
 
 
 # ------------------------------------------------------- rod receding horizon
@@ -204,8 +105,8 @@ def rod_receding_horizon(duration: float = 60.0, backend: str = "altro",
     game = spec.game()
     dt = game.dt
     ocp = PotentialOCP(game, _settings(spec.solver, backend))
-    drones = [a for a in game.names if game.agent(a).dynamics.kind == "integrator"]
-    humans = [a for a in game.names if game.agent(a).dynamics.kind == "human"]
+    drones = [a.name for a in spec.drones]
+    humans = [a.name for a in spec.people]
     state = {n: np.asarray(v, float).copy() for n, v in spec.x0.items()}
     ends = {n: (np.asarray(spec.x0[n], float), np.asarray(spec.goals[n], float))
             for n in game.names}
@@ -277,7 +178,7 @@ def rod_receding_horizon(duration: float = 60.0, backend: str = "altro",
         for (a, b), r in radius.items():
             out["min_clearance"] = min(out["min_clearance"],
                                        float(np.linalg.norm(state[a][:2] - state[b][:2])) - r)
-    out["stats"] = summarize(out["times"])
+    out["stats"] = ms_stats(out["times"])
     return out
 
 
@@ -319,10 +220,10 @@ def scaling(sizes: Sequence[int] = (2, 4, 8, 16), instances: int = 5, backend: s
             times.append(sol.solve_time_s)
             iters.append(sol.iterations)
             solved += sol.success
-            sep += bool(sol.success and _min_pair_distance(game, sol.states) >= 0.3 - 1e-4)
+            sep += bool(sol.success and min_separation(sol) >= 0.3 - 1e-4)
         out[N] = {"build_s": build, "times": times, "iterations": iters, "solved": solved,
-                  "separated": sep, "instances": instances, "stats": summarize(times),
-                  "codegen": getattr(ocp._solver, "codegen", None)}
+                  "separated": sep, "instances": instances, "stats": ms_stats(times),
+                  "codegen": getattr(ocp.backend, "codegen", None)}
         if log:
             log(f"  N={N}: median {out[N]['stats']['median']:.1f} ms, {solved}/{instances} "
                 f"solved, build {build:.1f} s")
@@ -346,7 +247,7 @@ def profile(ocp: PotentialOCP, cases, repeats: int = 1) -> Dict[str, dict]:
     dict name -> {"calls": int, "ms": float, "share": float}; plus
     ``"total"`` and ``"python"``.
     """
-    fns = ocp._solver.fns
+    fns = ocp.backend.fns
     acc = {name: [0, 0.0] for name in fns}
     originals = {name: b.ev for name, b in fns.items()}
 
@@ -396,44 +297,25 @@ def _table(rows, header):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m potgame_planner.altro.measure",
+    ap = argparse.ArgumentParser(prog="scripts/altro_measure.py",
                                  description=__doc__.split("\n\n")[0])
-    ap.add_argument("--part", choices=("four", "rod", "scaling", "profile", "all"),
-                    default="all")
-    ap.add_argument("--samples", type=int, default=200)
+    ap.add_argument("--part", choices=("rod", "scaling", "profile", "all"), default="all")
+    ap.add_argument("--samples", type=int, default=50, help="profile: random starts")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--duration", type=float, default=60.0)
     ap.add_argument("--sizes", default="2,4,8,16")
     ap.add_argument("--instances", type=int, default=5)
     ap.add_argument("--backends", default="altro,fatrop,ipopt")
-    ap.add_argument("--no-certify", action="store_true")
     ap.add_argument("--plot", metavar="OUT.png",
                     help="scaling: write a log-log plot of median solve time against N")
     args = ap.parse_args(argv)
     info = machine_info()
     print("machine: " + "; ".join(f"{k} {v}" for k, v in info.items()))
-    if args.part in ("four", "all"):
-        backends = tuple(b for b in args.backends.split(",") if b)
-        res = four_unicycles(args.samples, args.seed, backends, not args.no_certify)
-        rows = []
-        for b, r in res.items():
-            s = r["stats"]
-            rows.append([b, f"{r['success']}/{args.samples}", r["solved"], r["separated"],
-                         r["certified"], f"{s['mean']:.2f}", f"{s['std']:.2f}",
-                         f"{s['median']:.2f}", f"{s['p95']:.2f}", f"{s['max']:.2f}",
-                         f"{np.mean(r['iterations']):.1f}"])
-        print(f"\nfour unicycles, {args.samples} random starts (seed {args.seed}); times in ms")
-        print(_table(rows, ["backend", "success", "solved", "separated", "certified", "mean",
-                            "std", "median", "p95", "max", "iters"]))
-        for b, r in res.items():
-            if r["failures"]:
-                print(f"  {b} failures (sample, status, violation, gap): {r['failures'][:10]}")
-        print("load after: %.2f %.2f %.2f" % os.getloadavg())
     if args.part in ("profile", "all"):
         spec = load_scenario(SCENARIOS / "four_unicycles.yaml")
         ocp = PotentialOCP(spec.game(), _settings(spec.solver, "altro"))
-        cases = [(x0, spec.goals) for x0 in perturbed_starts(spec, min(args.samples, 50),
-                                                              args.seed)]
+        starts = draw_initial_states(spec, parse_bench(spec), args.seed, args.samples)
+        cases = [(x0, spec.goals) for x0 in starts]
         ocp.solve(spec.x0, spec.goals)
         print(f"\nprofile: altro, four unicycles, {len(cases)} random starts")
         print(_profile_table(profile(ocp, cases)))
@@ -489,7 +371,7 @@ def main(argv=None) -> int:
 
 def plot_scaling(curves, path, info) -> Path:
     """Log-log plot of median (markers) and max (bars) solve time against N."""
-    from ..plotting import pyplot, save_figure
+    from potgame_planner.plotting import pyplot, save_figure
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 4.0), dpi=110)
     for label, (ns, med, mx) in curves.items():
