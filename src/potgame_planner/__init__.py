@@ -2,8 +2,11 @@
 
 Build a :class:`Game` (agents with dynamics, costs and bounds; shared
 constraints), hand it to :class:`PotentialOCP` once, and call ``solve``
-as often as needed; :func:`certify` checks the result is a generalized Nash
-equilibrium by solving every agent's best response.  Nothing here imports ROS.
+as often as needed (the solver is ``SolverSettings.backend``, one of
+:mod:`potgame_planner.backends`);
+:meth:`potgame_planner.certificate.EquilibriumCertifier.certify` checks the
+result is a generalized Nash equilibrium by solving every agent's best
+response.  Nothing here imports ROS.
 """
 from .constraints import (CylinderClearance, CylinderObstacle, FixedDistance, MaxSpeed,
                           MinDistance, SphereObstacle, pairwise_min_distance)

@@ -94,7 +94,6 @@ class TrajectoryOCP:
         Xfix = ca.SX.sym("Xfix", nfix, T + 1)
         Ufix = ca.SX.sym("Ufix", mfix, T)
         p = ca.vertcat(x0, goal, ca.vec(Xfix), ca.vec(Ufix))
-        self._np = p.numel()
         X = [ca.SX.sym(f"X{k}", self._nf) for k in range(T + 1)]
         U = [ca.SX.sym(f"U{k}", self._mf) for k in range(T)]
         xj = [self.joint_vector(X[k], Xfix[:, k], "state") for k in range(T + 1)]

@@ -109,7 +109,6 @@ class AltroProblem:
         uhi_b = np.concatenate([agents[a].input_bounds()[1] for a in self.free])
         xlo_b = np.concatenate([agents[a].state_bounds()[0] for a in self.free])
         xhi_b = np.concatenate([agents[a].state_bounds()[1] for a in self.free])
-        self.u_lo_default, self.u_hi_default = ulo_b, uhi_b
         # Box bounds implied by a max_speed row get no row (see max_speed_caps).
         cap = max_speed_caps(in_cons, [agents[a] for a in self.free])
         self.u_speed_cap = cap
@@ -142,7 +141,6 @@ class AltroProblem:
         self.eq_term = np.array(eq_st, dtype=bool)
         self.stage_con = ca.Function("altro_c", [x, u, p], [ca.vertcat(cin, cst)])
         self.term_con = ca.Function("altro_cT", [x, p], [cst])
-        self._x, self._u, self._p = x, u, p
         self._index_maps()
 
     # ------------------------------------------------------------ layouts

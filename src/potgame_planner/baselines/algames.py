@@ -398,7 +398,6 @@ class AlgamesSolver:
         self._G = ca.Function("algames_G", [y, p], [G])
         self._C = ca.Function("algames_C", [y, p], [C])
         GJ = ca.Function("algames_GJ", [y, p], [G, Jac])
-        self._GJ = GJ
         # Newton step: one call evaluates G, its Jacobian and solves the system.
         ym, pm = ca.MX.sym("y", ny), ca.MX.sym("p", p.numel())
         Gm, Jm = GJ(ym, pm)
