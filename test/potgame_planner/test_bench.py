@@ -155,9 +155,17 @@ def test_bench_smoke_writes_every_key(smoke):
     methods = sorted(data["methods"], key=list(data["methods"]).index)
     assert set(data["agreement"]) == {f"{a} vs {b}" for i, a in enumerate(methods)
                                       for b in methods[i + 1:]}
-    for a in data["agreement"].values():
+    for pair, a in data["agreement"].items():
+        # compared exactly where both methods succeeded, counted as reported
+        x, y = pair.split(" vs ")
+        both = [r["sample"] for r in data["records"]
+                if r["methods"][x]["success"] and r["methods"][y]["success"]]
+        assert [row["sample"] for row in a["samples"]] == both
+        assert a["both_succeeded"] == len(both)
+        assert a["same_equilibrium"] == sum(row["distance_m"] <= a["same_tol_m"]
+                                            for row in a["samples"])
         for row in a["samples"]:
-            assert row["distance_m"] >= 0 and row["nash_gap_a"] <= 1e-4
+            assert row["nash_gap_a"] <= 1e-4 and row["nash_gap_b"] <= 1e-4
     assert set(data["speed_ratios"]) == {f"{b} / {p}" for b in ("algames", "ibr")
                                          for p in ("potential:ipopt", "potential:fatrop")}
     for pair, r in data["speed_ratios"].items():
