@@ -267,34 +267,56 @@ def _adjoint_step(prob, sym, stage, term):
 
 def _horizon_functions(prob, bstep, bterm, fstep, fterm, astep, aterm):
     """Horizon-wide MX wrappers (``mapaccum`` over the stages) of the stage functions."""
-    T, nx, nu, npar, nc, nst = prob.T, prob.nx, prob.nu, prob.np_stage, prob.nc, prob.n_st
-    X = ca.MX.sym("X", nx, T + 1)
-    U = ca.MX.sym("U", nu, T)
-    P = ca.MX.sym("P", npar, T)
-    PT = ca.MX.sym("PT", npar)
-    Lam, Mu, S = ca.MX.sym("Lam", nc, T), ca.MX.sym("Mu", nc, T), ca.MX.sym("S", nc, T)
-    LamT, MuT, ST = ca.MX.sym("LamT", nst), ca.MX.sym("MuT", nst), ca.MX.sym("ST", nst)
-    Xr, Ur = ca.MX.sym("Xr", nx, T + 1), ca.MX.sym("Ur", nu, T)
-    W = ca.MX.sym("W", 3)
-    Rho = ca.MX.sym("rho")
-    data = [P, PT, Lam, Mu, S, LamT, MuT, ST, Xr, Ur, W]
-    data_names = ["P", "PT", "Lam", "Mu", "S", "LamT", "MuT", "ST", "Xr", "Ur", "W"]
+    h = _horizon_symbols(prob)
+    return {"backward": _backward(prob, h, bstep, bterm),
+            "forward": _forward(prob, h, fstep, fterm),
+            "constraints": _constraints(prob, h),
+            "adjoint": _adjoint(prob, h, astep, aterm)}
 
-    rev = list(range(T - 1, -1, -1))
+
+def _horizon_symbols(prob) -> dict:
+    """Trajectories ``X (nx, T+1)``, ``U (nu, T)`` and the per-solve data
+    (``data``, in :meth:`Workspace.bind` order, named ``data_names``)."""
+    T, nx, nu, npar, nc, nst = prob.T, prob.nx, prob.nu, prob.np_stage, prob.nc, prob.n_st
+    h = {"X": ca.MX.sym("X", nx, T + 1), "U": ca.MX.sym("U", nu, T),
+         "P": ca.MX.sym("P", npar, T), "PT": ca.MX.sym("PT", npar)}
+    h["Lam"], h["Mu"], h["S"] = (ca.MX.sym("Lam", nc, T), ca.MX.sym("Mu", nc, T),
+                                 ca.MX.sym("S", nc, T))
+    h["LamT"], h["MuT"], h["ST"] = (ca.MX.sym("LamT", nst), ca.MX.sym("MuT", nst),
+                                    ca.MX.sym("ST", nst))
+    h["Xr"], h["Ur"] = ca.MX.sym("Xr", nx, T + 1), ca.MX.sym("Ur", nu, T)
+    h["W"] = ca.MX.sym("W", 3)
+    h["data_names"] = ["P", "PT", "Lam", "Mu", "S", "LamT", "MuT", "ST", "Xr", "Ur", "W"]
+    h["data"] = [h[k] for k in h["data_names"]]
+    h["rev"] = list(range(T - 1, -1, -1))
+    return h
+
+
+def _backward(prob, h, bstep, bterm) -> ca.Function:
+    """The Riccati recursion over the stages in reverse order."""
+    T, nx, nu, rev = prob.T, prob.nx, prob.nu, h["rev"]
+    X, U, P, PT, Lam, Mu, S = (h[k] for k in ("X", "U", "P", "PT", "Lam", "Mu", "S"))
+    LamT, MuT, ST, Xr, Ur, W = (h[k] for k in ("LamT", "MuT", "ST", "Xr", "Ur", "W"))
+    Rho = ca.MX.sym("rho")
     gT_, HT_ = bterm(X[:, T], PT, LamT, MuT, ST, Xr[:, T], W)
-    out = {}
     bacc = bstep.mapaccum("altro_bacc", T, 2)
     outs = bacc(gT_, HT_, X[:, rev], U[:, rev], P[:, rev], Lam[:, rev], Mu[:, rev],
                 S[:, rev], Xr[:, rev], Ur[:, rev], ca.repmat(W, 1, T), ca.repmat(Rho, 1, T))
     Lrev, Yrev, yrev, dvrev, prev = outs[2], outs[3], outs[4], outs[5], outs[6]
     lcols = [kk * nu + j for kk in rev for j in range(nu)]
     ycols = [kk * nx + j for kk in rev for j in range(nx)]
-    out["backward"] = ca.Function(
-        "altro_backward", [X, U] + data + [Rho],
+    return ca.Function(
+        "altro_backward", [X, U] + h["data"] + [Rho],
         [ca.densify(Lrev[:, lcols]), ca.densify(Yrev[:, ycols]), ca.densify(yrev[:, rev]),
          ca.densify(ca.sum2(dvrev)), ca.densify(ca.mmin(prev))],
-        ["X", "U"] + data_names + ["rho"], ["L", "Y", "y", "dV", "pmin"])
+        ["X", "U"] + h["data_names"] + ["rho"], ["L", "Y", "y", "dV", "pmin"])
 
+
+def _forward(prob, h, fstep, fterm) -> ca.Function:
+    """The closed-loop rollout from ``x0`` and its merit."""
+    T, nx, nu = prob.T, prob.nx, prob.nu
+    X, U, P, PT, Lam, Mu, S = (h[k] for k in ("X", "U", "P", "PT", "Lam", "Mu", "S"))
+    LamT, MuT, ST, Xr, Ur, W = (h[k] for k in ("LamT", "MuT", "ST", "Xr", "Ur", "W"))
     x0 = ca.MX.sym("x0", nx)
     Lall, Yall = ca.MX.sym("L", nu, nu * T), ca.MX.sym("Y", nu, nx * T)
     yall, Al = ca.MX.sym("y", nu, T), ca.MX.sym("alpha")
@@ -303,26 +325,34 @@ def _horizon_functions(prob, bstep, bterm, fstep, fterm, astep, aterm):
                          ca.repmat(W, 1, T), ca.repmat(Al, 1, T))
     Xn = ca.horzcat(x0, xs)
     Jn = ca.sum2(ells) + fterm(xs[:, T - 1], PT, LamT, MuT, ST, Xr[:, T], W)
-    fargs = [x0, X, U, Lall, Yall, yall] + data + [Al]
-    fnames = ["x0", "X", "U", "L", "Y", "y"] + data_names + ["alpha"]
-    forward = ca.Function("altro_forward", fargs,
-                          [ca.densify(Xn), ca.densify(us_), ca.densify(Jn)], fnames,
-                          ["Xn", "Un", "J"])
-    cmap = prob.stage_con.map(T)
-    constraints = ca.Function("altro_constraints", [X, U, P, PT],
-                              [ca.densify(cmap(X[:, :T], U, P)),
-                               ca.densify(prob.term_con(X[:, T], PT))],
-                              ["X", "U", "P", "PT"], ["C", "CT"])
+    fargs = [x0, X, U, Lall, Yall, yall] + h["data"] + [Al]
+    fnames = ["x0", "X", "U", "L", "Y", "y"] + h["data_names"] + ["alpha"]
+    return ca.Function("altro_forward", fargs,
+                       [ca.densify(Xn), ca.densify(us_), ca.densify(Jn)], fnames,
+                       ["Xn", "Un", "J"])
 
+
+def _constraints(prob, h) -> ca.Function:
+    """Every stage and terminal constraint row at once."""
+    T, X, U, P, PT = prob.T, h["X"], h["U"], h["P"], h["PT"]
+    cmap = prob.stage_con.map(T)
+    return ca.Function("altro_constraints", [X, U, P, PT],
+                       [ca.densify(cmap(X[:, :T], U, P)),
+                        ca.densify(prob.term_con(X[:, T], PT))],
+                       ["X", "U", "P", "PT"], ["C", "CT"])
+
+
+def _adjoint(prob, h, astep, aterm) -> ca.Function:
+    """The costates of the dynamics (one backward sweep with given multipliers)."""
+    T, rev = prob.T, h["rev"]
+    X, U, P, PT, Lam, LamT, W = (h[k] for k in ("X", "U", "P", "PT", "Lam", "LamT", "W"))
     aacc = astep.mapaccum("altro_aacc", T, 1)
     lamT_ = aterm(X[:, T], PT, LamT, W)
     lams, gus = aacc(lamT_, X[:, rev], U[:, rev], P[:, rev], Lam[:, rev], ca.repmat(W, 1, T))
     costates = ca.horzcat(lams[:, rev], lamT_)            # lambda_0 .. lambda_T
-    adjoint = ca.Function("altro_adjoint", [X, U, P, PT, Lam, LamT, W],
-                          [ca.densify(costates), ca.densify(gus[:, rev])],
-                          ["X", "U", "P", "PT", "Lam", "LamT", "W"], ["costate", "Gu"])
-    out.update(forward=forward, constraints=constraints, adjoint=adjoint)
-    return out
+    return ca.Function("altro_adjoint", [X, U, P, PT, Lam, LamT, W],
+                       [ca.densify(costates), ca.densify(gus[:, rev])],
+                       ["X", "U", "P", "PT", "Lam", "LamT", "W"], ["costate", "Gu"])
 
 
 class Bound:
