@@ -7,7 +7,8 @@ from potgame_shared import fields as F
 
 from .backends import backend_names, backend_spec
 
-#: The registered backends (:mod:`potgame_planner.backends`).
+#: The built-in backends, as registered at import (validation asks the registry,
+#: :func:`potgame_planner.backends.backend_names`, so later registrations count).
 BACKENDS = backend_names()
 ALTRO_CODEGEN = ("auto", "off")
 #: Fields that were renamed: old name -> new name (scenario files get a hint).
@@ -28,7 +29,8 @@ class SolverSettings:
         ``"ipopt"`` (interior point, MUMPS), ``"fatrop"`` (structure-exploiting
         interior point; needs the stage-wise ordering the OCP builder produces)
         or ``"altro"`` (iLQR in an augmented Lagrangian plus an active-set
-        projection, :mod:`potgame_planner.altro`).
+        projection, :mod:`potgame_planner.altro`); or any other name
+        registered with :func:`potgame_planner.backends.register`.
     tol : float
         Solver convergence tolerance (KKT error).
     max_iter : int
