@@ -1,4 +1,4 @@
-"""Package-level checks: the colcon install and the ROS-free imports.
+"""Package-level checks: the colcon install and the layer rules of every module.
 
 ``ros2 run potgame <exe>`` looks the package up in the ament index of every
 prefix on ``AMENT_PREFIX_PATH`` and executes ``<prefix>/lib/potgame/<exe>``;
@@ -10,6 +10,7 @@ check exactly those files in the colcon install.  They run under
 failure, never a skip: run ``make build`` (or ``scripts/setup.sh``) first.
 """
 
+import ast
 import filecmp
 import os
 from pathlib import Path
@@ -183,3 +184,131 @@ def test_import_without_ros(package):
         f'{proc.stdout}{proc.stderr}')
     imported_from = Path(proc.stdout.strip().splitlines()[-1]).resolve()
     assert REPO / 'src' in imported_from.parents, imported_from
+
+
+# ------------------------------------------------------------ layer rules
+def _is_ros_module(name):
+    """A ROS client library, message/interface package or ROS tool (by top-level name)."""
+    root = name.split('.')[0]
+    return (root in ROS_MODULES or root.endswith(('_msgs', '_interfaces', '_srvs'))
+            or root.startswith(('rcl', 'rosidl', 'rosbag2', 'rmw', 'tf2')))
+
+
+def _source_modules():
+    """Every module of every package under src/: (dotted name, path, is_package)."""
+    out = []
+    for init in sorted((REPO / 'src').glob('*/__init__.py')):
+        pkg_dir = init.parent
+        for path in sorted(pkg_dir.rglob('*.py')):
+            rel = path.relative_to(REPO / 'src').with_suffix('')
+            parts = list(rel.parts)
+            if '__pycache__' in parts:
+                continue
+            is_pkg = parts[-1] == '__init__'
+            if is_pkg:
+                parts = parts[:-1]
+            out.append(('.'.join(parts), path, is_pkg))
+    return out
+
+
+def _imports(module, path, is_pkg):
+    """Absolute names of everything ``path`` imports, anywhere in it (lazy imports too)."""
+    tree = ast.parse(path.read_text(encoding='utf-8'), str(path))
+    package = module.split('.') if is_pkg else module.split('.')[:-1]
+    names = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names += [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package[:len(package) - node.level + 1]
+                stem = '.'.join(base + ([node.module] if node.module else []))
+            else:
+                stem = node.module
+            # `from pkg import sub` may import the submodule pkg.sub
+            names += [stem] + [f'{stem}.{a.name}' for a in node.names]
+    return names
+
+
+def _in_ros_layer(module):
+    return 'ros' in module.split('.')[1:]
+
+
+MODULES = _source_modules()
+
+
+def test_every_package_under_src_is_checked():
+    packages = {m.split('.')[0] for m, _, _ in MODULES}
+    assert {'potgame_planner', 'potgame_sim', 'potgame_shared'} <= packages
+    assert len(MODULES) > 40
+    # the walk resolves relative imports (what the rules below rely on)
+    planner = next(m for m in MODULES if m[0] == 'potgame_planner.receding.planner')
+    assert 'potgame_planner.receding.config.PlannerConfig' in _imports(*planner)
+    assert 'potgame_planner.scenario' in _imports(*planner)
+
+
+def test_no_ros_import_outside_a_ros_subpackage():
+    """Only modules inside a ``ros/`` subpackage may import rclpy, messages, launch, ..."""
+    bad = []
+    for module, path, is_pkg in MODULES:
+        if _in_ros_layer(module):
+            continue
+        for name in _imports(module, path, is_pkg):
+            if _is_ros_module(name) or _in_ros_layer(name):
+                bad.append(f'{module} imports {name}')
+    assert not bad, bad
+
+
+def test_simulator_imports_only_the_scenario_of_the_planner():
+    """potgame_sim: nothing of the planner outside ros/; its ros/ only the scenario."""
+    bad = []
+    for module, path, is_pkg in MODULES:
+        if module.split('.')[0] != 'potgame_sim':
+            continue
+        for name in _imports(module, path, is_pkg):
+            if name.split('.')[0] != 'potgame_planner':
+                continue
+            allowed = _in_ros_layer(module) and (
+                name == 'potgame_planner.scenario'
+                or name.startswith('potgame_planner.scenario.'))
+            if not allowed:
+                bad.append(f'{module} imports {name}')
+    assert not bad, bad
+
+
+def test_every_module_outside_ros_imports_with_ros_blocked():
+    """Import each non-``ros`` module (one process, ROS blocked): none needs ROS at import."""
+    modules = [m for m, _, _ in MODULES if not _in_ros_layer(m)]
+    code = textwrap.dedent(f"""
+        import importlib, sys
+
+        BLOCKED = {ROS_MODULES!r}
+
+        class BlockRos:
+            def find_spec(self, name, path=None, target=None):
+                root = name.split('.')[0]
+                if (root in BLOCKED or root.endswith(('_msgs', '_interfaces', '_srvs'))
+                        or root.startswith(('rcl', 'rosidl', 'rosbag2', 'rmw', 'tf2'))):
+                    raise ImportError(f'{{name}} is blocked by this test')
+                return None
+
+        sys.meta_path.insert(0, BlockRos())
+        for m in {modules!r}:
+            importlib.import_module(m)
+        loaded = sorted(m for m in sys.modules if m.split('.')[0] in BLOCKED
+                        or '.ros.' in m + '.' and m.split('.')[0].startswith('potgame'))
+        assert not loaded, loaded
+        print(len({modules!r}))
+    """)
+    env = dict(os.environ)
+    env['PYTHONPATH'] = os.pathsep.join(
+        [str(REPO / 'src')] + [p for p in env.get('PYTHONPATH', '').split(
+            os.pathsep) if p])
+    env.setdefault('MPLBACKEND', 'Agg')
+    proc = subprocess.run(
+        [sys.executable, '-c', code], cwd=REPO, env=env, capture_output=True,
+        text=True, timeout=300)
+    assert proc.returncode == 0, (
+        f'a module outside ros/ failed to import with ROS blocked:\n'
+        f'{proc.stdout}{proc.stderr}')
+    assert int(proc.stdout.strip().splitlines()[-1]) == len(modules)

@@ -160,6 +160,8 @@ def test_messages_stale_and_nan_fallback_and_recovery(ros):
     ros.start()
     s = world.wait_status(lambda s: s["mode"] == "plan", what="mode plan")
     assert s["solver_status"] == "solved"
+    # wall clock (use_sim_time false): the cycle's stamp is exact, not 6 digits
+    assert s["stamp"] == s["time"] and abs(s["time"] - time.time()) < 5.0, s
     for key in ("solve_time_s", "iterations", "deadline_misses", "cycles", "fallbacks",
                 "stale", "rejected", "mode", "reason"):
         assert key in s

@@ -26,7 +26,13 @@ def _poses(spec, t, human_offset=None, drone_offset=None, speed=1.0):
 
 
 class FakeSolver:
-    """Scripted outcomes: "ok" = a plan flying +x at 0.5 m/s, anything else = that failure."""
+    """Scripted outcomes: "ok" = a plan flying +x at 0.5 m/s, anything else = that failure.
+
+    Like the real :class:`~potgame_planner.receding.LocalSolver`, a failed
+    solve still carries the solver's last iterate (states and inputs): the
+    planner must go by the status, never by the presence of trajectories.
+    The failed iterate flies -y, so a test can tell it from a good plan.
+    """
 
     build_time_s = 0.0
 
@@ -38,19 +44,26 @@ class FakeSolver:
         self.requests.append(req)
         what = self.script.pop(0) if self.script else "ok"
         if what != "ok":
-            return SolveOutcome(what, "scripted", 7, 0.001, 1.0)
+            states, inputs = self._trajectories(req, axis=1, speed=-0.5)
+            return SolveOutcome(what, "scripted", 7, 0.001, 1.0, states, inputs)
+        states, inputs = self._trajectories(req, axis=0, speed=0.5)
+        return SolveOutcome("solved", "scripted", 3, 0.001, 0.0, states, inputs)
+
+    @staticmethod
+    def _trajectories(req, axis, speed):
+        """Drones flying along ``axis`` at ``speed`` (m/s) from x0, humans standing."""
         T = req.initial[1][next(iter(req.initial[1]))].shape[0]
         states, inputs = {}, {}
         for name, x0 in req.x0.items():
             m = req.initial[1][name].shape[1]
             U = np.zeros((T, m))
             if name.startswith("cf"):
-                U[:, 0] = 0.5
+                U[:, axis] = speed
                 X = np.vstack([x0 + 0.1 * k * U[0] for k in range(T + 1)])
             else:
                 X = np.tile(x0, (T + 1, 1))
             states[name], inputs[name] = X, U
-        return SolveOutcome("solved", "scripted", 3, 0.001, 0.0, states, inputs)
+        return states, inputs
 
     def close(self):
         pass
@@ -222,6 +235,77 @@ def test_deadline_misses_counted_and_late_plans_still_used(rod_two_humans):
     assert r.deadline_miss and r.cycle_time_s > 0.1
     assert r.mode == "plan" and r.solved          # late (< horizon) but adopted
     assert pl.status()["deadline_misses"] == 1
+
+
+def test_failed_solve_with_states_is_never_adopted(rod_two_humans):
+    # a first cycle that fails: its iterate (flying -y) is not a plan; hover at the poses
+    pl = RecedingPlanner(rod_two_humans, PlannerConfig(),
+                         solver=FakeSolver(["max_iter", "ok", "infeasible"]))
+    r = pl.update(0.0, *_poses(rod_two_humans, 0.0))
+    assert r.status == "max_iter" and not r.solved and r.mode == "hover"
+    assert pl.active_plan is None and r.plan is None
+    sp = pl.setpoint(0.05)["cf1"]
+    assert np.allclose(sp.position, rod_two_humans.agent("cf1").x0[:3])
+    assert np.allclose(sp.velocity, 0.0)
+    # a good plan, then a failure carrying states: the good plan's tail is kept
+    pl.update(0.1, *_poses(rod_two_humans, 0.1))
+    good = pl.active_plan
+    r = pl.update(0.2, *_poses(rod_two_humans, 0.2))
+    assert r.status == "infeasible" and r.mode == "tail" and not r.solved
+    assert pl.active_plan is good and r.plan is good
+    v = pl.setpoint(0.25)["cf1"].velocity
+    assert v[0] == pytest.approx(0.5) and v[1] == pytest.approx(0.0)
+    assert pl.status()["solved"] == 1 and pl.status()["failed_solves"] == 2
+
+
+def test_local_solver_failures_carry_states(rod_two_humans):
+    """What FakeSolver imitates: a failed real solve returns its last iterate."""
+    from potgame_planner.initial_guess import hold_guess
+    from potgame_planner.receding import LocalSolver, SolveRequest, build_problem
+    cfg = PlannerConfig(backend="ipopt", fallback_backend="", max_iter=1)
+    prob = build_problem(rod_two_humans, cfg)
+    out = LocalSolver(prob, cfg).solve(SolveRequest(
+        rod_two_humans.x0, rod_two_humans.goals, hold_guess(prob.game, rod_two_humans.x0)))
+    assert out.status != "solved"
+    assert out.states is not None and set(out.states) == set(prob.drones + prob.humans)
+
+
+def test_result_later_than_the_horizon_is_discarded(rod_two_humans):
+    class LateSecond(FakeSolver):
+        """The second solve succeeds, but only after the whole horizon has passed."""
+
+        def __init__(self, delay_s):
+            super().__init__([])
+            self.delay_s = delay_s
+
+        def solve(self, req):
+            import time
+            if len(self.requests) == 1:
+                time.sleep(self.delay_s)
+            return super().solve(req)
+
+    probe = RecedingPlanner(rod_two_humans, PlannerConfig(), solver=FakeSolver([]))
+    horizon_s = probe.horizon * probe.dt
+    pl = RecedingPlanner(rod_two_humans, PlannerConfig(),
+                         solver=LateSecond(horizon_s + 0.05))
+    pl.update(0.0, *_poses(rod_two_humans, 0.0))
+    first = pl.active_plan
+    r = pl.update(0.1, *_poses(rod_two_humans, 0.1))
+    assert r.cycle_time_s >= horizon_s
+    assert r.status == "too_late" and not r.solved and r.mode == "tail"
+    assert pl.active_plan is first and "too_late" in r.reason
+    st = pl.status()
+    assert st["too_late"] == 1 and st["failures_by_status"] == {"too_late": 1}
+    # a late result still within the horizon is used (deadline test) -- and the next
+    # prompt solve is adopted again
+    assert pl.update(0.2, *_poses(rod_two_humans, 0.2)).solved
+
+
+def test_status_stamp_is_exact_on_wall_clock(rod_two_humans):
+    now = 1797341005.43          # wall-clock seconds (use_sim_time false)
+    pl = RecedingPlanner(rod_two_humans, PlannerConfig(), solver=FakeSolver([]))
+    pl.update(now, *_poses(rod_two_humans, now, speed=0.0))
+    assert pl.status()["stamp"] == now
 
 
 def test_goals_from_config_and_set_goal(rod_two_humans):

@@ -23,6 +23,7 @@ from .solver import LocalSolver, SolveRequest
 
 
 def _fmt(x: float) -> float:
+    """A duration or ratio for the status, to 6 significant digits (never a time stamp)."""
     return float(f"{x:.6g}")
 
 
@@ -406,7 +407,9 @@ class RecedingPlanner:
         }
         if r is not None:
             out.update({
-                "stamp": _fmt(r.stamp),
+                # a time (s) needs every digit: on wall clock 6 significant
+                # digits would round 1797341005.43 to 1797340000.0
+                "stamp": float(r.stamp),
                 "solver_status": r.status,
                 "solve_time_s": None if r.solve_time_s is None else _fmt(r.solve_time_s),
                 "cycle_time_s": _fmt(r.cycle_time_s),

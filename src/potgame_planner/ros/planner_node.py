@@ -368,7 +368,7 @@ class PlannerNode(Node):
         out = self.planner.status()
         out["solver_restarts"] = getattr(self.planner.solver, "restarts", 0)
         with self._lock:
-            out.update(time=round(now, 4), rejected=dict(self.rejected),
+            out.update(time=now, rejected=dict(self.rejected),
                        rejected_reasons=dict(self._rejected_reason),
                        goals_rejected=self.goals_rejected,
                        setpoints_sent=self.setpoints_sent,
