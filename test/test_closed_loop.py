@@ -57,7 +57,8 @@ def test_rod_holds(demo):
 
 
 def test_planner_healthy_and_on_time(demo):
-    assert demo["planner_alive_at_end"] and demo["planner_exit_code"] == 0
+    # the demo stops the planner with SIGINT: a clean interrupted exit
+    assert demo["planner_alive_at_end"] and demo["planner_exit_code"] == 130
     assert demo["internal_errors"] == 0
     assert demo["status_messages"] >= 30 and demo["cycles"] >= 30
     assert demo["deadline_met_fraction"] >= 0.95, (demo["deadline_misses"], demo["cycles"])

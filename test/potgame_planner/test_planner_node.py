@@ -307,3 +307,33 @@ def test_bad_parameter_is_a_clear_error():
     assert res.returncode == 2
     assert "setpoint_rate_hz: must be >= 10" in res.stderr
     assert "Traceback" not in res.stderr + res.stdout
+
+
+@pytest.mark.parametrize("sigints", [1, 2])
+def test_sigint_exits_130_without_a_traceback(tmp_path, sigints):
+    """SIGINT once, or twice (the second while destroy_node() runs): exit 130, no traceback."""
+    import signal
+    env = dict(os.environ, PYTHONPATH=str(SRC), ROS_DOMAIN_ID=str(DOMAIN_ID),
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    log = tmp_path / "planner.log"
+    with open(log, "w") as out:
+        proc = subprocess.Popen([sys.executable, "-m", "potgame_planner.ros.planner_node"],
+                                env=env, stdout=out, stderr=subprocess.STDOUT)
+        try:
+            t_end = time.monotonic() + 120.0
+            while "OCP built" not in log.read_text() and time.monotonic() < t_end:
+                assert proc.poll() is None, log.read_text()
+                time.sleep(0.1)
+            assert "OCP built" in log.read_text(), "planner_node did not start in 120 s"
+            time.sleep(0.5)
+            for _ in range(sigints):
+                proc.send_signal(signal.SIGINT)
+                time.sleep(0.02)
+            code = proc.wait(timeout=30.0)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    text = log.read_text()
+    assert code == 130, text
+    assert "Traceback" not in text and "KeyboardInterrupt" not in text, text

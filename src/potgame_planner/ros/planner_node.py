@@ -99,6 +99,7 @@ every solve to exercise this.
 from __future__ import annotations
 
 import json
+import signal
 import sys
 import threading
 import traceback
@@ -126,7 +127,7 @@ from .parameters import unknown_parameter_error
 from .share import default_scenario_path
 from .solver_worker import WorkerSolver
 
-EXIT_OK, EXIT_CONFIG = 0, 2
+EXIT_OK, EXIT_CONFIG, EXIT_INTERRUPTED = 0, 2, 130
 _RELIABLE_1 = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_LAST, depth=1)
 _RELIABLE_10 = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
@@ -171,7 +172,7 @@ class PlannerNode(Node):
         try:
             self.planner = RecedingPlanner(spec, cfg, solver_factory=factory)
             self._start(spec, scenario)
-        except Exception:
+        except BaseException:        # also Ctrl-C while the worker builds the OCP
             self.destroy_node()      # stops any solver worker; main() never got the node
             raise
 
@@ -376,8 +377,36 @@ class PlannerNode(Node):
         return out
 
 
+class _Interrupts:
+    """SIGINT handler: the first one stops the node (KeyboardInterrupt), later ones are counted.
+
+    ``ros2 launch`` without a TTY signals the whole process group, and a user
+    presses Ctrl-C twice: a second KeyboardInterrupt during ``destroy_node()``
+    (joining the planning thread, stopping the solver worker) would skip the
+    rest of the clean-up and print a traceback.  Installed before
+    ``rclpy.init``, which keeps it as the handler it chains to.
+    """
+
+    def __init__(self):
+        self.count = 0
+
+    def __call__(self, signum, frame):
+        self.count += 1
+        if self.count == 1:
+            raise KeyboardInterrupt
+
+
 def main(args=None) -> int:
-    """Run the planner until Ctrl-C / shutdown; exit status 0, or 2 on bad configuration."""
+    """Run the planner until Ctrl-C / shutdown.
+
+    Returns
+    -------
+    int
+        0 after an external shutdown, 130 after SIGINT (one or more), 2 on a
+        bad configuration, 1 on any other failure to run.
+    """
+    interrupts = _Interrupts()
+    signal.signal(signal.SIGINT, interrupts)
     rclpy.init(args=args)
     node = None
     code = EXIT_OK
@@ -401,6 +430,8 @@ def main(args=None) -> int:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+    if interrupts.count and code == EXIT_OK:
+        code = EXIT_INTERRUPTED
     return code
 
 
