@@ -7,16 +7,32 @@ modules.  Own ROS domain, discovery limited to this machine.  Twice: in a
 calm world, and with wind gusts on the drones and noise on their measured
 poses (the simulator's ``disturbance.*`` parameters, fixed seed), where the
 same properties must hold.
+
+And, in-process and fast (the ``lockstep`` tests), the planner library and
+the simulator library stepped together: the rod is the planner's doing (the
+planned and flown drone distance holds without the physical rod), and every
+plan keeps the keep-out margin from the predicted people.
 """
 import os
 
+import numpy as np
 import pytest
 
 from potgame_planner.ros.demo import find_install_prefix, run_demo
+from potgame_planner.ros.share import SOURCE_ROOT
 
 DOMAIN_ID = 80 + os.getpid() % 20        # 80..99 (the node tests use 60..79)
 RADIUS = 0.6324555320      # the scenario's keep-out radius sqrt(0.4) m
 ROD_WEIGHT_SHARE_N = 0.010 * 9.81 / 2     # 10 g rod: each joint carries half at hover
+# Upper bound on the rod's joint force (N): measured 0.084 N in the calm world
+# with the planner's rod constraint, 0.17 N without it (issue 12's audit).
+ROD_FORCE_MAX_N = 0.13
+SCENARIO = SOURCE_ROOT / "config" / "scenarios" / "rod_two_humans.yaml"
+# Bound on the horizontal distance (m) between a drone and its current
+# setpoint: measured in the lockstep runs below (0.060 m while the rod turns,
+# 0.077 m passing the people; each run asserts it).  The closed loop over DDS
+# uses it for "the planner's margin held up to the tracking error".
+TRACKING_TOL_M = 0.1
 WORLDS = {
     "calm": {},
     "gusts": {"disturbance.gust_std_n": 0.01, "disturbance.pose_noise_std_m": 0.005,
@@ -35,29 +51,47 @@ def demo(request, tmp_path_factory):
     return summary
 
 
+def _flew_the_whole_way(demo):
+    """Every property below is about a complete flight: a crash or a cut-off run fails it."""
+    assert not demo["crashed"], demo.get("sim_result")
+    assert demo["sim_exit_code"] == 0 and demo["arrived"], demo.get("sim_result")
+
+
 def test_drones_arrive(demo):
-    assert demo["sim_exit_code"] == 0, demo.get("sim_result")
-    assert demo["arrived"] and demo["arrival_time_s"] is not None
-    assert not demo["crashed"]
+    _flew_the_whole_way(demo)
+    assert demo["arrival_time_s"] is not None
 
 
-def test_humans_keep_their_distance(demo):
-    assert demo["min_clearance_m"] >= RADIUS - 0.05, demo["min_clearance_m"]
+def test_humans_keep_their_distance(demo, request):
+    _flew_the_whole_way(demo)
+    # as strict as the simulator's monitor: never inside the physical cylinder
     assert not demo["clearance_violated"]
-    # the recorded poses tell the same story as the simulator's monitor
+    assert demo["min_clearance_m"] >= RADIUS, demo["min_clearance_m"]
+    # the planner's margin held, up to the tracking error (measured in the lockstep runs)
+    margin = demo["keepout_margin_m"]
+    assert margin > 0
+    assert demo["min_clearance_m"] >= RADIUS + margin - TRACKING_TOL_M, demo["min_clearance_m"]
+    # the recorded poses tell the same story, up to their measurement noise (4 sigma)
+    noise = WORLDS[request.node.callspec.params["demo"]].get(
+        "disturbance.pose_noise_std_m", 0.0)
     rec = demo["recorded"]
-    assert rec["samples"] > 100 and rec["min_clearance_m"] >= RADIUS - 0.05
+    assert rec["samples"] > 100 and rec["min_clearance_m"] >= RADIUS - 4 * noise, rec
 
 
 def test_rod_holds(demo):
+    _flew_the_whole_way(demo)
     assert demo["rod_broke"] is False
     assert demo["max_rod_error_m"] <= 0.03, demo["max_rod_error_m"]
-    # the rod really hangs on the drones: its joints carry at least its weight
+    # the rod really hangs on the drones: its joints carry at least its weight ...
     assert demo["max_rod_force_n"] >= 0.95 * ROD_WEIGHT_SHARE_N, demo["max_rod_force_n"]
+    # ... and not much more: the planner keeps the drones at the rod's length, the
+    # physical rod does not hold them together (without the planner's rod
+    # constraint the joints pulled 0.17 N, see ROD_FORCE_MAX_N)
+    assert demo["max_rod_force_n"] <= ROD_FORCE_MAX_N, demo["max_rod_force_n"]
 
 
 def test_planner_healthy_and_on_time(demo):
-    # the demo stops the planner with SIGINT: a clean interrupted exit
+    _flew_the_whole_way(demo)
     assert demo["planner_alive_at_end"] and demo["planner_exit_code"] == 130
     assert demo["internal_errors"] == 0
     assert demo["status_messages"] >= 30 and demo["cycles"] >= 30
@@ -66,3 +100,132 @@ def test_planner_healthy_and_on_time(demo):
     # the deadline is wall time: the simulator must really have run at real time
     assert demo["sim_speed_x_real_time"] >= 0.95
     assert demo["paths_png"].endswith("paths.png")
+
+
+# ------------------------------------------------------- in-process lockstep
+# The planner library and the simulator library in one process, stepped in
+# lockstep (no DDS, no real time): each planning period one update on the
+# measured poses, setpoints streamed at the planner's rate.  Fast enough for
+# every run, and able to change the world (no physical rod) and to see the
+# plans themselves.
+
+
+def _lockstep(spec, world, config, t_end_s=25.0):
+    """Fly ``spec`` in ``world`` with the in-process planner; what happened.
+
+    Returns
+    -------
+    dict
+        ``plans`` (every adopted Plan), ``drones``/``humans``: name ->
+        (N, 3) flown positions at the setpoint times ``t`` (N,),
+        ``tracking_m`` largest horizontal drone-to-setpoint distance,
+        ``monitor`` the simulator monitor's summary, ``planner`` status.
+    """
+    from potgame_planner.estimation import PoseSample
+    from potgame_planner.receding import RecedingPlanner
+    from potgame_sim import Setpoint, Simulation
+
+    planner = RecedingPlanner(spec, config)
+    sim = Simulation(world)
+    try:
+        per_setpoint = max(1, round(1.0 / config.setpoint_rate_hz / sim.control_dt))
+        per_plan = max(1, round(config.period_s / (per_setpoint * sim.control_dt)))
+        plans, ts, tracking = [], [], 0.0
+        flown = {n: [] for n in sim.drone_names + sim.human_names}
+        k = 0
+        while sim.time < t_end_s:
+            t = sim.time
+            if k % per_plan == 0:
+                drones = {n: PoseSample(t, *sim.measured_pose(n)) for n in planner.drones}
+                people = {h: PoseSample(t, *sim.human_pose(h)) for h in planner.humans}
+                if planner.update(t, drones, people).solved:
+                    plans.append(planner.active_plan)
+            for n, sp in planner.setpoint(t).items():
+                sim.set_setpoint(n, Setpoint(sp.position, sp.velocity, sp.acceleration,
+                                             sp.yaw, t))
+                err = sim.drone_state(n).position[:2] - sp.position[:2]
+                tracking = max(tracking, float(np.hypot(*err)))
+            ts.append(t)
+            for n in sim.drone_names:
+                flown[n].append(sim.drone_state(n).position.copy())
+            for h in sim.human_names:
+                flown[h].append(sim.human_pose(h)[0])
+            summary = sim.monitor.summary()
+            if summary.arrived or summary.crashed:
+                break
+            sim.step(per_setpoint)
+            k += 1
+        return {"plans": plans, "t": np.array(ts), "tracking_m": tracking,
+                "flown": {n: np.array(v) for n, v in flown.items()},
+                "monitor": sim.monitor.summary(), "planner": planner.status()}
+    finally:
+        sim.close()
+        planner.close()
+
+
+def _planned_gaps(plans, a, b, dims=3):
+    """Distance between agents ``a`` and ``b`` at steps 1..T of every plan."""
+    return np.concatenate([np.linalg.norm(p.states[a][1:, :dims] - p.states[b][1:, :dims],
+                                          axis=1) for p in plans])
+
+
+def test_lockstep_rod_is_the_planners_doing():
+    """Without the physical rod, the planned (and flown) drone distance holds the rod length.
+
+    No people, and the rod turns by 90 degrees on the way (from across the
+    x axis to along it): two drones flying to their goals independently
+    would come 0.15 m closer half-way.
+    """
+    import dataclasses
+
+    from potgame_planner.receding import PlannerConfig
+    from potgame_planner.scenario import load_scenario
+    from potgame_sim import world_config_from_scenario
+
+    full = load_scenario(SCENARIO)
+    (rod,) = full.rods
+    a, b = rod.drones
+    drones = [dataclasses.replace(d, goal=[2.0 + (0.25 if d.name == b else -0.25), 0.0,
+                                           *d.goal[2:]]) for d in full.drones]
+    names = {d.name for d in drones}
+    spec = dataclasses.replace(full, agents=drones, constraints=[
+        c for c in full.constraints if set(c.agents) <= names and not c.around])
+    world = dataclasses.replace(world_config_from_scenario(spec), rod=None)
+    assert world.rod is None and not world.humans
+    run = _lockstep(spec, world, PlannerConfig())
+    assert run["monitor"].arrived and not run["monitor"].crashed, run["monitor"]
+    assert len(run["plans"]) >= 20
+    planned = _planned_gaps(run["plans"], a, b)
+    flown = np.linalg.norm(run["flown"][a] - run["flown"][b], axis=1)
+    print(f"\nno physical rod: planned |{a}-{b}| {planned.min():.4f}..{planned.max():.4f} m, "
+          f"flown {flown.min():.4f}..{flown.max():.4f} m (L = {rod.length} m), tracking "
+          f"{run['tracking_m']:.4f} m")
+    assert np.allclose(planned, rod.length, atol=1e-3)
+    # each drone within its tracking error of a plan that holds the length
+    assert np.all(np.abs(flown - rod.length) <= 2 * run["tracking_m"] + 1e-3)
+    assert run["tracking_m"] <= TRACKING_TOL_M
+
+
+def test_lockstep_plans_keep_the_margin_from_the_predicted_people():
+    """Every adopted plan keeps radius + keepout_margin_m from the predicted people."""
+    from potgame_planner.receding import PlannerConfig
+    from potgame_planner.scenario import load_scenario
+    from potgame_sim import world_config_from_scenario
+
+    spec = load_scenario(SCENARIO)
+    config = PlannerConfig()
+    run = _lockstep(spec, world_config_from_scenario(spec), config)
+    mon = run["monitor"]
+    assert mon.arrived and not mon.crashed and not mon.clearance_violated, mon
+    assert not mon.rod_broke
+    want = RADIUS + config.keepout_margin_m
+    planned = min(float(_planned_gaps(run["plans"], d.name, h.name, dims=2).min())
+                  for d in spec.drones for h in spec.people)
+    print(f"\nplanned clearance {planned:.4f} m (radius + margin {want:.4f} m), flown "
+          f"{mon.min_clearance_m:.4f} m, tracking {run['tracking_m']:.4f} m, "
+          f"arrival {mon.arrival_time_s:.2f} s, fallbacks {run['planner']['fallbacks']}")
+    assert planned >= want - 1e-3
+    # the people really came close: the margin was needed, not trivially met
+    assert planned <= want + 0.05
+    assert mon.min_clearance_m >= RADIUS
+    assert run["tracking_m"] <= TRACKING_TOL_M

@@ -23,6 +23,7 @@ the drones arrived) or the time limit; stop the planner with SIGINT; write
 ``summary.json`` keys: ``arrived`` (bool), ``arrival_time_s``,
 ``min_clearance_m`` (smallest horizontal drone-centre to human-axis
 distance, from the simulator's monitor), ``keepout_radius_m``,
+``keepout_margin_m`` (the planner's inflation of it, from its status),
 ``max_rod_error_m`` (largest ``| |p1 - p2| - L |`` of the physical rod's
 attachment points), ``rod_broke``, ``crashed``, ``solve_time_s`` {``p50``,
 ``p95``, ``max``} (over the planning cycles' solver calls), ``cycles``,
@@ -465,6 +466,7 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
         "min_clearance_m": sim_summary.get("min_clearance_m"),
         "keepout_radius_m": min(keepout.values()) if keepout else None,
         "min_clearance_margin_m": sim_summary.get("min_clearance_margin_m"),
+        "keepout_margin_m": last.get("keepout_margin_m"),
         "clearance_violated": sim_summary.get("clearance_violated"),
         "max_rod_error_m": sim_summary.get("max_rod_error_m"),
         "rod_broke": sim_summary.get("rod_broke"),
