@@ -235,24 +235,33 @@ def test_infeasible_start_reports_failure_and_holds_position(ros):
 
 
 def test_setpoints_stream_while_solves_are_slow(ros):
-    planner, world = ros(solve_delay_s=0.3)
+    delay = 0.3
+    planner, world = ros(solve_delay_s=delay)
     ros.start()
     world.wait_status(lambda s: s["mode"] == "plan", what="mode plan")
     t0 = time.monotonic()
     time.sleep(3.0)
     t1 = time.monotonic()
     with world.lock:
-        times = np.array([t for t, _ in world.setpoints["cf1"] if t0 <= t <= t1])
+        msgs = [m for t, m in world.setpoints["cf1"] if t0 <= t <= t1]
         statuses = [s for t, s in world.status if t0 <= t <= t1]
-    rate = len(times) / (t1 - t0)
-    gaps = np.diff(times)
-    print(f"\nsetpoint rate {rate:.1f} Hz, max gap {gaps.max():.3f} s during 0.3 s solves")
-    assert rate >= 10.0 and gaps.max() < 0.2
+    # The node's own stamps (its clock when the stream timer fired): what the
+    # drone's watchdog sees, without this test process's delivery delays.
+    stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in msgs])
+    assert len(stamps) >= 10 * (t1 - t0) / 2, f"{len(stamps)} setpoints in {t1 - t0:.1f} s"
+    gaps = np.diff(stamps)
+    rate = len(stamps) / (stamps[-1] - stamps[0])
+    print(f"\nsetpoint rate {rate:.1f} Hz, max gap {gaps.max():.3f} s (node stamps), "
+          f"during {delay} s solves")
+    assert np.all(gaps > 0)
+    # A stream that waited for the solves would pause for a whole solve: every
+    # gap must be shorter than one, and the rate at least the Crazyflie minimum.
+    assert gaps.max() < delay and rate >= 10.0
     # every cycle overran its 0.1 s deadline, and the late plans were still used
     assert statuses and all(s["deadline_miss"] for s in statuses)
     assert sum(s["mode"] == "plan" for s in statuses) >= 0.75 * len(statuses)
     assert statuses[-1]["deadline_misses"] >= len(statuses)
-    assert all(s["cycle_time_s"] >= 0.3 for s in statuses)
+    assert all(s["cycle_time_s"] >= delay for s in statuses)
 
 
 def test_goal_topic_and_position_command(ros):

@@ -1,4 +1,4 @@
-"""config/demo.launch.py: valid Python, and its logic, checked with recording stubs.
+"""config/demo.launch.py, executed with recording stubs: its logic (and that it is valid Python).
 
 ROS ``launch``/``launch_ros`` are not part of the pip environment the tests run
 in, so the file is executed against small stand-ins that record what it builds
@@ -11,10 +11,6 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
 LAUNCH = REPO / "config" / "demo.launch.py"
-
-
-def test_launch_file_compiles():
-    compile(LAUNCH.read_text(), str(LAUNCH), "exec")
 
 
 class _Rec:

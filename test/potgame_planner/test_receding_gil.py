@@ -7,6 +7,7 @@ Python (CasADi re-acquires the GIL during the solve).  The measured times are
 attached to the test report (``record_property``); the assertions check only
 what must hold on any machine.
 """
+import sys
 import threading
 import time
 
@@ -71,7 +72,10 @@ def test_gil_released_during_solve_but_reacquired(long_solver, record_property):
     # held for the whole solve, the ticker would have stalled for its full length
     assert max(gaps) < 0.5 * duration and ticks > 0.2 * duration / 0.002
 
-    # 2. A busy Python thread in the same process slows the solve (measured, reported).
+    # 2. CasADi re-acquires the GIL during the solve: with a busy Python thread in
+    # the same process, each re-acquisition waits until that thread yields, at
+    # most the interpreter's switch interval.  The same busy thread with a long
+    # and a short interval competes alike for the CPU; only the GIL waits differ.
     stop = threading.Event()
 
     def busy():
@@ -79,19 +83,28 @@ def test_gil_released_during_solve_but_reacquired(long_solver, record_property):
         while not stop.is_set():
             x += 1
 
+    interval = sys.getswitchinterval()
+    per_iter_busy = {}
     b = threading.Thread(target=busy)
     b.start()
     try:
-        out, per_iter_busy = _timed(solver, req)
+        for switch_s in (0.001, 0.05):
+            sys.setswitchinterval(switch_s)
+            out, per_iter_busy[switch_s] = _timed(solver, req)
+            assert out.iterations == ref.iterations
     finally:
+        sys.setswitchinterval(interval)
         stop.set()
         b.join()
-    assert out.iterations == ref.iterations
     record_property("ms_per_iteration_alone", round(1e3 * per_iter_alone, 3))
-    record_property("ms_per_iteration_busy_thread", round(1e3 * per_iter_busy, 3))
+    for switch_s, v in per_iter_busy.items():
+        record_property(f"ms_per_iteration_busy_thread_switch_{1e3 * switch_s:g}ms",
+                        round(1e3 * v, 3))
     print(f"\nIPOPT ms/iteration: alone {1e3 * per_iter_alone:.2f}, with a busy Python thread "
-          f"{1e3 * per_iter_busy:.2f}; ticker {ticks / duration:.0f} Hz, max gap "
-          f"{1e3 * max(gaps):.1f} ms")
+          f"{1e3 * per_iter_busy[0.001]:.2f} (switch interval 1 ms) / "
+          f"{1e3 * per_iter_busy[0.05]:.2f} (50 ms); ticker {ticks / duration:.0f} Hz, "
+          f"max gap {1e3 * max(gaps):.1f} ms")
+    assert per_iter_busy[0.05] > 2.0 * per_iter_busy[0.001]
 
 
 def test_worker_solver_matches_local_and_restarts(rod_two_humans):
