@@ -16,7 +16,7 @@ import pytest
 
 from potgame_planner.initial_guess import hold_guess
 from potgame_planner.receding import (LocalSolver, PlannerConfig, SolveRequest, build_problem)
-from potgame_planner.ros.solver_worker import WorkerSolver
+from potgame_planner.receding.worker import WorkerSolver
 
 
 def _request(problem, spec):

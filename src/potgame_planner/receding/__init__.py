@@ -103,12 +103,13 @@ from .planner import RecedingPlanner
 from .problem import PlanningProblem, build_problem
 from .result import MODES, PlanResult
 from .solver import LocalSolver, SolveOutcome, SolveRequest
+from .worker import WorkerSolver
 
 __all__ = [
     "COMMAND_INTERFACES", "COMMANDS", "HUMAN_MODELS", "MODES",
     "PlannerConfig", "PlannerConfigError",
     "LookaheadClearance",
     "PlanningProblem", "build_problem",
-    "LocalSolver", "SolveOutcome", "SolveRequest",
+    "LocalSolver", "SolveOutcome", "SolveRequest", "WorkerSolver",
     "PlanResult", "RecedingPlanner",
 ]

@@ -144,7 +144,7 @@ class PlannerConfig:
         Clip of the streamed acceleration feed-forward norm (m/s^2).
     solver_process : bool
         ``planner_node`` only: run the solver in a worker process (see
-        :mod:`potgame_planner.ros.solver_worker` for the GIL measurement);
+        :mod:`potgame_planner.receding.worker` for the GIL measurement);
         false = in the node's planning thread.
     command : str
         Which setpoint topic the node streams: ``full_state``

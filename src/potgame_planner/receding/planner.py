@@ -60,12 +60,14 @@ class RecedingPlanner:
         self.dt, self.horizon = self.game.dt, self.game.horizon
         # the warm start's new tail is rolled out through each agent's model
         self._step_functions = {a.name: a.dynamics.discrete(self.dt) for a in self.game.agents}
-        self.rod = tuple(cfg.rod) or self._scenario_rod()
+        rods = self.spec.rods        # the planned drones' rods (problem.spec)
+        self.rod = tuple(cfg.rod) or (rods[0].drones if rods else ())
         for i, n in enumerate(self.rod):
             if n not in self.drones:
                 raise PlannerConfigError(f"rod[{i}]", f"{n!r} is not one of the drones "
                                          f"{', '.join(self.drones)}")
-        self.rod_length = self._rod_length()
+        self.rod_length = next((r.length for r in rods if set(r.drones) == set(self.rod)),
+                               None)
         # The physical keep-out radius per human (without margin), for checks.
         self.keepout = {}
         for c in spec.constraints:
@@ -113,18 +115,6 @@ class RecedingPlanner:
     def close(self) -> None:
         """Release the solver (stops a worker process)."""
         self.solver.close()
-
-    def _scenario_rod(self):
-        for c in self.spec.constraints:
-            if c.type == "fixed_distance" and all(n in self.drones for n in c.agents):
-                return tuple(c.agents)
-        return ()
-
-    def _rod_length(self):
-        for c in self.spec.constraints:
-            if c.type == "fixed_distance" and set(c.agents) == set(self.rod):
-                return float(c.distance)
-        return None
 
     # ------------------------------------------------------------ goals
     def set_goal(self, name: str, xyz, yaw: float = 0.0) -> None:

@@ -3,21 +3,13 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import List, Optional
+from typing import Optional
 
 from ..game import Game
-from ..scenario import ScenarioSpec
+from ..scenario import ScenarioSpec, is_person
 from ..settings import SolverSettings
 from .config import PlannerConfig, PlannerConfigError
 from .lookahead import LookaheadClearance
-
-
-def _drone_names(spec: ScenarioSpec) -> List[str]:
-    return [a.name for a in spec.agents if a.dynamics == "integrator" and a.dim == 6]
-
-
-def _human_names(spec: ScenarioSpec) -> List[str]:
-    return [a.name for a in spec.agents if a.dynamics == "human"]
 
 
 @dataclass
@@ -57,7 +49,8 @@ def build_problem(spec: ScenarioSpec, config: PlannerConfig) -> PlanningProblem:
         planner cannot measure, ...
     """
     cfg = config
-    drones_all, humans_all = _drone_names(spec), _human_names(spec)
+    drones_all = [a.name for a in spec.drones]
+    humans_all = [a.name for a in spec.people]
     drones = tuple(cfg.drones or drones_all)
     humans = tuple(cfg.humans or humans_all)
     for key, names, kind in (("drones", drones, drones_all), ("humans", humans, humans_all)):
@@ -80,7 +73,7 @@ def build_problem(spec: ScenarioSpec, config: PlannerConfig) -> PlanningProblem:
     for a in spec.agents:
         if a.name not in keep:
             continue
-        if a.dynamics == "human":
+        if is_person(a):
             a = dataclasses.replace(a, Q=list(cfg.human_Q or a.Q), R=list(cfg.human_R or a.R),
                                     Qf=list(cfg.human_Qf or a.Qf))
         agents.append(a)

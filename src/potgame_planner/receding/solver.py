@@ -1,7 +1,7 @@
 """One solve of the potential OCP: :class:`SolveRequest` in, :class:`SolveOutcome` out.
 
 Both are picklable (``planner_node`` may send them to a worker process,
-:mod:`potgame_planner.ros.solver_worker`); :class:`LocalSolver` solves in
+:mod:`potgame_planner.receding.worker`); :class:`LocalSolver` solves in
 this process.
 """
 from __future__ import annotations

@@ -44,6 +44,7 @@ import subprocess
 import sys
 import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, List, Optional
 
@@ -312,6 +313,165 @@ def plot_paths(poses, drones, humans, rod, keepout, goals, path, title="",
 
 
 # ---------------------------------------------------------------------- run
+@dataclass
+class _World:
+    """What the demo needs to know of the scenario (its roles, defined in scenario.py)."""
+
+    path: str
+    drones: List[str]
+    humans: List[str]
+    rod: tuple
+    rod_length: Optional[float]
+    keepout: Dict[str, float]
+    goals: Dict[str, list]
+
+    @classmethod
+    def load(cls, path: str) -> "_World":
+        spec = load_scenario(path)
+        rod = spec.rods[0] if spec.rods else None
+        keepout: Dict[str, float] = {}
+        for c in spec.constraints:
+            if c.type == "cylinder_clearance":
+                for h in c.around:
+                    keepout[h] = max(keepout.get(h, 0.0), float(c.radius))
+        return cls(path, [a.name for a in spec.drones], [a.name for a in spec.people],
+                   rod.drones if rod else (), rod.length if rod else None, keepout,
+                   {a.name: a.goal for a in spec.agents})
+
+
+def _node_commands(cmds, config: Path, scenario: str, sim_summary_path: Path,
+                   timeout_s: float, real_time_factor: float, sim_params, planner_params):
+    """The planner's and the simulator's command lines (``--ros-args`` included)."""
+    planner_cmd = cmds["planner_node"] + [
+        "--ros-args", "--params-file", str(config / "planner.yaml"),
+        "-p", "use_sim_time:=true", "-p", f"scenario:={scenario}"]
+    for k, v in (planner_params or {}).items():
+        planner_cmd += ["-p", f"{k}:={_param_text(v)}"]
+    sim_cmd = cmds["sim_node"] + [
+        "--ros-args", "--params-file", str(config / "sim.yaml"),
+        "-p", "gui:=false", "-p", f"real_time_factor:={float(real_time_factor)}",
+        "-p", f"timeout_s:={float(timeout_s)}", "-p", f"summary_path:={sim_summary_path}",
+        "-p", f"scenario:={scenario}", "-p", "start_when_connected:=true"]
+    for k, v in (sim_params or {}).items():
+        sim_cmd += ["-p", f"{k}:={_param_text(v)}"]
+    return planner_cmd, sim_cmd
+
+
+def _wait_until_ready(planner: subprocess.Popen, recorder: "_Recorder", timeout_s: float,
+                      log_path: Path) -> None:
+    """Until the planner advertises ``/planner/status`` (it has built its OCP)."""
+    deadline = time.monotonic() + timeout_s
+    while recorder.publishers("/planner/status") < 1:
+        if planner.poll() is not None:
+            raise DemoError(f"planner_node exited with {planner.returncode} before it was "
+                            f"ready:\n{_tail(log_path)}")
+        if time.monotonic() > deadline:
+            raise DemoError(f"planner_node not ready after {timeout_s:.0f} s:\n"
+                            f"{_tail(log_path)}")
+        time.sleep(0.1)
+
+
+def _fly(planner_cmd, sim_cmd, env, out: Path, recorder: "_Recorder", wall_limit_s: float,
+         ready_timeout_s: float, sim_nice: int, log) -> dict:
+    """Start the planner, then (once it is ready) the simulator; wait for the flight; stop.
+
+    Returns the exit codes (``sim``, ``planner``) and ``planner_alive`` (still
+    running when the simulator ended).
+    """
+    planner = sim = None
+    t0 = time.monotonic()
+    with open(out / "planner.log", "w") as planner_log, open(out / "sim.log", "w") as sim_log:
+        try:
+            log(f"[demo] starting planner: {' '.join(planner_cmd)}")
+            planner = subprocess.Popen(planner_cmd, env=env, stdout=planner_log,
+                                       stderr=subprocess.STDOUT)
+            _wait_until_ready(planner, recorder, ready_timeout_s, out / "planner.log")
+            log(f"[demo] planner ready after {time.monotonic() - t0:.1f} s; starting sim: "
+                f"{' '.join(sim_cmd)}")
+            sim = subprocess.Popen(sim_cmd, env=env, stdout=sim_log, stderr=subprocess.STDOUT,
+                                   preexec_fn=(lambda: os.nice(sim_nice)) if sim_nice else None)
+            try:
+                sim_code = sim.wait(timeout=wall_limit_s)
+            except subprocess.TimeoutExpired:
+                log(f"[demo] sim_node still running after {wall_limit_s:.0f} s wall; stopping it")
+                sim_code = _stop(sim)
+            time.sleep(0.3)          # the last status/monitor messages
+            planner_alive = planner.poll() is None
+            planner_code = _stop(planner)
+        finally:
+            for proc in (sim, planner):
+                if proc is not None and proc.poll() is None:
+                    _stop(proc)
+    return {"sim": sim_code, "planner": planner_code, "planner_alive": planner_alive}
+
+
+def _summarise(world: _World, status: List[dict], poses, sim_summary: dict, codes: dict) -> dict:
+    """The summary's measures (see the module docstring) from what was recorded."""
+    last = status[-1] if status else {}
+    cycles = last.get("cycles", 0)
+    misses = last.get("deadline_misses", 0)
+    modes: Dict[str, int] = {}
+    for s in status:
+        modes[s.get("mode", "?")] = modes.get(s.get("mode", "?"), 0) + 1
+    keepout = world.keepout
+    return {
+        "arrived": bool(codes["sim"] == 0 and sim_summary.get("arrived", False)),
+        "arrival_time_s": sim_summary.get("arrival_time_s"),
+        "min_clearance_m": sim_summary.get("min_clearance_m"),
+        "keepout_radius_m": min(keepout.values()) if keepout else None,
+        "min_clearance_margin_m": sim_summary.get("min_clearance_margin_m"),
+        "keepout_margin_m": last.get("keepout_margin_m"),
+        "clearance_violated": sim_summary.get("clearance_violated"),
+        "max_rod_error_m": sim_summary.get("max_rod_error_m"),
+        "rod_broke": sim_summary.get("rod_broke"),
+        "max_rod_force_n": sim_summary.get("max_rod_force_n"),
+        "crashed": sim_summary.get("crashed"),
+        "solve_time_s": _percentiles(s.get("solve_time_s") for s in status),
+        "cycle_time_s": _percentiles(s.get("cycle_time_s") for s in status),
+        "first_cycle_sim_time_s": status[0].get("time") if status else None,
+        "sim_connect_wait_s": sim_summary.get("connect_wait_s"),
+        "cycles": cycles,
+        "deadline_misses": misses,
+        "deadline_met_fraction": round(1.0 - misses / cycles, 4) if cycles else None,
+        "fallbacks": last.get("fallbacks", 0),
+        "modes": modes,
+        "failures_by_status": last.get("failures_by_status", {}),
+        "rejected_messages": last.get("rejected", {}),
+        "internal_errors": last.get("internal_errors"),
+        "status_messages": len(status),
+        "planner_alive_at_end": codes["planner_alive"],
+        "planner_exit_code": codes["planner"],
+        "sim_exit_code": codes["sim"],
+        "sim_result": sim_summary.get("result"),
+        "watchdog_trips": sim_summary.get("watchdog_trips"),
+        "sim_speed_x_real_time": sim_summary.get("speed_x_real_time"),
+        "recorded": _recorded_measures(poses, world.drones, world.humans, world.rod,
+                                       world.rod_length),
+    }
+
+
+def _write_outputs(summary: dict, world: _World, recorder: "_Recorder", out: Path,
+                   plot: bool) -> None:
+    """``paths.png`` (if asked), ``status.jsonl``, ``monitor.jsonl``, ``summary.json``."""
+    if plot:
+        at = summary["arrival_time_s"]
+        title = (f"{'arrived' if summary['arrived'] else 'NOT arrived'}"
+                 f"{'' if at is None else f' at {at:.1f} s'}"
+                 f", min clearance {_fmt(summary['min_clearance_m'])} m "
+                 f"(keep-out {_fmt(summary['keepout_radius_m'])} m)")
+        summary["paths_png"] = str(plot_paths(recorder.poses, world.drones, world.humans,
+                                              world.rod, world.keepout, world.goals,
+                                              out / "paths.png", title))
+    for name, records in (("status", recorder.status), ("monitor", recorder.monitor)):
+        with open(out / f"{name}.jsonl", "w") as f:
+            for d in records:
+                f.write(json.dumps(d) + "\n")
+        summary["logs"][name] = str(out / f"{name}.jsonl")
+    path = out / "summary.json"
+    path.write_text(json.dumps(summary, indent=2) + "\n")
+    summary["summary_json"] = str(path)
+
+
 def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
              real_time_factor: float = 1.0, domain_id: Optional[int] = None,
              source: Optional[bool] = None, sim_params: Optional[dict] = None,
@@ -376,146 +536,37 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
     cmds, config, extra_env, kind = _commands(prefix, use_source)
     domain = default_domain_id() if domain_id is None else int(domain_id)
     env = _child_env(extra_env, domain)
-
-    scenario_path = scenario or str(config / "scenarios" / "rod_two_humans.yaml")
-    spec = load_scenario(scenario_path)
-    drones = [a.name for a in spec.agents if a.dynamics == "integrator" and a.dim == 6]
-    humans = [a.name for a in spec.agents if a.dynamics == "human"]
-    rod, rod_length = (), None
-    keepout = {}
-    for c in spec.constraints:
-        if c.type == "fixed_distance" and set(c.agents) <= set(drones):
-            rod, rod_length = tuple(c.agents), float(c.distance)
-        if c.type == "cylinder_clearance":
-            for h in c.around:
-                keepout[h] = max(keepout.get(h, 0.0), float(c.radius))
-    goals = {a.name: a.goal for a in spec.agents}
+    world = _World.load(scenario or str(config / "scenarios" / "rod_two_humans.yaml"))
 
     sim_summary_path = out / "sim_summary.json"
     if sim_summary_path.exists():
         sim_summary_path.unlink()
-    planner_cmd = cmds["planner_node"] + [
-        "--ros-args", "--params-file", str(config / "planner.yaml"),
-        "-p", "use_sim_time:=true", "-p", f"scenario:={scenario_path}"]
-    for k, v in (planner_params or {}).items():
-        planner_cmd += ["-p", f"{k}:={_param_text(v)}"]
-    sim_cmd = cmds["sim_node"] + [
-        "--ros-args", "--params-file", str(config / "sim.yaml"),
-        "-p", "gui:=false", "-p", f"real_time_factor:={float(real_time_factor)}",
-        "-p", f"timeout_s:={float(timeout_s)}", "-p", f"summary_path:={sim_summary_path}",
-        "-p", f"scenario:={scenario_path}", "-p", "start_when_connected:=true"]
-    for k, v in (sim_params or {}).items():
-        sim_cmd += ["-p", f"{k}:={_param_text(v)}"]
+    planner_cmd, sim_cmd = _node_commands(cmds, config, world.path, sim_summary_path,
+                                          timeout_s, real_time_factor, sim_params,
+                                          planner_params)
 
     log(f"[demo] {kind} nodes, ROS_DOMAIN_ID={domain}, discovery LOCALHOST; logs in {out}/")
     t_wall0 = time.monotonic()
-    recorder = _Recorder(domain, drones + humans)
-    planner = sim = None
-    planner_log = open(out / "planner.log", "w")
-    sim_log = open(out / "sim.log", "w")
+    recorder = _Recorder(domain, world.drones + world.humans)
     try:
-        log(f"[demo] starting planner: {' '.join(planner_cmd)}")
-        planner = subprocess.Popen(planner_cmd, env=env, stdout=planner_log,
-                                   stderr=subprocess.STDOUT)
-        deadline = time.monotonic() + ready_timeout_s
-        while recorder.publishers("/planner/status") < 1:
-            if planner.poll() is not None:
-                raise DemoError(f"planner_node exited with {planner.returncode} before it was "
-                                f"ready:\n{_tail(out / 'planner.log')}")
-            if time.monotonic() > deadline:
-                raise DemoError(f"planner_node not ready after {ready_timeout_s:.0f} s:\n"
-                                f"{_tail(out / 'planner.log')}")
-            time.sleep(0.1)
-        log(f"[demo] planner ready after {time.monotonic() - t_wall0:.1f} s; starting sim: "
-            f"{' '.join(sim_cmd)}")
-        sim = subprocess.Popen(sim_cmd, env=env, stdout=sim_log, stderr=subprocess.STDOUT,
-                               preexec_fn=(lambda: os.nice(sim_nice)) if sim_nice else None)
-        wall_limit = timeout_s / max(real_time_factor, 1e-3) + 60.0
-        try:
-            sim_code = sim.wait(timeout=wall_limit)
-        except subprocess.TimeoutExpired:
-            log(f"[demo] sim_node still running after {wall_limit:.0f} s wall; stopping it")
-            sim_code = _stop(sim)
-        time.sleep(0.3)          # the last status/monitor messages
-        planner_alive = planner.poll() is None
-        planner_code = _stop(planner)
+        codes = _fly(planner_cmd, sim_cmd, env, out, recorder,
+                     timeout_s / max(real_time_factor, 1e-3) + 60.0, ready_timeout_s,
+                     sim_nice, log)
     finally:
-        for proc in (sim, planner):
-            if proc is not None and proc.poll() is None:
-                _stop(proc)
         recorder.close()
-        planner_log.close()
-        sim_log.close()
-    wall = time.monotonic() - t_wall0
-
     try:
         sim_summary = json.loads(sim_summary_path.read_text())
     except (OSError, ValueError):
         sim_summary = {}
-    status = recorder.status
-    last = status[-1] if status else {}
-    cycles = last.get("cycles", 0)
-    misses = last.get("deadline_misses", 0)
-    modes: Dict[str, int] = {}
-    for s in status:
-        modes[s.get("mode", "?")] = modes.get(s.get("mode", "?"), 0) + 1
-    recorded = _recorded_measures(recorder.poses, drones, humans, rod, rod_length)
-    summary = {
-        "arrived": bool(sim_code == 0 and sim_summary.get("arrived", False)),
-        "arrival_time_s": sim_summary.get("arrival_time_s"),
-        "min_clearance_m": sim_summary.get("min_clearance_m"),
-        "keepout_radius_m": min(keepout.values()) if keepout else None,
-        "min_clearance_margin_m": sim_summary.get("min_clearance_margin_m"),
-        "keepout_margin_m": last.get("keepout_margin_m"),
-        "clearance_violated": sim_summary.get("clearance_violated"),
-        "max_rod_error_m": sim_summary.get("max_rod_error_m"),
-        "rod_broke": sim_summary.get("rod_broke"),
-        "max_rod_force_n": sim_summary.get("max_rod_force_n"),
-        "crashed": sim_summary.get("crashed"),
-        "solve_time_s": _percentiles(s.get("solve_time_s") for s in status),
-        "cycle_time_s": _percentiles(s.get("cycle_time_s") for s in status),
-        "first_cycle_sim_time_s": status[0].get("time") if status else None,
-        "sim_connect_wait_s": sim_summary.get("connect_wait_s"),
-        "cycles": cycles,
-        "deadline_misses": misses,
-        "deadline_met_fraction": round(1.0 - misses / cycles, 4) if cycles else None,
-        "fallbacks": last.get("fallbacks", 0),
-        "modes": modes,
-        "failures_by_status": last.get("failures_by_status", {}),
-        "rejected_messages": last.get("rejected", {}),
-        "internal_errors": last.get("internal_errors"),
-        "status_messages": len(status),
-        "planner_alive_at_end": planner_alive,
-        "planner_exit_code": planner_code,
-        "sim_exit_code": sim_code,
-        "sim_result": sim_summary.get("result"),
-        "watchdog_trips": sim_summary.get("watchdog_trips"),
-        "sim_speed_x_real_time": sim_summary.get("speed_x_real_time"),
-        "recorded": recorded,
-        "wall_time_s": round(wall, 2),
+    summary = _summarise(world, recorder.status, recorder.poses, sim_summary, codes)
+    summary.update({
+        "wall_time_s": round(time.monotonic() - t_wall0, 2),
         "nodes": kind,
         "ros_domain_id": domain,
         "real_time_factor": real_time_factor,
         "logs": {"planner": str(out / "planner.log"), "sim": str(out / "sim.log")},
-    }
-    if plot:
-        at = summary["arrival_time_s"]
-        title = (f"{'arrived' if summary['arrived'] else 'NOT arrived'}"
-                 f"{'' if at is None else f' at {at:.1f} s'}"
-                 f", min clearance {_fmt(summary['min_clearance_m'])} m "
-                 f"(keep-out {_fmt(summary['keepout_radius_m'])} m)")
-        summary["paths_png"] = str(plot_paths(recorder.poses, drones, humans, rod, keepout,
-                                              goals, out / "paths.png", title))
-    with open(out / "status.jsonl", "w") as f:
-        for d in status:
-            f.write(json.dumps(d) + "\n")
-    with open(out / "monitor.jsonl", "w") as f:
-        for d in recorder.monitor:
-            f.write(json.dumps(d) + "\n")
-    summary["logs"].update(status=str(out / "status.jsonl"), monitor=str(out / "monitor.jsonl"))
-    path = out / "summary.json"
-    path.write_text(json.dumps(summary, indent=2) + "\n")
-    summary["summary_json"] = str(path)
+    })
+    _write_outputs(summary, world, recorder, out, plot)
     return summary
 
 

@@ -68,7 +68,7 @@ Two measurements decided the design:
    on a 200-step version of the OCP and attaches them to the test report:
    12.8 vs 32.5 ms per iteration on the development machine).  So the OCP
    is built and solved in a
-   worker process (:mod:`potgame_planner.ros.solver_worker`,
+   worker process (:mod:`potgame_planner.receding.worker`,
    ``solver_process: true``); the planning thread sends the request and
    waits on a pipe, holding no GIL.
 2. rclpy 7.1's ``MultiThreadedExecutor`` (three mutually exclusive callback
@@ -125,7 +125,7 @@ from .crazyswarm import command_stream
 from .markers import planner_markers
 from .parameters import unknown_parameter_error
 from .share import default_scenario_path
-from .solver_worker import WorkerSolver
+from ..receding.worker import WorkerSolver
 
 EXIT_OK, EXIT_CONFIG, EXIT_INTERRUPTED = 0, 2, 130
 _RELIABLE_1 = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,

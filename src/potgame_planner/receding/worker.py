@@ -1,4 +1,4 @@
-"""The potential-OCP solver in a separate worker process (used by ``planner_node``).
+"""The potential-OCP solver in a separate worker process (used by ``planner_node``; no ROS).
 
 Why a process: CasADi 3.8 releases the GIL while IPOPT runs but re-acquires
 it many times per solve (interrupt checks, printing).  In a process whose
@@ -29,7 +29,8 @@ import multiprocessing as mp
 import signal
 import time
 
-from ..receding import LocalSolver, PlannerConfig, SolveOutcome, SolveRequest
+from .config import PlannerConfig
+from .solver import LocalSolver, SolveOutcome, SolveRequest
 
 
 def _worker_main(conn, spec, config) -> None:
