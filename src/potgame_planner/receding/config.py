@@ -1,16 +1,19 @@
 """Configuration of the receding-horizon planner (and of ``planner_node``).
 
-:class:`PlannerConfig` (the defaults are the one source of truth), its error
-:class:`PlannerConfigError`, and the per-field type coercion used when
-loading YAML or ROS parameters.
+:class:`PlannerConfig` (the defaults are the one source of truth) and its
+error :class:`PlannerConfigError`.  Every field is checked with
+:mod:`potgame_shared.fields` (the project's one field-checking helper),
+whether it comes from YAML, ROS parameters or Python.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, fields
 from typing import List, Mapping
 
 import numpy as np
+
+from potgame_shared import fields as check
+from potgame_shared.fields import FieldError
 
 from ..settings import BACKENDS
 
@@ -19,17 +22,12 @@ COMMANDS = ("full_state", "position")
 COMMAND_INTERFACES = ("standard", "crazyswarm2")
 
 
-class PlannerConfigError(ValueError):
-    """Invalid planner configuration; the message starts with the field name."""
+class PlannerConfigError(FieldError):
+    """Invalid planner configuration; the message starts with the field name.
 
-    def __init__(self, field_name: str, message: str):
-        super().__init__(f"{field_name}: {message}")
-        self.field = field_name
-        self.detail = message
-
-    def __reduce__(self):
-        # two constructor arguments: the default pickling (str(self)) would not rebuild it
-        return type(self), (self.field, self.detail)
+    A :class:`potgame_shared.fields.FieldError` (so a ``ValueError``) with
+    ``field`` and ``detail``; picklable (the solver worker may return one).
+    """
 
 
 def _doc(text: str, kind: str) -> dict:
@@ -260,7 +258,7 @@ class PlannerConfig:
             if key not in known:
                 raise PlannerConfigError(f"{prefix}{key}", "unknown parameter (known: "
                                          f"{', '.join(known)})")
-            values[key] = _coerce(f"{prefix}{key}", value, known[key].metadata["kind"])
+            values[key] = _check_kind(f"{prefix}{key}", value, known[key].metadata["kind"])
         cfg = cls(**values)
         cfg.validate(where)
         return cfg
@@ -269,58 +267,12 @@ class PlannerConfig:
         """Check every field; raise :class:`PlannerConfigError` naming the bad one."""
         prefix = f"{where}." if where else ""
         for f in fields(self):
-            object.__setattr__(self, f.name, _coerce(f"{prefix}{f.name}",
-                                                     getattr(self, f.name), f.metadata["kind"]))
-
-        def positive(name):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise PlannerConfigError(f"{prefix}{name}", f"must be a positive number, got {v!r}")
-
-        def nonneg(name):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise PlannerConfigError(f"{prefix}{name}", f"must be >= 0, got {v!r}")
-
-        for name in ("period_s", "setpoint_rate_hz", "pose_timeout_s", "certify_tol",
-                     "human_filter_tau_s", "max_setpoint_speed_mps", "max_setpoint_accel_mps2"):
-            positive(name)
-        for name in ("tol", "keepout_margin_m", "max_solve_time_s", "human_speed_tol_mps",
-                     "human_turn_rate_max", "human_min_speed_mps", "solve_delay_s"):
-            nonneg(name)
-        if self.setpoint_rate_hz < 10.0:
-            raise PlannerConfigError(f"{prefix}setpoint_rate_hz",
-                                     f"must be >= 10 Hz (Crazyflie streaming minimum), "
-                                     f"got {self.setpoint_rate_hz:g}")
-        if self.human_lookahead_points < 1:
-            raise PlannerConfigError(f"{prefix}human_lookahead_points",
-                                     f"must be >= 1, got {self.human_lookahead_points}")
-        nonneg("human_lookahead_s")
-        nonneg("human_lookahead_min_speed_mps")
-        if self.max_iter < 0:
-            raise PlannerConfigError(f"{prefix}max_iter", f"must be >= 0, got {self.max_iter}")
-        for name in ("backend", "fallback_backend"):
-            v = getattr(self, name)
-            if v not in ("",) + BACKENDS:
-                raise PlannerConfigError(f"{prefix}{name}", f"must be empty or one of "
-                                         f"{', '.join(BACKENDS)}, got {v!r}")
-        if self.command not in COMMANDS:
-            raise PlannerConfigError(f"{prefix}command", f"must be one of "
-                                     f"{', '.join(COMMANDS)}, got {self.command!r}")
-        if self.command_interface not in COMMAND_INTERFACES:
-            raise PlannerConfigError(f"{prefix}command_interface", f"must be one of "
-                                     f"{', '.join(COMMAND_INTERFACES)}, "
-                                     f"got {self.command_interface!r}")
-        if self.human_model not in HUMAN_MODELS:
-            raise PlannerConfigError(f"{prefix}human_model", f"must be one of "
-                                     f"{', '.join(HUMAN_MODELS)}, got {self.human_model!r}")
-        for name, size in (("human_Q", 4), ("human_R", 2), ("human_Qf", 4)):
-            v = getattr(self, name)
-            if v and (len(v) != size or any(not (math.isfinite(x) and x >= 0) for x in v)):
-                raise PlannerConfigError(f"{prefix}{name}", f"expected empty or {size} "
-                                         f"non-negative numbers, got {v!r}")
-        if any(not math.isfinite(x) for x in self.goals):
-            raise PlannerConfigError(f"{prefix}goals", "must be finite")
+            name = f"{prefix}{f.name}"
+            value = _check_kind(name, getattr(self, f.name), f.metadata["kind"])
+            rule = _RULES.get(f.name)
+            if rule is not None:
+                value = rule(name, value)
+            object.__setattr__(self, f.name, value)
         if self.goals and len(self.goals) % 4:
             raise PlannerConfigError(f"{prefix}goals", f"expected 4 numbers (x, y, z, yaw) per "
                                      f"drone, got {len(self.goals)}")
@@ -334,42 +286,74 @@ class PlannerConfig:
         return self
 
 
-def _coerce(name: str, value, kind: str):
-    """Type-check one field value (ints for floats ok; tuples for lists ok)."""
-    def bad(expected):
-        raise PlannerConfigError(name, f"expected {expected}, got {value!r}")
+_E = PlannerConfigError
 
-    if kind == "string":
-        if not isinstance(value, str):
-            bad("a string")
-        return value
-    if kind == "bool":
-        if not isinstance(value, (bool, np.bool_)):
-            bad("true or false")
-        return bool(value)
-    if kind == "integer":
-        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-            bad("an integer")
-        return int(value)
-    if kind == "double":
-        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
-            bad("a number")
-        v = float(value)
-        if math.isnan(v):
-            bad("a number, not NaN")
-        return v
-    if kind in ("string_array", "double_array"):
-        if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple, np.ndarray)):
-            bad("a list")
-        out = []
-        for i, v in enumerate(value):
-            if kind == "string_array":
-                if not isinstance(v, str) or not v:
-                    raise PlannerConfigError(f"{name}[{i}]", f"expected a name, got {v!r}")
-                out.append(v)
-            else:
-                if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.number)):
-                    raise PlannerConfigError(f"{name}[{i}]", f"expected a number, got {v!r}")
-                out.append(float(v))
-        return out
-    raise AssertionError(kind)
+
+def _names(name: str, value, error=_E) -> list:
+    """A list of non-empty names (tuples and arrays too), as ``list`` of ``str``."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple, np.ndarray)):
+        raise error(name, f"expected a list of names, got {value!r}")
+    return [check.text(f"{name}[{i}]", v, nonempty=True, error=error)
+            for i, v in enumerate(value)]
+
+
+_KINDS = {
+    "string": lambda n, v: check.text(n, v, error=_E),
+    "bool": lambda n, v: check.boolean(n, v, error=_E),
+    "integer": lambda n, v: check.integer(n, v, error=_E),
+    "double": lambda n, v: check.number(n, v, error=_E),
+    "string_array": _names,
+    "double_array": lambda n, v: check.vector(n, v, error=_E),
+}
+
+
+def _check_kind(name: str, value, kind: str):
+    """Type-check one field value (ints for floats ok; tuples for lists ok)."""
+    return _KINDS[kind](name, value)
+
+
+def _positive(n, v):
+    return check.number(n, v, above=0, error=_E)
+
+
+def _nonneg(n, v):
+    return check.number(n, v, minimum=0, error=_E)
+
+
+def _streaming_rate(n, v):
+    def error(field_name, message):
+        return _E(field_name, f"{message} (Crazyflie streaming minimum, Hz)")
+    return check.number(n, v, minimum=10, error=error)
+
+
+def _weights(size):
+    def rule(n, v):
+        return check.vector(n, v, size, minimum=0, error=_E) if v else v
+    return rule
+
+
+def _one_of(options):
+    return lambda n, v: check.choice(n, v, options, error=_E)
+
+
+# Per-field value rules beyond the type (the kind in the field's metadata).
+_RULES = {
+    **{name: _positive for name in (
+        "period_s", "pose_timeout_s", "certify_tol", "human_filter_tau_s",
+        "max_setpoint_speed_mps", "max_setpoint_accel_mps2")},
+    **{name: _nonneg for name in (
+        "tol", "keepout_margin_m", "max_solve_time_s", "human_speed_tol_mps",
+        "human_turn_rate_max", "human_min_speed_mps", "solve_delay_s", "human_lookahead_s",
+        "human_lookahead_min_speed_mps")},
+    "setpoint_rate_hz": _streaming_rate,
+    "human_lookahead_points": lambda n, v: check.integer(n, v, minimum=1, error=_E),
+    "max_iter": lambda n, v: check.integer(n, v, minimum=0, error=_E),
+    "backend": _one_of(("",) + BACKENDS),
+    "fallback_backend": _one_of(("",) + BACKENDS),
+    "command": _one_of(COMMANDS),
+    "command_interface": _one_of(COMMAND_INTERFACES),
+    "human_model": _one_of(HUMAN_MODELS),
+    "human_Q": _weights(4),
+    "human_R": _weights(2),
+    "human_Qf": _weights(4),
+}
