@@ -8,7 +8,9 @@ constrained OCP whose cost is the sum of all players' costs; its solution is
 a generalized Nash equilibrium of the game) warm-started from the previous
 plan shifted by the elapsed steps, and keeps the result as the *active plan*.
 :meth:`RecedingPlanner.setpoint` samples the drones' part of the active plan
-at any time (see :mod:`potgame_planner.setpoints`).  Nothing here imports ROS.
+at any time (see :mod:`potgame_planner.setpoints`).  The solve runs in this
+process (:class:`LocalSolver`) or in a child process (:class:`WorkerSolver`,
+what ``planner_node`` uses).  Nothing here imports ROS.
 
 Players and what is executed
 ----------------------------

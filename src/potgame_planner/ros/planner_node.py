@@ -10,7 +10,8 @@ One ROS parameter per field of :class:`potgame_planner.receding.PlannerConfig`
 plus the standard ``use_sim_time`` (set it when the simulator publishes
 ``/clock``: the planning and streaming timers and all stamps then follow sim
 time).  Invalid values stop the node with a one-line error naming the
-parameter (exit status 2).
+parameter (exit status 2).  SIGINT (once, or again while it shuts down)
+stops it cleanly with exit status 130.
 
 Topics (Crazyswarm2 naming, frame ``world``)
 --------------------------------------------
