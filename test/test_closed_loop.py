@@ -14,12 +14,12 @@ planned and flown drone distance holds without the physical rod), and every
 plan keeps the keep-out margin from the predicted people.
 """
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from potgame_planner.ros.demo import find_install_prefix, run_demo
-from potgame_planner.ros.share import SOURCE_ROOT
 
 DOMAIN_ID = 80 + os.getpid() % 20        # 80..99 (the node tests use 60..79)
 RADIUS = 0.6324555320      # the scenario's keep-out radius sqrt(0.4) m
@@ -27,7 +27,7 @@ ROD_WEIGHT_SHARE_N = 0.010 * 9.81 / 2     # 10 g rod: each joint carries half at
 # Upper bound on the rod's joint force (N): measured 0.084 N in the calm world
 # with the planner's rod constraint, 0.17 N without it (issue 12's audit).
 ROD_FORCE_MAX_N = 0.13
-SCENARIO = SOURCE_ROOT / "config" / "scenarios" / "rod_two_humans.yaml"
+SCENARIO = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "rod_two_humans.yaml"
 # Bound on the horizontal distance (m) between a drone and its current
 # setpoint: measured in the lockstep runs below (0.060 m while the rod turns,
 # 0.077 m passing the people; each run asserts it).  The closed loop over DDS
