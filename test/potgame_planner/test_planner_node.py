@@ -160,6 +160,8 @@ def test_messages_stale_and_nan_fallback_and_recovery(ros):
     ros.start()
     s = world.wait_status(lambda s: s["mode"] == "plan", what="mode plan")
     assert s["solver_status"] == "solved"
+    # wall clock (use_sim_time false): the cycle's stamp is exact, not 6 digits
+    assert s["stamp"] == s["time"] and abs(s["time"] - time.time()) < 5.0, s
     for key in ("solve_time_s", "iterations", "deadline_misses", "cycles", "fallbacks",
                 "stale", "rejected", "mode", "reason"):
         assert key in s
@@ -233,24 +235,33 @@ def test_infeasible_start_reports_failure_and_holds_position(ros):
 
 
 def test_setpoints_stream_while_solves_are_slow(ros):
-    planner, world = ros(solve_delay_s=0.3)
+    delay = 0.3
+    planner, world = ros(solve_delay_s=delay)
     ros.start()
     world.wait_status(lambda s: s["mode"] == "plan", what="mode plan")
     t0 = time.monotonic()
     time.sleep(3.0)
     t1 = time.monotonic()
     with world.lock:
-        times = np.array([t for t, _ in world.setpoints["cf1"] if t0 <= t <= t1])
+        msgs = [m for t, m in world.setpoints["cf1"] if t0 <= t <= t1]
         statuses = [s for t, s in world.status if t0 <= t <= t1]
-    rate = len(times) / (t1 - t0)
-    gaps = np.diff(times)
-    print(f"\nsetpoint rate {rate:.1f} Hz, max gap {gaps.max():.3f} s during 0.3 s solves")
-    assert rate >= 10.0 and gaps.max() < 0.2
+    # The node's own stamps (its clock when the stream timer fired): what the
+    # drone's watchdog sees, without this test process's delivery delays.
+    stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in msgs])
+    assert len(stamps) >= 10 * (t1 - t0) / 2, f"{len(stamps)} setpoints in {t1 - t0:.1f} s"
+    gaps = np.diff(stamps)
+    rate = len(stamps) / (stamps[-1] - stamps[0])
+    print(f"\nsetpoint rate {rate:.1f} Hz, max gap {gaps.max():.3f} s (node stamps), "
+          f"during {delay} s solves")
+    assert np.all(gaps > 0)
+    # A stream that waited for the solves would pause for a whole solve: every
+    # gap must be shorter than one, and the rate at least the Crazyflie minimum.
+    assert gaps.max() < delay and rate >= 10.0
     # every cycle overran its 0.1 s deadline, and the late plans were still used
     assert statuses and all(s["deadline_miss"] for s in statuses)
     assert sum(s["mode"] == "plan" for s in statuses) >= 0.75 * len(statuses)
     assert statuses[-1]["deadline_misses"] >= len(statuses)
-    assert all(s["cycle_time_s"] >= 0.3 for s in statuses)
+    assert all(s["cycle_time_s"] >= delay for s in statuses)
 
 
 def test_goal_topic_and_position_command(ros):
@@ -305,3 +316,33 @@ def test_bad_parameter_is_a_clear_error():
     assert res.returncode == 2
     assert "setpoint_rate_hz: must be >= 10" in res.stderr
     assert "Traceback" not in res.stderr + res.stdout
+
+
+@pytest.mark.parametrize("sigints", [1, 2])
+def test_sigint_exits_130_without_a_traceback(tmp_path, sigints):
+    """SIGINT once, or twice (the second while destroy_node() runs): exit 130, no traceback."""
+    import signal
+    env = dict(os.environ, PYTHONPATH=str(SRC), ROS_DOMAIN_ID=str(DOMAIN_ID),
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    log = tmp_path / "planner.log"
+    with open(log, "w") as out:
+        proc = subprocess.Popen([sys.executable, "-m", "potgame_planner.ros.planner_node"],
+                                env=env, stdout=out, stderr=subprocess.STDOUT)
+        try:
+            t_end = time.monotonic() + 120.0
+            while "OCP built" not in log.read_text() and time.monotonic() < t_end:
+                assert proc.poll() is None, log.read_text()
+                time.sleep(0.1)
+            assert "OCP built" in log.read_text(), "planner_node did not start in 120 s"
+            time.sleep(0.5)
+            for _ in range(sigints):
+                proc.send_signal(signal.SIGINT)
+                time.sleep(0.02)
+            code = proc.wait(timeout=30.0)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    text = log.read_text()
+    assert code == 130, text
+    assert "Traceback" not in text and "KeyboardInterrupt" not in text, text

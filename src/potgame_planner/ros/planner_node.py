@@ -10,7 +10,8 @@ One ROS parameter per field of :class:`potgame_planner.receding.PlannerConfig`
 plus the standard ``use_sim_time`` (set it when the simulator publishes
 ``/clock``: the planning and streaming timers and all stamps then follow sim
 time).  Invalid values stop the node with a one-line error naming the
-parameter (exit status 2).
+parameter (exit status 2).  SIGINT (once, or again while it shuts down)
+stops it cleanly with exit status 130.
 
 Topics (Crazyswarm2 naming, frame ``world``)
 --------------------------------------------
@@ -68,7 +69,7 @@ Two measurements decided the design:
    on a 200-step version of the OCP and attaches them to the test report:
    12.8 vs 32.5 ms per iteration on the development machine).  So the OCP
    is built and solved in a
-   worker process (:mod:`potgame_planner.ros.solver_worker`,
+   worker process (:mod:`potgame_planner.receding.worker`,
    ``solver_process: true``); the planning thread sends the request and
    waits on a pipe, holding no GIL.
 2. rclpy 7.1's ``MultiThreadedExecutor`` (three mutually exclusive callback
@@ -99,6 +100,7 @@ every solve to exercise this.
 from __future__ import annotations
 
 import json
+import signal
 import sys
 import threading
 import traceback
@@ -124,9 +126,9 @@ from .crazyswarm import command_stream
 from .markers import planner_markers
 from .parameters import unknown_parameter_error
 from .share import default_scenario_path
-from .solver_worker import WorkerSolver
+from ..receding.worker import WorkerSolver
 
-EXIT_OK, EXIT_CONFIG = 0, 2
+EXIT_OK, EXIT_CONFIG, EXIT_INTERRUPTED = 0, 2, 130
 _RELIABLE_1 = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_LAST, depth=1)
 _RELIABLE_10 = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
@@ -171,7 +173,7 @@ class PlannerNode(Node):
         try:
             self.planner = RecedingPlanner(spec, cfg, solver_factory=factory)
             self._start(spec, scenario)
-        except Exception:
+        except BaseException:        # also Ctrl-C while the worker builds the OCP
             self.destroy_node()      # stops any solver worker; main() never got the node
             raise
 
@@ -368,7 +370,7 @@ class PlannerNode(Node):
         out = self.planner.status()
         out["solver_restarts"] = getattr(self.planner.solver, "restarts", 0)
         with self._lock:
-            out.update(time=round(now, 4), rejected=dict(self.rejected),
+            out.update(time=now, rejected=dict(self.rejected),
                        rejected_reasons=dict(self._rejected_reason),
                        goals_rejected=self.goals_rejected,
                        setpoints_sent=self.setpoints_sent,
@@ -376,8 +378,36 @@ class PlannerNode(Node):
         return out
 
 
+class _Interrupts:
+    """SIGINT handler: the first one stops the node (KeyboardInterrupt), later ones are counted.
+
+    ``ros2 launch`` without a TTY signals the whole process group, and a user
+    presses Ctrl-C twice: a second KeyboardInterrupt during ``destroy_node()``
+    (joining the planning thread, stopping the solver worker) would skip the
+    rest of the clean-up and print a traceback.  Installed before
+    ``rclpy.init``, which keeps it as the handler it chains to.
+    """
+
+    def __init__(self):
+        self.count = 0
+
+    def __call__(self, signum, frame):
+        self.count += 1
+        if self.count == 1:
+            raise KeyboardInterrupt
+
+
 def main(args=None) -> int:
-    """Run the planner until Ctrl-C / shutdown; exit status 0, or 2 on bad configuration."""
+    """Run the planner until Ctrl-C / shutdown.
+
+    Returns
+    -------
+    int
+        0 after an external shutdown, 130 after SIGINT (one or more), 2 on a
+        bad configuration, 1 on any other failure to run.
+    """
+    interrupts = _Interrupts()
+    signal.signal(signal.SIGINT, interrupts)
     rclpy.init(args=args)
     node = None
     code = EXIT_OK
@@ -401,6 +431,8 @@ def main(args=None) -> int:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+    if interrupts.count and code == EXIT_OK:
+        code = EXIT_INTERRUPTED
     return code
 
 
