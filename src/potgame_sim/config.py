@@ -12,8 +12,10 @@ All positions are in the world frame (ENU, m), angles in rad.
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass, field
+from functools import partial
+
+from potgame_shared import fields as F
 
 MAX_HUMAN_SPEED = 1.5
 """Upper bound on a scripted human's walking speed in m/s (the paper's)."""
@@ -21,46 +23,30 @@ MAX_HUMAN_SPEED = 1.5
 MIN_PHYSICS_RATE = 240.0
 """Lowest accepted physics rate in Hz (rod constraints get soft below it)."""
 
+MAX_ROD_MASS = 0.03
+"""Heaviest rod in kg the two carrying Crazyflies can lift (their payload budget)."""
 
-class ConfigError(ValueError):
-    """Invalid simulator configuration.
+
+class ConfigError(F.FieldError):
+    """Invalid simulator configuration (a :class:`potgame_shared.fields.FieldError`).
 
     Attributes
     ----------
     field : str
         Dotted path of the offending field, e.g. ``humans[1].speed_mps``.
+    detail : str
+        What is wrong with it.
     """
 
-    def __init__(self, field_name: str, message: str) -> None:
-        super().__init__(f"{field_name}: {message}")
-        self.field = field_name
-        self.detail = message
 
-    def __reduce__(self):
-        # two constructor arguments: the default pickling (str(self)) would not rebuild it
-        return type(self), (self.field, self.detail)
+# The shared field checks, raising the simulator's own error.
+_number = partial(F.number, error=ConfigError)
+_vector = partial(F.vector, error=ConfigError)
 
 
-def _check_vec(name: str, value, length: int) -> None:
-    # numbers only: float() would also take True and "1.5"
-    bad = ConfigError(name, f"expected {length} numbers, got {value!r}")
-    try:
-        items = list(value)
-        if isinstance(value, (str, bytes)) or any(isinstance(v, (bool, str, bytes))
-                                                  for v in items):
-            raise TypeError
-        values = [float(v) for v in items]
-    except (TypeError, ValueError):
-        raise bad from None
-    if len(values) != length:
-        raise ConfigError(name, f"expected {length} numbers, got {len(values)}")
-    if not all(math.isfinite(v) for v in values):
-        raise ConfigError(name, f"must be finite, got {value!r}")
-
-
-def _check_positive(name: str, value) -> None:
-    if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise ConfigError(name, f"must be a positive finite number, got {value!r}")
+def _name(field_name: str, value) -> None:
+    if not isinstance(value, str) or not value.isidentifier():
+        raise ConfigError(field_name, f"must be an identifier, got {value!r}")
 
 
 @dataclass
@@ -89,15 +75,12 @@ class DroneConfig:
 
     def validate(self, prefix: str) -> None:
         """Raise :class:`ConfigError` on a bad field (``prefix`` names self)."""
-        if not isinstance(self.name, str) or not self.name.isidentifier():
-            raise ConfigError(f"{prefix}.name", f"must be an identifier, got {self.name!r}")
-        _check_vec(f"{prefix}.start", self.start, 3)
-        if self.start[2] <= 0.05:
+        _name(f"{prefix}.name", self.name)
+        if _vector(f"{prefix}.start", self.start, 3)[2] <= 0.05:
             raise ConfigError(f"{prefix}.start", "drones start hovering: z must be > 0.05 m")
-        if not math.isfinite(self.yaw):
-            raise ConfigError(f"{prefix}.yaw", "must be finite")
+        _number(f"{prefix}.yaw", self.yaw)
         if self.goal is not None:
-            _check_vec(f"{prefix}.goal", self.goal, 3)
+            _vector(f"{prefix}.goal", self.goal, 3)
 
 
 @dataclass
@@ -137,20 +120,15 @@ class HumanConfig:
 
     def validate(self, prefix: str) -> None:
         """Raise :class:`ConfigError` on a bad field (``prefix`` names self)."""
-        if not isinstance(self.name, str) or not self.name.isidentifier():
-            raise ConfigError(f"{prefix}.name", f"must be an identifier, got {self.name!r}")
-        _check_vec(f"{prefix}.start", self.start, 2)
-        _check_vec(f"{prefix}.goal", self.goal, 2)
+        _name(f"{prefix}.name", self.name)
+        _vector(f"{prefix}.start", self.start, 2)
+        _vector(f"{prefix}.goal", self.goal, 2)
         for k, wp in enumerate(self.waypoints):
-            _check_vec(f"{prefix}.waypoints[{k}]", wp, 2)
-        _check_positive(f"{prefix}.speed_mps", self.speed_mps)
-        if self.speed_mps > MAX_HUMAN_SPEED:
-            raise ConfigError(f"{prefix}.speed_mps",
-                              f"{self.speed_mps} m/s exceeds the limit {MAX_HUMAN_SPEED} m/s")
-        _check_positive(f"{prefix}.radius", self.radius)
-        _check_positive(f"{prefix}.height", self.height)
-        if not math.isfinite(self.start_delay_s) or self.start_delay_s < 0:
-            raise ConfigError(f"{prefix}.start_delay_s", "must be >= 0")
+            _vector(f"{prefix}.waypoints[{k}]", wp, 2)
+        _number(f"{prefix}.speed_mps", self.speed_mps, above=0, maximum=MAX_HUMAN_SPEED)
+        _number(f"{prefix}.radius", self.radius, above=0)
+        _number(f"{prefix}.height", self.height, above=0)
+        _number(f"{prefix}.start_delay_s", self.start_delay_s, minimum=0)
 
 
 @dataclass
@@ -185,15 +163,13 @@ class RodConfig:
         """Raise :class:`ConfigError` on a bad field (``prefix`` names self)."""
         if len(self.drones) != 2 or self.drones[0] == self.drones[1]:
             raise ConfigError(f"{prefix}.drones", f"need two distinct drones, got {self.drones!r}")
-        _check_positive(f"{prefix}.length", self.length)
-        _check_positive(f"{prefix}.mass", self.mass)
-        if self.mass > 0.03:
-            raise ConfigError(f"{prefix}.mass",
-                              f"{self.mass} kg exceeds the two drones' payload budget (0.03 kg)")
-        _check_positive(f"{prefix}.radius", self.radius)
-        if not math.isfinite(self.attach_offset_z) or self.attach_offset_z < 0:
-            raise ConfigError(f"{prefix}.attach_offset_z", "must be >= 0")
-        _check_positive(f"{prefix}.max_force", self.max_force)
+        _number(f"{prefix}.length", self.length, above=0)
+        if _number(f"{prefix}.mass", self.mass, above=0) > MAX_ROD_MASS:
+            raise ConfigError(f"{prefix}.mass", f"{self.mass} kg exceeds the two drones' "
+                                                f"payload budget ({MAX_ROD_MASS} kg)")
+        _number(f"{prefix}.radius", self.radius, above=0)
+        _number(f"{prefix}.attach_offset_z", self.attach_offset_z, minimum=0)
+        _number(f"{prefix}.max_force", self.max_force, above=0)
 
 
 @dataclass
@@ -214,11 +190,8 @@ class RatesConfig:
 
     def validate(self, prefix: str) -> None:
         """Raise :class:`ConfigError` on a bad field (``prefix`` names self)."""
-        _check_positive(f"{prefix}.physics_rate_hz", self.physics_rate_hz)
-        _check_positive(f"{prefix}.control_rate_hz", self.control_rate_hz)
-        if self.physics_rate_hz < MIN_PHYSICS_RATE:
-            raise ConfigError(f"{prefix}.physics_rate_hz",
-                              f"must be >= {MIN_PHYSICS_RATE} Hz, got {self.physics_rate_hz}")
+        _number(f"{prefix}.physics_rate_hz", self.physics_rate_hz, minimum=MIN_PHYSICS_RATE)
+        _number(f"{prefix}.control_rate_hz", self.control_rate_hz, above=0)
         ratio = self.physics_rate_hz / self.control_rate_hz
         if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:
             raise ConfigError(f"{prefix}.physics_rate_hz",
@@ -269,22 +242,12 @@ class MonitorConfig:
 
     def validate(self, prefix: str) -> None:
         """Raise :class:`ConfigError` on a bad field (``prefix`` names self)."""
-        _check_positive(f"{prefix}.goal_tolerance_m", self.goal_tolerance_m)
-        if not math.isfinite(self.arrival_dwell_s) or self.arrival_dwell_s < 0:
-            raise ConfigError(f"{prefix}.arrival_dwell_s", "must be >= 0")
-        _check_positive(f"{prefix}.crash_height_m", self.crash_height_m)
-        if not 0 < self.crash_tilt_rad < math.pi:
+        _number(f"{prefix}.goal_tolerance_m", self.goal_tolerance_m, above=0)
+        _number(f"{prefix}.arrival_dwell_s", self.arrival_dwell_s, minimum=0)
+        _number(f"{prefix}.crash_height_m", self.crash_height_m, above=0)
+        if not 0 < _number(f"{prefix}.crash_tilt_rad", self.crash_tilt_rad) < math.pi:
             raise ConfigError(f"{prefix}.crash_tilt_rad", "must be in (0, pi)")
-        _check_positive(f"{prefix}.rod_break_m", self.rod_break_m)
-
-
-def _check_number(name: str, value, minimum: float, strict: bool = False) -> None:
-    """A finite real number (not a bool) ``>= minimum`` (``> minimum`` if ``strict``)."""
-    if (isinstance(value, bool) or not isinstance(value, (int, float))
-            or not math.isfinite(value)):
-        raise ConfigError(name, f"expected a finite number, got {value!r}")
-    if value < minimum or (strict and value == minimum):
-        raise ConfigError(name, f"must be {'>' if strict else '>='} {minimum:g}, got {value}")
+        _number(f"{prefix}.rod_break_m", self.rod_break_m, above=0)
 
 
 @dataclass
@@ -315,26 +278,28 @@ class DisturbanceConfig:
         Seed (>= 0) of the one random generator: the same seed reproduces a run.
     """
 
-    wind_force_n: tuple = (0.0, 0.0, 0.0)
-    gust_std_n: float = 0.0
-    gust_tau_s: float = 0.5
-    pose_noise_std_m: float = 0.0
-    yaw_noise_std_rad: float = 0.0
-    seed: int = 0
+    # "doc": the sim node's description of its ``disturbance.<field>`` parameter
+    wind_force_n: tuple = field(default=(0.0, 0.0, 0.0), metadata={
+        "doc": "steady wind force on every drone, N, world frame [x, y, z]"})
+    gust_std_n: float = field(default=0.0, metadata={
+        "doc": "gust force std per world axis and drone, N (Ornstein-Uhlenbeck); 0 = off"})
+    gust_tau_s: float = field(default=0.5, metadata={
+        "doc": "gust correlation time, s (> 0)"})
+    pose_noise_std_m: float = field(default=0.0, metadata={
+        "doc": "std of the noise on the published drone positions, m per axis; 0 = off"})
+    yaw_noise_std_rad: float = field(default=0.0, metadata={
+        "doc": "std of the noise on the published drone yaws, rad; 0 = off"})
+    seed: int = field(default=0, metadata={
+        "doc": "seed of the disturbances' random generator (>= 0): same seed, same run"})
 
     def validate(self, prefix: str) -> None:
         """Raise :class:`ConfigError` on a bad field (``prefix`` names self)."""
-        if isinstance(self.wind_force_n, (str, bytes)):
-            raise ConfigError(f"{prefix}.wind_force_n",
-                              f"expected 3 numbers, got {self.wind_force_n!r}")
-        _check_vec(f"{prefix}.wind_force_n", self.wind_force_n, 3)
-        _check_number(f"{prefix}.gust_std_n", self.gust_std_n, 0.0)
-        _check_number(f"{prefix}.gust_tau_s", self.gust_tau_s, 0.0, strict=True)
-        _check_number(f"{prefix}.pose_noise_std_m", self.pose_noise_std_m, 0.0)
-        _check_number(f"{prefix}.yaw_noise_std_rad", self.yaw_noise_std_rad, 0.0)
-        if (isinstance(self.seed, bool) or not isinstance(self.seed, numbers.Integral)
-                or self.seed < 0):
-            raise ConfigError(f"{prefix}.seed", f"must be an integer >= 0, got {self.seed!r}")
+        _vector(f"{prefix}.wind_force_n", self.wind_force_n, 3)
+        _number(f"{prefix}.gust_std_n", self.gust_std_n, minimum=0)
+        _number(f"{prefix}.gust_tau_s", self.gust_tau_s, above=0)
+        _number(f"{prefix}.pose_noise_std_m", self.pose_noise_std_m, minimum=0)
+        _number(f"{prefix}.yaw_noise_std_rad", self.yaw_noise_std_rad, minimum=0)
+        F.integer(f"{prefix}.seed", self.seed, minimum=0, error=ConfigError)
 
     @property
     def forces_enabled(self) -> bool:

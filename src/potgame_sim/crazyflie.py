@@ -88,11 +88,6 @@ class CrazyflieParams:
         return math.sqrt(self.weight / (4.0 * self.kf))
 
     @property
-    def inertia_matrix(self) -> np.ndarray:
-        """Diagonal inertia tensor, shape (3, 3), kg m^2, body frame."""
-        return np.diag(np.asarray(self.inertia, dtype=float))
-
-    @property
     def rotor_positions(self) -> np.ndarray:
         """Rotor hub positions, shape (4, 3), m, body frame (M1..M4)."""
         d = self.arm / math.sqrt(2.0)

@@ -30,6 +30,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .config import MonitorConfig
+from .rotations import tilt_angle
 
 
 @dataclass
@@ -188,7 +189,7 @@ class SafetyMonitor:
         if self.crashed:
             return
         for name, p, r in zip(self.drone_names, pos, rots):
-            tilt = math.acos(max(-1.0, min(1.0, float(r[2, 2]))))
+            tilt = tilt_angle(r)
             if p[2] < self.config.crash_height_m:
                 self.crash_reason = f"{name} below {self.config.crash_height_m} m (z={p[2]:.3f})"
             elif tilt > self.config.crash_tilt_rad:

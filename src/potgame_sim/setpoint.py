@@ -5,7 +5,7 @@ acceleration feed-forward, yaw) or a ``cmd_position`` (position and yaw; the
 velocity and acceleration are zero) message carries, in the world frame.
 
 Watchdog (like the Crazyflie firmware's commander): when no new setpoint has
-arrived for ``timeout_s`` (0.5 s) of sim time, the controller switches to
+arrived for ``timeout_s`` (:data:`WATCHDOG_TIMEOUT_S`, 0.5 s) of sim time, the controller switches to
 holding the position the drone had at that moment, level, with zero velocity
 and the current yaw, and reports it (:attr:`SetpointWatchdog.mode` is
 ``WATCHDOG_HOLD`` and :attr:`SetpointWatchdog.trips` counts the events). The
@@ -23,6 +23,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+
+WATCHDOG_TIMEOUT_S = 0.5
+"""Default setpoint silence in s (sim time) before the watchdog holds a drone (firmware's)."""
 
 
 def _vec3(value) -> np.ndarray:
@@ -93,10 +96,12 @@ class SetpointWatchdog:
     hold : Setpoint
         Setpoint used before the first one arrives (the start pose).
     timeout_s : float
-        Sim-time silence in s after which the watchdog trips (firmware: 0.5).
+        Sim-time silence in s after which the watchdog trips (more than
+        ``timeout_s`` since the last accepted setpoint; exactly ``timeout_s``
+        still tracks).
     """
 
-    def __init__(self, hold: Setpoint, timeout_s: float = 0.5) -> None:
+    def __init__(self, hold: Setpoint, timeout_s: float = WATCHDOG_TIMEOUT_S) -> None:
         self.timeout_s = float(timeout_s)
         self._setpoint = hold
         self._last_time: float | None = None
@@ -139,8 +144,3 @@ class SetpointWatchdog:
             self.trips += 1
             self._setpoint = Setpoint(position=position, yaw=yaw, stamp=now)
         return self._setpoint
-
-    @property
-    def last_setpoint_time(self) -> float | None:
-        """Sim time in s of the last accepted setpoint (``None`` if none)."""
-        return self._last_time

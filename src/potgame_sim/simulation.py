@@ -30,7 +30,7 @@ from .humans import HumanBody, WalkPath
 from .monitor import SafetyMonitor
 from .rod import Rod
 from .rotations import matrix_to_yaw
-from .setpoint import ControlMode, Setpoint, SetpointWatchdog
+from .setpoint import WATCHDOG_TIMEOUT_S, ControlMode, Setpoint, SetpointWatchdog
 from .world import PhysicsWorld
 
 _COLORS = [(0.1, 0.3, 0.9, 1.0), (0.1, 0.7, 0.3, 1.0), (0.6, 0.1, 0.8, 1.0),
@@ -62,7 +62,8 @@ class Simulation:
     """
 
     def __init__(self, config: WorldConfig, params: CrazyflieParams | None = None,
-                 gains: ControllerGains | None = None, watchdog_timeout_s: float = 0.5) -> None:
+                 gains: ControllerGains | None = None,
+                 watchdog_timeout_s: float = WATCHDOG_TIMEOUT_S) -> None:
         self.config = config.validate()
         self.params = params or CrazyflieParams()
         rates = config.rates

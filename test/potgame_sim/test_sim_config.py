@@ -4,6 +4,8 @@ import dataclasses
 
 import pytest
 
+from potgame_shared.fields import FieldError
+
 from potgame_sim import (ConfigError, DroneConfig, HumanConfig, MonitorConfig, RatesConfig,
                          RodConfig, WorldConfig)
 
@@ -33,7 +35,7 @@ def test_defaults_are_valid():
     (_world(humans=[HumanConfig("h1", (1, 1), (2, 2), speed_mps=0.0)]), "humans[0].speed_mps"),
     (_world(humans=[HumanConfig("h1", (1, 1), (2, 2), radius=-1)]), "humans[0].radius"),
     (_world(humans=[HumanConfig("h1", (1, 1), (2, 2), waypoints=((1, float("nan")),))]),
-     "humans[0].waypoints[0]"),
+     "humans[0].waypoints[0][1]"),
     (_world(humans=[HumanConfig("cf1", (1, 1), (2, 2))]), "humans[0].name"),
     (_world(drones=[]), "drones"),
     (_world(drones=[DroneConfig("cf1", (0, 0, 1)), DroneConfig("cf1", (0, 0.5, 1))]),
@@ -56,8 +58,8 @@ def test_bad_values_name_the_field(cfg, field):
     assert str(err.value).startswith(field + ":")
 
 
-def test_config_error_is_a_value_error():
-    assert issubclass(ConfigError, ValueError)
+def test_config_error_is_a_field_error():
+    assert issubclass(ConfigError, FieldError) and issubclass(ConfigError, ValueError)
     assert dataclasses.is_dataclass(WorldConfig)
 
 

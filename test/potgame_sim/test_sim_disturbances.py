@@ -229,10 +229,10 @@ def test_pose_noise_has_its_std_on_the_measured_pose_only():
     (dict(pose_noise_std_m=-0.01), "disturbance.pose_noise_std_m"),
     (dict(yaw_noise_std_rad=float("inf")), "disturbance.yaw_noise_std_rad"),
     (dict(wind_force_n=(0.0, 0.1)), "disturbance.wind_force_n"),
-    (dict(wind_force_n=(0.0, float("nan"), 0.0)), "disturbance.wind_force_n"),
+    (dict(wind_force_n=(0.0, float("nan"), 0.0)), "disturbance.wind_force_n[1]"),
     (dict(wind_force_n="abc"), "disturbance.wind_force_n"),
-    (dict(wind_force_n=(True, False, False)), "disturbance.wind_force_n"),   # not 1 N
-    (dict(wind_force_n=("0.1", 0.0, 0.0)), "disturbance.wind_force_n"),
+    (dict(wind_force_n=(True, False, False)), "disturbance.wind_force_n[0]"),   # not 1 N
+    (dict(wind_force_n=("0.1", 0.0, 0.0)), "disturbance.wind_force_n[0]"),
     (dict(seed=-1), "disturbance.seed"),
     (dict(seed=1.5), "disturbance.seed"),
     (dict(seed=True), "disturbance.seed"),

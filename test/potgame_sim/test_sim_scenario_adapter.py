@@ -1,34 +1,38 @@
-"""Scenario -> WorldConfig, against a stand-in of ScenarioSpec (no planner import)."""
+"""Scenario -> WorldConfig, through the scenario's roles (``spec.drones``, ``.people``, ``.rods``)."""
 
 import math
-from types import SimpleNamespace as NS
 
 import pytest
 
+from potgame_planner.scenario import parse_scenario
 from potgame_sim import RodConfig, world_config_from_scenario
 
 
 def _spec(rod_dims=(0, 1, 2)):
-    agents = [
-        NS(name="cf1", dynamics="integrator", x0=[-2, -0.25, 1, 0, 0, 0.3],
-           goal=[2, -0.25, 1, 0, 0, 0]),
-        NS(name="cf2", dynamics="integrator", x0=[-2, 0.25, 1, 0, 0, 0],
-           goal=[2, 0.25, 1.2, 0, 0, 0]),
-        NS(name="h1", dynamics="human", height=1.0, x0=[0.3, -2.2, 1.0, 1.57],
-           goal=[0.3, 2.5, 1.0, 1.57]),
-        NS(name="h2", dynamics="human", height=1.0, x0=[-0.9, 2.4, 1.0, -1.57],
-           goal=[-0.9, -2.5, 1.0, -1.57]),
-        NS(name="u1", dynamics="unicycle", x0=[0, 0, 0], goal=[1, 1, 0]),
-    ]
-    constraints = [
-        NS(type="fixed_distance", agents=["cf1", "cf2"], distance=0.5, dims=list(rod_dims),
-           around=None, radius=None, height=None),
-        NS(type="cylinder_clearance", agents=["cf1", "cf2"], around=["h1"], radius=0.632,
-           dims=None, distance=None, height=2.0),
-        NS(type="min_distance", agents=["h1", "h2"], distance=0.3, dims=[0, 1], around=None,
-           radius=None, height=None),
-    ]
-    return NS(agents=agents, constraints=constraints)
+    return parse_scenario({
+        "name": "adapter_test",
+        "agents": [
+            {"name": "cf1", "dynamics": "integrator", "dim": 6,
+             "x0": [-2, -0.25, 1, 0, 0, 0.3], "goal": [2, -0.25, 1, 0, 0, 0]},
+            {"name": "cf2", "dynamics": "integrator", "dim": 6,
+             "x0": [-2, 0.25, 1, 0, 0, 0], "goal": [2, 0.25, 1.2, 0, 0, 0.2]},
+            {"name": "h1", "dynamics": "human", "height": 1.0,
+             "x0": [0.3, -2.2, 1.0, 1.57], "goal": [0.3, 2.5, 1.0, 1.57]},
+            {"name": "h2", "dynamics": "human", "height": 1.0,
+             "x0": [-0.9, 2.4, 1.0, -1.57], "goal": [-0.9, -2.5, 1.0, -1.57]},
+            {"name": "u1", "dynamics": "unicycle", "x0": [0, 0, 0], "goal": [1, 1, 0]},
+            # an integrator with 3 states is no drone (the planner's definition: dim 6)
+            {"name": "p3", "dynamics": "integrator", "dim": 3,
+             "x0": [5, 5, 1], "goal": [6, 6, 1]},
+        ],
+        "constraints": [
+            {"type": "fixed_distance", "agents": ["cf1", "cf2"], "distance": 0.5,
+             "dims": list(rod_dims)},
+            {"type": "cylinder_clearance", "agents": ["cf1", "cf2"], "around": ["h1"],
+             "radius": 0.632, "height": 2.0},
+            {"type": "min_distance", "agents": ["h1", "h2"], "distance": 0.3},
+        ],
+    })
 
 
 def test_adapter_maps_agents_rod_and_cylinders():
@@ -36,13 +40,20 @@ def test_adapter_maps_agents_rod_and_cylinders():
                                      rod=RodConfig(mass=0.012)).validate()
     assert [d.name for d in cfg.drones] == ["cf1", "cf2"]
     assert cfg.drones[0].start == (-2, -0.25, 1) and cfg.drones[0].yaw == pytest.approx(0.3)
-    assert cfg.drones[1].goal == (2, 0.25, 1.2)
+    assert cfg.drones[1].goal == (2, 0.25, 1.2) and cfg.drones[1].goal_yaw == pytest.approx(0.2)
     h1, h2 = cfg.humans
     assert (h1.start, h1.goal, h1.radius, h1.height, h1.speed_mps) == \
         ((0.3, -2.2), (0.3, 2.5), 0.632, 2.0, 1.2)
     # h2 is in no cylinder constraint: default radius, height 2 r
     assert h2.radius == pytest.approx(math.sqrt(0.4)) and h2.height == 2.0
     assert cfg.rod.drones == ("cf1", "cf2") and cfg.rod.length == 0.5 and cfg.rod.mass == 0.012
+
+
+def test_only_the_scenario_drones_get_a_body():
+    spec = _spec()
+    cfg = world_config_from_scenario(spec)
+    assert [d.name for d in cfg.drones] == [a.name for a in spec.drones] == ["cf1", "cf2"]
+    assert [h.name for h in cfg.humans] == [a.name for a in spec.people] == ["h1", "h2"]
 
 
 def test_adapter_global_speed_and_waypoints():
