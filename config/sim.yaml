@@ -1,7 +1,9 @@
 # Parameters of sim_node (potgame_sim.ros.sim_node), loaded with
 #   ros2 run potgame sim_node --ros-args --params-file config/sim.yaml
-# The values below are the code defaults (potgame_sim.config dataclasses);
-# edit a copy to override.  All are read-only after start.
+# The values below are the code defaults (potgame_sim.node_config.SimNodeConfig,
+# checked by test/potgame_sim/test_sim_node_params.py); edit a copy to override.
+# All are read-only after start.  Per human of the scenario there is also
+# humans.<name>.speed_mps (default: human_speed_mps).
 sim_node:
   ros__parameters:
     # Scenario YAML (drones, humans, rod, keep-out cylinders: the planner's

@@ -5,8 +5,9 @@ acceleration feed-forward, yaw) or a ``cmd_position`` (position and yaw; the
 velocity and acceleration are zero) message carries, in the world frame.
 
 Watchdog (like the Crazyflie firmware's commander): when no new setpoint has
-arrived for ``timeout_s`` (:data:`WATCHDOG_TIMEOUT_S`, 0.5 s) of sim time, the controller switches to
-holding the position the drone had at that moment, level, with zero velocity
+arrived for more than ``timeout_s`` (:data:`WATCHDOG_TIMEOUT_S`, 0.5 s) of sim
+time, the controller switches to holding the position the drone had at that
+moment, level, with zero velocity
 and the current yaw, and reports it (:attr:`SetpointWatchdog.mode` is
 ``WATCHDOG_HOLD`` and :attr:`SetpointWatchdog.trips` counts the events). The
 next valid setpoint resumes tracking. The firmware's second stage (motors off

@@ -10,8 +10,9 @@ from geometry_msgs.msg import PoseStamped, Transform, Twist  # noqa: E402
 from trajectory_msgs.msg import (MultiDOFJointTrajectory,  # noqa: E402
                                  MultiDOFJointTrajectoryPoint)
 
+from potgame_shared.ros.stamps import stamp_seconds, time_msg  # noqa: E402
 from potgame_sim.ros.conversions import (pose_msg, setpoint_from_full_state,  # noqa: E402
-                                         setpoint_from_pose, stamp_seconds, time_msg)
+                                         setpoint_from_pose)
 from potgame_sim.rotations import yaw_to_quat  # noqa: E402
 
 

@@ -8,6 +8,7 @@ loopback (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``) on a domain of its own.
 import json
 import math
 import os
+import signal
 from pathlib import Path
 import subprocess
 import sys
@@ -131,21 +132,30 @@ def test_streamed_setpoints_reach_the_goal(ros, tmp_path):
     full = node.create_publisher(MultiDOFJointTrajectory, "/cf1/cmd_full_state", qos)
     pos = node.create_publisher(PoseStamped, "/cf2/cmd_position", qos)
 
+    rejections = ("cf1: rejected setpoint (non-finite position)",
+                  "cf2: rejected setpoint (frame_id 'map'")
     proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=2.0", "timeout_s:=30.0")
     try:
         deadline = time.monotonic() + 60.0
-        bad_left = 30         # first invalid setpoints only: rejected, start pose held
+        # Invalid setpoints first, until the node has logged rejecting both.  Our side
+        # seeing the subscriptions does not mean the node's readers have matched our
+        # writers yet (and depth 1 keeps only the newest sample), so a fixed number of
+        # them can all be lost: wait for the log line itself, bounded by the deadline.
+        rejected, next_look = False, 0.0
         while proc.poll() is None and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.01)
             matched = full.get_subscription_count() and pos.get_subscription_count()
-            if got["cf1"] and got["cf2"] and matched:
-                if bad_left > 0:
-                    bad_left -= 1
-                    full.publish(_full_state((math.nan, 0.0, 1.0)))
-                    pos.publish(_wrong_frame_pose())
-                    continue
-                full.publish(_full_state(GOALS["cf1"]))
-                pos.publish(_position(GOALS["cf2"]))
+            if not (got["cf1"] and got["cf2"] and matched):
+                continue
+            if not rejected:
+                full.publish(_full_state((math.nan, 0.0, 1.0)))
+                pos.publish(_wrong_frame_pose())
+                if time.monotonic() >= next_look:
+                    next_look = time.monotonic() + 0.05
+                    rejected = all(r in log.read_text() for r in rejections)
+                continue
+            full.publish(_full_state(GOALS["cf1"]))
+            pos.publish(_position(GOALS["cf2"]))
         assert proc.poll() is not None, "sim_node did not finish in 60 s"
         for _ in range(20):
             executor.spin_once(timeout_sec=0.01)
@@ -157,9 +167,15 @@ def test_streamed_setpoints_reach_the_goal(ros, tmp_path):
     assert summary["arrived"] is True and summary["crashed"] is False
     assert summary["max_rod_error_m"] < 0.03 and not summary["rod_broke"]
     assert 0 < summary["arrival_time_s"] < summary["sim_time_s"] <= 30.0
-    assert summary["min_clearance_m"] > 2.0
-    assert "cf1: rejected setpoint (non-finite position)" in text
-    assert "cf2: rejected setpoint (frame_id 'map'" in text
+    # the monitor's clearance agrees with the poses we received (it samples every control
+    # step, we the 100 Hz poses: within a few cm of walking), and nobody was too close
+    sampled = min(math.hypot(d.pose.position.x - h.pose.position.x,
+                             d.pose.position.y - h.pose.position.y)
+                  for d in got["cf1"] + got["cf2"] for h in got["h1"]
+                  if d.header.stamp == h.header.stamp)
+    assert sampled - 0.05 <= summary["min_clearance_m"] <= sampled + 1e-6
+    assert not summary["clearance_violated"]
+    assert rejected and all(r in text for r in rejections)
     assert "arrived" in text.splitlines()[-1] or "sim_node: arrived" in text
     # poses: frame world, sim-time stamps, drones hovering at 1 m, human at r = 1 m
     p = got["cf1"][0]
@@ -280,7 +296,7 @@ def test_misspelt_parameter_exits_2_naming_it(tmp_path):
 
 
 @pytest.mark.parametrize("param, message", [
-    ("disturbance.gust_std_n:=-1.0", "disturbance.gust_std_n: must be >= 0, got -1.0"),
+    ("disturbance.gust_std_n:=-1.0", "disturbance.gust_std_n: must be >= 0, got -1"),
     ("disturbance.wind_force_n:=[0.02,0.0]",
      "disturbance.wind_force_n: expected 3 numbers, got 2"),
     ("disturbance.gust_std:=0.02",
@@ -334,3 +350,57 @@ def test_monitor_carries_the_rod_force_and_poses_are_measured(ros, tmp_path):
     assert len(z) > 50, len(z)
     assert z.std() == pytest.approx(0.01, rel=0.3)            # hover error itself ~1e-6 m
     assert abs(z.mean() - 1.0) < 0.005
+
+
+AT_GOAL = SCENARIO.replace("goal: [0.3, -0.25, 1.0, 0, 0, 0]", "goal: [0.0, -0.25, 1.0, 0, 0, 0]") \
+    .replace("goal: [0.3, 0.25, 1.0, 0, 0, 0]", "goal: [0.0, 0.25, 1.0, 0, 0, 0]")
+
+
+@pytest.fixture
+def sigint_restored():
+    """``main()`` leaves SIGINT ignored (its process is exiting); give pytest Ctrl-C back."""
+    previous = signal.getsignal(signal.SIGINT)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+@pytest.mark.parametrize("scenario, params, code", [
+    (AT_GOAL, [], 0),                                        # starts at its goals: arrives
+    (SCENARIO, [], 1),                                       # no setpoints: sim-time limit
+    (SCENARIO, ["timeout_sec:=1.0"], 2),                     # misspelt parameter
+    (SCENARIO, ["timeout_s:=-1.0"], 2),                      # bad value
+])
+def test_main_returns_the_exit_code(tmp_path, sigint_restored, scenario, params, code):
+    from potgame_sim.ros import sim_node
+    path = tmp_path / "scenario.yaml"
+    path.write_text(scenario)
+    args = ["sim_node", "--ros-args", "-p", f"scenario:={path}", "-p", "real_time_factor:=0.0",
+            "-p", "start_when_connected:=false", "-p", "timeout_s:=2.0"]
+    for p in params:
+        args += ["-p", p]
+    assert sim_node.main(args) == code
+
+
+@pytest.mark.parametrize("gap_s", [None, 0.0, 0.05, 0.3])
+def test_sigint_once_or_twice_exits_130_without_traceback(tmp_path, gap_s):
+    """``ros2 launch`` signals the whole group: the second SIGINT lands in the clean-up."""
+    proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=1.0", "timeout_s:=30.0",
+                                          "start_when_connected:=false")
+    try:
+        t0 = time.monotonic()
+        while "run started" not in log.read_text() and time.monotonic() - t0 < 60.0:
+            assert proc.poll() is None, log.read_text()
+            time.sleep(0.05)
+        time.sleep(0.5)
+        proc.send_signal(signal.SIGINT)
+        if gap_s is not None:
+            time.sleep(gap_s)
+            proc.send_signal(signal.SIGINT)
+        proc.wait(60)
+    finally:
+        _stop(proc)
+    text = log.read_text()
+    assert proc.returncode == 130, text
+    assert "Traceback" not in text and "KeyboardInterrupt" not in text, text
+    assert "sim_node: interrupted (exit 130)" in text
+    assert json.loads(summary_path.read_text())["result"] == "interrupted"

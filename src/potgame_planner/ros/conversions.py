@@ -23,33 +23,15 @@ import math
 from typing import Optional, Tuple
 
 from builtin_interfaces.msg import Duration as DurationMsg
-from builtin_interfaces.msg import Time as TimeMsg
 from geometry_msgs.msg import PoseStamped, Transform, Twist
 from nav_msgs.msg import Path
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
+from potgame_shared.ros.stamps import (WORLD_FRAME, stamp_seconds,  # noqa: F401 (re-exported)
+                                       stamp_world, time_msg)
+
 from ..estimation import PoseSample, pose_problem, yaw_to_quaternion
 from ..setpoints import Plan, Setpoint
-
-WORLD_FRAME = "world"
-
-
-def time_msg(t: float) -> TimeMsg:
-    """``builtin_interfaces/Time`` for ``t`` seconds (t >= 0)."""
-    ns = max(0, int(round(t * 1e9)))
-    return TimeMsg(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-
-def stamp_world(header, t: float) -> None:
-    """Fill a ``std_msgs/Header`` in place: stamp ``t`` (s) and frame ``world``."""
-    header.stamp = time_msg(t)
-    header.frame_id = WORLD_FRAME
-
-
-def stamp_seconds(stamp) -> float:
-    """Seconds of a ``builtin_interfaces/Time``."""
-    return stamp.sec + stamp.nanosec * 1e-9
-
 
 def pose_from_msg(msg: PoseStamped, received: float) -> Tuple[Optional[PoseSample], str]:
     """Validate a ``PoseStamped`` and turn it into a :class:`PoseSample`.

@@ -48,8 +48,9 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
+from potgame_shared.ros.share import SOURCE_ROOT, default_scenario_path
+
 from ..scenario import load_scenario
-from .share import SOURCE_ROOT
 
 EXE = ("sim_node", "planner_node")
 
@@ -376,7 +377,7 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
     domain = default_domain_id() if domain_id is None else int(domain_id)
     env = _child_env(extra_env, domain)
 
-    scenario_path = scenario or str(config / "scenarios" / "rod_two_humans.yaml")
+    scenario_path = scenario or str(default_scenario_path(config))
     spec = load_scenario(scenario_path)
     drones = [a.name for a in spec.agents if a.dynamics == "integrator" and a.dim == 6]
     humans = [a.name for a in spec.agents if a.dynamics == "human"]

@@ -116,14 +116,15 @@ from rclpy.clock import JumpThreshold
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
+from potgame_shared.ros.parameters import unknown_parameter_error
+from potgame_shared.ros.share import default_scenario_path
+
 from ..potential import NotAPotentialGameError
 from ..receding import PlannerConfig, PlannerConfigError, RecedingPlanner
 from ..scenario import ScenarioError, load_scenario
 from .conversions import path_msg, pose_from_msg
 from .crazyswarm import command_stream
 from .markers import planner_markers
-from .parameters import unknown_parameter_error
-from .share import default_scenario_path
 from .solver_worker import WorkerSolver
 
 EXIT_OK, EXIT_CONFIG = 0, 2

@@ -1,4 +1,4 @@
-"""Parameter checks shared by the package's nodes."""
+"""Parameter checks shared by both nodes (``planner_node``, ``sim_node``)."""
 from __future__ import annotations
 
 from difflib import get_close_matches

@@ -1,4 +1,8 @@
-"""Where the package's installed files are (``share/potgame``), with a source fallback."""
+"""Where the package's installed files are (``share/potgame``), with a source fallback.
+
+Also the ONE default scenario (:data:`DEFAULT_SCENARIO`): both nodes and the
+demo runner fall back to it when no ``scenario`` is given.
+"""
 from __future__ import annotations
 
 from pathlib import Path
@@ -6,7 +10,7 @@ from pathlib import Path
 PACKAGE = "potgame"
 DEFAULT_SCENARIO = "rod_two_humans.yaml"
 SOURCE_ROOT = Path(__file__).resolve().parents[3]
-"""The repository root when running from a checkout (``src/potgame_planner/ros/..``)."""
+"""The repository root when running from a checkout (``src/potgame_shared/ros/..``)."""
 
 
 def share_dir() -> Path | None:
@@ -30,6 +34,15 @@ def config_path(relative: str) -> Path:
     return SOURCE_ROOT / "config" / relative
 
 
-def default_scenario_path() -> Path:
-    """The default scenario ``config/scenarios/rod_two_humans.yaml``."""
+def default_scenario_path(config_dir: Path | None = None) -> Path:
+    """The default scenario ``<config>/scenarios/rod_two_humans.yaml``.
+
+    Parameters
+    ----------
+    config_dir : Path, optional
+        A ``config`` directory to take it from (the demo's chosen install or
+        checkout); default: installed, else the checkout (:func:`config_path`).
+    """
+    if config_dir is not None:
+        return Path(config_dir) / "scenarios" / DEFAULT_SCENARIO
     return config_path(f"scenarios/{DEFAULT_SCENARIO}")

@@ -19,24 +19,12 @@ from __future__ import annotations
 
 import math
 
-from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
+
+from potgame_shared.ros.stamps import WORLD_FRAME, stamp_seconds, stamp_world
 
 from ..rotations import quat_to_yaw
 from ..setpoint import Setpoint
-
-WORLD_FRAME = "world"
-
-
-def time_msg(t: float) -> Time:
-    """``builtin_interfaces/Time`` for a sim time ``t`` in s (``t >= 0``)."""
-    ns = int(round(t * 1e9))
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-
-def stamp_seconds(stamp) -> float:
-    """Seconds of a ``builtin_interfaces/Time``."""
-    return stamp.sec + stamp.nanosec * 1e-9
 
 
 def pose_msg(t: float, position, quaternion) -> PoseStamped:
@@ -52,8 +40,7 @@ def pose_msg(t: float, position, quaternion) -> PoseStamped:
         ``(x, y, z, w)``.
     """
     msg = PoseStamped()
-    msg.header.stamp = time_msg(t)
-    msg.header.frame_id = WORLD_FRAME
+    stamp_world(msg.header, t)
     p, q = msg.pose.position, msg.pose.orientation
     p.x, p.y, p.z = (float(v) for v in position)
     q.x, q.y, q.z, q.w = (float(v) for v in quaternion)

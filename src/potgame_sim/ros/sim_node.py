@@ -28,8 +28,13 @@ few seconds (2.6-2.9 s seen on a loaded machine); without the hold the sim
 clock would run and the humans walk while the planner is not yet connected.  If the publishers are not all there within
 ``connect_timeout_s`` of wall time, the node exits 1.  One line is logged
 when the run starts.
-The onboard watchdog makes a drone hover in place 0.5 s (sim) after its last
-setpoint.
+The onboard watchdog makes a drone hover in place ``watchdog_timeout_s``
+(0.5 s of sim time) after its last setpoint.
+
+Parameters: one per field of :class:`potgame_sim.node_config.SimNodeConfig`
+(the one source of their defaults and descriptions; ``config/sim.yaml`` lists
+them), plus ``humans.<name>.speed_mps`` per human of the scenario.  A
+parameter the node does not declare (a typo) is refused.
 
 Disturbances (``disturbance.*`` parameters, all off by default; see
 :mod:`potgame_sim.disturbances`): a steady wind force and Ornstein-Uhlenbeck
@@ -49,7 +54,10 @@ open-loop runs.
 End: exit code 0 when all drones are within ``goal_tolerance_m`` of their
 goals for ``arrival_dwell_s``; 1 on crash, when ``timeout_s`` of sim time
 pass without arrival, or when no setpoint publisher showed up within
-``connect_timeout_s``; 2 on a bad scenario or parameter. A one-line summary is
+``connect_timeout_s``; 2 on a bad scenario or parameter; 130 on Ctrl-C (SIGINT;
+a second SIGINT during shutdown, as ``ros2 launch`` sends, is ignored).
+:func:`main` returns the code (the ``sim_node`` console script exits with it).
+A one-line summary is
 printed and, if ``summary_path`` is set, written as JSON: ``{arrived,
 arrival_time_s, min_clearance_m, min_human_distance_m, max_rod_error_m,
 rod_broke, max_rod_force_n, crashed, sim_time_s, connect_wait_s, ...}``.
@@ -57,7 +65,6 @@ rod_broke, max_rod_force_n, crashed, sim_time_s, connect_wait_s, ...}``.
 
 from __future__ import annotations
 
-import array
 import json
 import math
 import sys
@@ -65,27 +72,32 @@ import time
 from pathlib import Path
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, qos_profile_sensor_data
+from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from geometry_msgs.msg import PoseStamped
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from potgame_planner.ros.parameters import unknown_parameter_error
 from potgame_planner.scenario import ScenarioError, load_scenario
+from potgame_shared import fields as F
+from potgame_shared.ros.interrupt import InterruptOnce
+from potgame_shared.ros.parameters import unknown_parameter_error
+from potgame_shared.ros.share import default_scenario_path
+from potgame_shared.ros.stamps import time_msg
 
-from ..config import ConfigError, DisturbanceConfig, MonitorConfig, RatesConfig, RodConfig
+from ..config import MAX_HUMAN_SPEED, ConfigError, MonitorConfig, RatesConfig, RodConfig
+from ..node_config import SimNodeConfig
 from ..pacing import Pacer
 from ..scenario_adapter import world_config_from_scenario
 from ..simulation import Simulation
-from .conversions import pose_msg, setpoint_from_full_state, setpoint_from_pose, time_msg
+from .conversions import pose_msg, setpoint_from_full_state, setpoint_from_pose
 
-DEFAULT_SCENARIO = "rod_two_humans.yaml"
 EXIT_ARRIVED, EXIT_FAILED, EXIT_CONFIG, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 _TICK_S = 0.005            # wall period of the stepping timer when paced
@@ -93,27 +105,6 @@ _CATCH_UP_S = 0.05         # paced: a late tick may catch up this much wall time
 _FAST_CHUNK_S = 0.05       # sim time per tick with real_time_factor = 0
 _SETPOINT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
                            history=HistoryPolicy.KEEP_LAST, depth=1)
-
-
-def default_scenario_path() -> str:
-    """The installed ``share/potgame/config/scenarios/rod_two_humans.yaml``.
-
-    Falls back to the source tree's ``config/scenarios/`` when the package is
-    not installed (running from a checkout with ``PYTHONPATH=src``).
-    """
-    try:
-        from ament_index_python.packages import (PackageNotFoundError,
-                                                 get_package_share_directory)
-        try:
-            path = Path(get_package_share_directory("potgame"), "config", "scenarios",
-                        DEFAULT_SCENARIO)
-            if path.is_file():
-                return str(path)
-        except (PackageNotFoundError, OSError):    # not installed / no AMENT_PREFIX_PATH
-            pass
-    except ImportError:
-        pass
-    return str(Path(__file__).resolve().parents[3] / "config" / "scenarios" / DEFAULT_SCENARIO)
 
 
 class SimNode(Node):
@@ -125,22 +116,27 @@ class SimNode(Node):
         Completed with the exit code when the run ends.
     """
 
-    def __init__(self) -> None:
-        super().__init__("sim_node")
-        self._declare_parameters()
+    def __init__(self, **kwargs) -> None:
+        super().__init__("sim_node", **kwargs)
+        for name, (default, text) in SimNodeConfig.parameters().items():
+            self._declare(name, default, text)
+        self.config = cfg = SimNodeConfig.from_parameters(
+            lambda name: self.get_parameter(name).value)
         self.done = Future()
         self.exit_code: int | None = None
         self.summary_line = ""
-        scenario_path = self.get_parameter("scenario").value or default_scenario_path()
+        scenario_path = cfg.scenario or str(default_scenario_path())
         spec = load_scenario(scenario_path)
-        self._declare_human_parameters(spec)
+        for person in spec.people:
+            self._declare(f"humans.{person.name}.speed_mps", cfg.human_speed_mps,
+                          f"walking speed of {person.name} (m/s)")
         unknown = unknown_parameter_error(self)    # before any world is built
         if unknown:
             raise ConfigError(*unknown)
         self.sim = Simulation(self._world_config(spec),
-                              watchdog_timeout_s=self._param("watchdog_timeout_s"))
-        self.timeout_s = self._param("timeout_s")
-        rtf = self._param("real_time_factor", allow_zero=True)
+                              watchdog_timeout_s=cfg.watchdog_timeout_s)
+        self.timeout_s = cfg.timeout_s
+        rtf = cfg.real_time_factor
         self.get_logger().info(
             f"scenario {spec.name!r} ({scenario_path}): drones {self.sim.drone_names}, "
             f"humans {self.sim.human_names}, rod "
@@ -150,13 +146,13 @@ class SimNode(Node):
         if dist.forces_enabled or dist.noise_enabled:
             self.get_logger().info(f"disturbances on: {dist}")
 
-        self._pose_period = 1.0 / self._param("pose_rate_hz")
-        self._monitor_period = 1.0 / self._param("monitor_rate_hz")
+        self._pose_period = 1.0 / cfg.pose_rate_hz
+        self._monitor_period = 1.0 / cfg.monitor_rate_hz
         self._next_pose = 0.0
         self._next_monitor = 0.0
-        self._exit_on_arrival = self.get_parameter("exit_on_arrival").value
-        self._start_when_connected = bool(self.get_parameter("start_when_connected").value)
-        self._connect_timeout_s = self._param("connect_timeout_s")
+        self._exit_on_arrival = cfg.exit_on_arrival
+        self._start_when_connected = cfg.start_when_connected
+        self._connect_timeout_s = cfg.connect_timeout_s
         self._make_interfaces()
 
         dt = self.sim.control_dt
@@ -183,122 +179,29 @@ class SimNode(Node):
                             "publishers")
 
     # ---------------------------------------------------------------- setup
-    def _declare_parameters(self) -> None:
-        rates, mon = RatesConfig(), MonitorConfig()
-        d = ParameterType
-        spec = [
-            ("scenario", "", d.PARAMETER_STRING,
-             "scenario YAML; empty = share/potgame/config/scenarios/rod_two_humans.yaml"),
-            ("gui", False, d.PARAMETER_BOOL, "open the PyBullet GUI"),
-            ("real_time_factor", 1.0, d.PARAMETER_DOUBLE,
-             "sim s per wall s; 0 = as fast as possible (> ~1-2 starves the planner)"),
-            ("physics_rate_hz", rates.physics_rate_hz, d.PARAMETER_DOUBLE,
-             "PyBullet step rate, >= 240 Hz, a multiple of control_rate_hz"),
-            ("control_rate_hz", rates.control_rate_hz, d.PARAMETER_DOUBLE,
-             "onboard controller rate; /clock is published at this rate"),
-            ("pose_rate_hz", 100.0, d.PARAMETER_DOUBLE, "pose publishing rate (sim time)"),
-            ("monitor_rate_hz", 5.0, d.PARAMETER_DOUBLE, "/sim/monitor rate (sim time)"),
-            ("timeout_s", 60.0, d.PARAMETER_DOUBLE,
-             "sim-time limit; reaching it without arrival exits 1"),
-            ("goal_tolerance_m", mon.goal_tolerance_m, d.PARAMETER_DOUBLE,
-             "arrival: every drone centre within this of its goal"),
-            ("arrival_dwell_s", mon.arrival_dwell_s, d.PARAMETER_DOUBLE,
-             "arrival: ... continuously for this long (sim time)"),
-            ("exit_on_arrival", True, d.PARAMETER_BOOL,
-             "end the run (exit 0) on arrival; false = keep running until timeout"),
-            ("start_when_connected", True, d.PARAMETER_BOOL,
-             "hold sim time at 0 (poses and /clock published, no physics, humans "
-             "standing) until every drone's cmd_full_state or cmd_position topic has "
-             "a publisher"),
-            ("connect_timeout_s", 30.0, d.PARAMETER_DOUBLE,
-             "start_when_connected: wall seconds to wait for the setpoint publishers; "
-             "then exit 1"),
-            ("human_speed_mps", 1.0, d.PARAMETER_DOUBLE,
-             "walking speed of every human (<= 1.5); humans.<name>.speed_mps overrides"),
-            ("human_start_delay_s", 0.0, d.PARAMETER_DOUBLE,
-             "sim time the humans stand at their start before walking"),
-            ("rod_mass_kg", RodConfig().mass, d.PARAMETER_DOUBLE, "mass of the carried rod"),
-            ("watchdog_timeout_s", 0.5, d.PARAMETER_DOUBLE,
-             "no setpoint for this long (sim time) -> hover in place"),
-            ("summary_path", "", d.PARAMETER_STRING,
-             "write the run summary as JSON here at exit (empty = don't)"),
-        ]
-        dist = DisturbanceConfig()
-        spec += [
-            ("disturbance.wind_force_n", [float(v) for v in dist.wind_force_n],
-             d.PARAMETER_DOUBLE_ARRAY,
-             "steady wind force on every drone, N, world frame [x, y, z]"),
-            ("disturbance.gust_std_n", dist.gust_std_n, d.PARAMETER_DOUBLE,
-             "gust force std per world axis and drone, N (Ornstein-Uhlenbeck); 0 = off"),
-            ("disturbance.gust_tau_s", dist.gust_tau_s, d.PARAMETER_DOUBLE,
-             "gust correlation time, s (> 0)"),
-            ("disturbance.pose_noise_std_m", dist.pose_noise_std_m, d.PARAMETER_DOUBLE,
-             "std of the noise on the published drone positions, m per axis; 0 = off"),
-            ("disturbance.yaw_noise_std_rad", dist.yaw_noise_std_rad, d.PARAMETER_DOUBLE,
-             "std of the noise on the published drone yaws, rad; 0 = off"),
-            ("disturbance.seed", dist.seed, d.PARAMETER_INTEGER,
-             "seed of the disturbances' random generator (>= 0): same seed, same run"),
-        ]
-        for name, default, ptype, text in spec:
-            self._declare(name, default, ptype, text)
-
-    def _declare(self, name: str, default, ptype: int, text: str) -> None:
-        # numbers accept integers too (``timeout_s:=5``); _param / validate() check them
-        numeric = ptype in (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_DOUBLE_ARRAY,
-                            ParameterType.PARAMETER_INTEGER)
-        self.declare_parameter(name, default, ParameterDescriptor(
-            type=ptype, description=text, read_only=True, dynamic_typing=numeric))
-
-    def _param(self, name: str, allow_zero: bool = False) -> float:
-        value = self.get_parameter(name).value
-        if (isinstance(value, bool) or not isinstance(value, (int, float))
-                or not math.isfinite(value)):
-            raise ConfigError(name, f"expected a finite number, got {value!r}")
-        if allow_zero:
-            if value < 0:
-                raise ConfigError(name, f"must be >= 0, got {value}")
-        elif value <= 0:
-            raise ConfigError(name, f"must be > 0, got {value}")
-        return float(value)
-
-    def _declare_human_parameters(self, spec) -> None:
-        """``humans.<name>.speed_mps`` for every human of the scenario."""
-        default_speed = self._param("human_speed_mps")
-        for agent in spec.agents:
-            if agent.dynamics == "human":
-                self._declare(f"humans.{agent.name}.speed_mps", default_speed,
-                              ParameterType.PARAMETER_DOUBLE,
-                              f"walking speed of {agent.name} (m/s)")
+    def _declare(self, name: str, default, text: str) -> None:
+        # any type is accepted here and checked by SimNodeConfig / the world config, so a
+        # wrong type gives the one-line error naming the parameter, not rclpy's traceback
+        value = list(default) if isinstance(default, tuple) else default
+        self.declare_parameter(name, value, ParameterDescriptor(
+            description=text, read_only=True, dynamic_typing=True))
 
     def _world_config(self, spec):
-        speeds = {a.name: self._param(f"humans.{a.name}.speed_mps")
-                  for a in spec.agents if a.dynamics == "human"}
-        rates = RatesConfig(self._param("physics_rate_hz"), self._param("control_rate_hz"))
-        monitor = MonitorConfig(goal_tolerance_m=self._param("goal_tolerance_m"),
-                                arrival_dwell_s=self._param("arrival_dwell_s", allow_zero=True))
-        cfg = world_config_from_scenario(spec, human_speed_mps=speeds,
-                                         rod=RodConfig(mass=self._param("rod_mass_kg")),
-                                         rates=rates, monitor=monitor,
-                                         gui=bool(self.get_parameter("gui").value),
-                                         disturbance=self._disturbance_config())
-        delay = self._param("human_start_delay_s", allow_zero=True)
-        for h in cfg.humans:
-            h.start_delay_s = delay
-        return cfg.validate()
-
-    def _disturbance_config(self) -> DisturbanceConfig:
-        """The ``disturbance.*`` parameters as given; ``validate()`` checks them."""
-        def value(field: str):
-            v = self.get_parameter(f"disturbance.{field}").value
-            number = isinstance(v, (int, float)) and not isinstance(v, bool)
-            return float(v) if number and field != "seed" else v
-        wind = value("wind_force_n")
-        if isinstance(wind, (list, tuple, array.array)):     # rclpy: list or array.array
-            wind = tuple(wind)
-        return DisturbanceConfig(
-            wind_force_n=wind, gust_std_n=value("gust_std_n"), gust_tau_s=value("gust_tau_s"),
-            pose_noise_std_m=value("pose_noise_std_m"),
-            yaw_noise_std_rad=value("yaw_noise_std_rad"), seed=value("seed"))
+        """The world of the scenario with this node's parameters (validated)."""
+        cfg = self.config
+        speeds = {p.name: F.number(f"humans.{p.name}.speed_mps",
+                                   self.get_parameter(f"humans.{p.name}.speed_mps").value,
+                                   above=0, maximum=MAX_HUMAN_SPEED, error=ConfigError)
+                  for p in spec.people}
+        world = world_config_from_scenario(
+            spec, human_speed_mps=speeds, rod=RodConfig(mass=cfg.rod_mass_kg),
+            rates=RatesConfig(cfg.physics_rate_hz, cfg.control_rate_hz),
+            monitor=MonitorConfig(goal_tolerance_m=cfg.goal_tolerance_m,
+                                  arrival_dwell_s=cfg.arrival_dwell_s),
+            gui=cfg.gui, disturbance=cfg.disturbance)
+        for h in world.humans:
+            h.start_delay_s = cfg.human_start_delay_s
+        return world.validate()
 
     def _make_interfaces(self) -> None:
         self._pose_pubs = {}
@@ -462,9 +365,8 @@ class SimNode(Node):
             f"max_rod_error={fmt(s['max_rod_error_m'])} m rod_broke={s['rod_broke']} "
             f"max_rod_force={fmt(s['max_rod_force_n'])} N "
             f"crashed={s['crashed']} speed={s['speed_x_real_time']}x")
-        path = self.get_parameter("summary_path").value
-        if path:
-            Path(path).write_text(json.dumps(summary, indent=2) + "\n")
+        if self.config.summary_path:
+            Path(self.config.summary_path).write_text(json.dumps(summary, indent=2) + "\n")
         if not self.done.done():
             self.done.set_result(code)
 
@@ -474,15 +376,27 @@ class SimNode(Node):
         super().destroy_node()
 
 
-def main(args=None) -> None:
-    """Run the simulator until arrival, crash, timeout or Ctrl-C; exit with its code."""
-    rclpy.init(args=args)
+def main(args=None) -> int:
+    """Run the simulator until arrival, crash, timeout or Ctrl-C.
+
+    Returns
+    -------
+    int
+        The exit code (see the module docstring): 0 arrived, 1 failed, 2 bad
+        scenario or parameter, 130 interrupted.
+    """
+    interrupt = InterruptOnce().install()
+    # rclpy keeps SIGTERM (shutdown -> the spin returns); SIGINT is InterruptOnce's
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGTERM)
     code = EXIT_FAILED
     node = None
     try:
-        node = SimNode()
-        rclpy.spin_until_future_complete(node, node.done)
-        code = node.exit_code if node.exit_code is not None else EXIT_FAILED
+        try:
+            node = SimNode()
+            rclpy.spin_until_future_complete(node, node.done)
+            code = node.exit_code if node.exit_code is not None else EXIT_FAILED
+        finally:
+            interrupt.disarm()          # from here on SIGINT cannot break the clean-up
     except (KeyboardInterrupt, ExternalShutdownException):
         if node is not None:
             node.finish(EXIT_INTERRUPTED, "interrupted")
@@ -499,8 +413,8 @@ def main(args=None) -> None:
                 print(node.summary_line, flush=True)
             node.destroy_node()
         rclpy.try_shutdown()
-    sys.exit(code)
+    return code
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

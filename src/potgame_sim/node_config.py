@@ -1,0 +1,170 @@
+"""Parameters of ``sim_node``: :class:`SimNodeConfig`, the one source of their defaults.
+
+Plain Python (no ROS).  ``sim_node`` declares one read-only ROS parameter per
+entry of :meth:`SimNodeConfig.parameters` (same name, default and
+description), ``config/sim.yaml`` lists exactly those, and
+:meth:`SimNodeConfig.from_parameters` builds and checks the values given.
+The world-level fields (rates, arrival thresholds, rod mass, disturbances)
+take their defaults from the :mod:`potgame_sim.config` dataclasses, which
+check them again as part of the world (e.g. ``rates.physics_rate_hz``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+from typing import Any, Callable, Dict, Tuple
+
+from potgame_shared import fields as F
+
+from .config import (MAX_HUMAN_SPEED, ConfigError, DisturbanceConfig, HumanConfig,
+                     MonitorConfig, RatesConfig, RodConfig)
+from .setpoint import WATCHDOG_TIMEOUT_S
+
+
+def _param(default, doc: str, **limits) -> Any:
+    """A field with its parameter description and its bounds (``potgame_shared.fields``)."""
+    return field(default=default, metadata={"doc": doc, "limits": limits})
+
+
+@dataclass
+class SimNodeConfig:
+    """What ``sim_node`` runs with (its ROS parameters, same names).
+
+    Attributes
+    ----------
+    scenario : str
+        Scenario YAML; empty = the package's default scenario
+        (:func:`potgame_shared.ros.share.default_scenario_path`).
+    gui : bool
+        Open the PyBullet GUI.
+    real_time_factor : float
+        Sim s per wall s, >= 0; 0 = as fast as possible (above ~1-2 the
+        planner cannot keep up).
+    physics_rate_hz, control_rate_hz : float
+        PyBullet step rate and onboard controller rate, Hz
+        (:class:`~potgame_sim.config.RatesConfig`); ``/clock`` is published
+        at the control rate.
+    pose_rate_hz : float
+        ``/<name>/pose`` rate, Hz of sim time.
+    monitor_rate_hz : float
+        ``/sim/monitor`` rate, Hz of sim time.
+    timeout_s : float
+        Sim-time limit, s: reaching it without arrival exits 1.
+    goal_tolerance_m, arrival_dwell_s : float
+        Arrival: every drone centre within ``goal_tolerance_m`` (m) of its
+        goal for ``arrival_dwell_s`` (s of sim time, >= 0)
+        (:class:`~potgame_sim.config.MonitorConfig`).
+    exit_on_arrival : bool
+        End the run (exit 0) on arrival; false = run until ``timeout_s``.
+    start_when_connected : bool
+        Hold sim time at 0 until every drone's setpoint topic has a publisher.
+    connect_timeout_s : float
+        ``start_when_connected``: wall seconds to wait for them; then exit 1.
+    human_speed_mps : float
+        Walking speed of every human, m/s, in ``(0, 1.5]``
+        (``humans.<name>.speed_mps`` overrides it per human).
+    human_start_delay_s : float
+        Sim time (s, >= 0) the humans stand at their start before walking.
+    rod_mass_kg : float
+        Mass of the carried rod, kg (:class:`~potgame_sim.config.RodConfig`).
+    watchdog_timeout_s : float
+        Setpoint silence (s of sim time) after which a drone hovers in place
+        (:data:`~potgame_sim.setpoint.WATCHDOG_TIMEOUT_S`).
+    summary_path : str
+        Write the run summary as JSON here at exit; empty = don't.
+    disturbance : DisturbanceConfig
+        Wind, gusts and pose noise: parameters ``disturbance.<field>``.
+    """
+
+    scenario: str = _param("", "scenario YAML; empty = share/potgame/config/scenarios/"
+                               "rod_two_humans.yaml")
+    gui: bool = _param(False, "open the PyBullet GUI")
+    real_time_factor: float = _param(
+        1.0, "sim s per wall s; 0 = as fast as possible (> ~1-2 starves the planner)",
+        minimum=0)
+    physics_rate_hz: float = _param(
+        RatesConfig.physics_rate_hz,
+        "PyBullet step rate, >= 240 Hz, a multiple of control_rate_hz", above=0)
+    control_rate_hz: float = _param(
+        RatesConfig.control_rate_hz, "onboard controller rate; /clock is published at this rate",
+        above=0)
+    pose_rate_hz: float = _param(100.0, "pose publishing rate (sim time)", above=0)
+    monitor_rate_hz: float = _param(5.0, "/sim/monitor rate (sim time)", above=0)
+    timeout_s: float = _param(60.0, "sim-time limit; reaching it without arrival exits 1",
+                              above=0)
+    goal_tolerance_m: float = _param(
+        MonitorConfig.goal_tolerance_m, "arrival: every drone centre within this of its goal",
+        above=0)
+    arrival_dwell_s: float = _param(
+        MonitorConfig.arrival_dwell_s, "arrival: ... continuously for this long (sim time)",
+        minimum=0)
+    exit_on_arrival: bool = _param(
+        True, "end the run (exit 0) on arrival; false = keep running until timeout")
+    start_when_connected: bool = _param(
+        True, "hold sim time at 0 (poses and /clock published, no physics, humans standing) "
+              "until every drone's cmd_full_state or cmd_position topic has a publisher")
+    connect_timeout_s: float = _param(
+        30.0, "start_when_connected: wall seconds to wait for the setpoint publishers; "
+              "then exit 1", above=0)
+    human_speed_mps: float = _param(
+        HumanConfig.speed_mps,
+        "walking speed of every human (<= 1.5); humans.<name>.speed_mps overrides",
+        above=0, maximum=MAX_HUMAN_SPEED)
+    human_start_delay_s: float = _param(
+        HumanConfig.start_delay_s, "sim time the humans stand at their start before walking",
+        minimum=0)
+    rod_mass_kg: float = _param(RodConfig.mass, "mass of the carried rod", above=0)
+    watchdog_timeout_s: float = _param(
+        WATCHDOG_TIMEOUT_S, "no setpoint for this long (sim time) -> hover in place", above=0)
+    summary_path: str = _param("", "write the run summary as JSON here at exit (empty = don't)")
+    disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
+
+    @classmethod
+    def parameters(cls) -> Dict[str, Tuple[Any, str]]:
+        """Every ROS parameter: ``{name: (default, description)}``, in declaration order.
+
+        ``disturbance`` becomes ``disturbance.<field>`` (one per
+        :class:`DisturbanceConfig` field); the per-human
+        ``humans.<name>.speed_mps`` depend on the scenario and are not listed.
+        """
+        out = {}
+        for f in fields(cls):
+            if f.name == "disturbance":
+                for d in fields(DisturbanceConfig):
+                    out[f"disturbance.{d.name}"] = (d.default, d.metadata["doc"])
+            else:
+                out[f.name] = (f.default, f.metadata["doc"])
+        return out
+
+    @classmethod
+    def from_parameters(cls, value: Callable[[str], Any]) -> "SimNodeConfig":
+        """Build from ``value(name)`` for every name of :meth:`parameters`, and check.
+
+        Raises
+        ------
+        ConfigError
+            Naming the parameter, e.g. ``timeout_s: must be > 0, got -1``.
+        """
+        dist = {d.name: value(f"disturbance.{d.name}") for d in fields(DisturbanceConfig)}
+        if not isinstance(dist["wind_force_n"], (str, bytes)):
+            try:                                # rclpy gives a list or an array.array
+                dist["wind_force_n"] = tuple(dist["wind_force_n"])
+            except TypeError:
+                pass                            # validate() names it
+        cfg = cls(disturbance=DisturbanceConfig(**dist),
+                  **{f.name: value(f.name) for f in fields(cls) if f.name != "disturbance"})
+        return cfg.validate()
+
+    def validate(self) -> "SimNodeConfig":
+        """Check every field (types, bounds); numbers become ``float``.  Returns ``self``."""
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name == "disturbance":
+                v.validate("disturbance")
+            elif isinstance(f.default, bool):
+                F.boolean(f.name, v, error=ConfigError)
+            elif isinstance(f.default, str):
+                F.text(f.name, v, error=ConfigError)
+            else:
+                setattr(self, f.name, F.number(f.name, v, error=ConfigError,
+                                               **f.metadata["limits"]))
+        return self
