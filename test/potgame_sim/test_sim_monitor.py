@@ -108,3 +108,87 @@ def test_rod_force_is_the_larger_joint_load_and_its_maximum_latches():
     snap = m.snapshot()
     assert snap["rod_force_n"] == 0.049 and snap["max_rod_force_n"] == 0.05
     assert "max_rod_force_n" in s.to_dict()
+
+
+EPS = 1e-6
+R = 0.6          # the humans' physical (cylinder) radius in _monitor()
+
+
+def _near_h1(distance, z=1.0):
+    """cf1 at ``distance`` m (horizontal) from h1's axis at height ``z``; cf2 far away."""
+    m = _monitor()
+    humans = np.array([[0.0, 0.0, 1.0], [10.0, 10.0, 1.0]])
+    m.update(0.0, np.array([[distance, 0.0, z], [-5.0, 0.0, 1.0]]), [LEVEL, LEVEL], humans)
+    return m.summary()
+
+
+@pytest.mark.parametrize("distance, violated", [(R - EPS, True), (R, False), (R + EPS, False)])
+def test_clearance_violation_is_flagged_at_the_physical_radius(distance, violated):
+    s = _near_h1(distance)
+    assert s.clearance_violated is violated
+    assert s.min_clearance_m == pytest.approx(distance, abs=1e-12)
+    assert s.min_clearance_margin_m == pytest.approx(distance - R, abs=1e-12)
+
+
+@pytest.mark.parametrize("z, violated", [(2.0 - EPS, True), (2.0, False)])
+def test_clearance_violation_ends_at_the_cylinder_top(z, violated):
+    assert _near_h1(0.3, z=z).clearance_violated is violated
+
+
+def test_clearance_uses_each_humans_own_radius_and_latches():
+    m = SafetyMonitor(MonitorConfig(), ["cf1"], {"cf1": None}, ["h1", "h2"], [0.3, 0.9],
+                      [2.0, 2.0])
+    humans = np.array([[0.0, 0.0, 1.0], [3.0, 0.0, 1.0]])
+    m.update(0.0, np.array([[0.7, 0.0, 1.0]]), [LEVEL], humans)      # 0.7 from h1 (r 0.3)
+    assert not m.summary().clearance_violated
+    assert m.summary().min_clearance_margin_m == pytest.approx(0.4)
+    m.update(0.1, np.array([[2.2, 0.0, 1.0]]), [LEVEL], humans)      # 0.8 from h2 (r 0.9)
+    s = m.summary()
+    assert s.clearance_violated and s.min_clearance_margin_m == pytest.approx(-0.1)
+    m.update(0.2, np.array([[1.5, 0.0, 1.0]]), [LEVEL], humans)      # clear of both again
+    s = m.summary()
+    assert s.clearance_violated and s.min_clearance_m == pytest.approx(0.7)     # latched
+    assert s.min_clearance_margin_m == pytest.approx(-0.1)
+    assert s.min_human_distance_m == pytest.approx(3.0)
+
+
+@pytest.mark.parametrize("z, crashed", [(0.03 - EPS, True), (0.03, False)])
+def test_crash_height_boundary(z, crashed):
+    m = _monitor(crash_height_m=0.03)
+    m.update(0.0, np.array([[0, 0, 1], [0, 0.5, z]]), [LEVEL, LEVEL])
+    assert m.summary().crashed is crashed
+
+
+@pytest.mark.parametrize("deg, crashed", [(60.0 + 1e-4, True), (60.0 - 1e-4, False)])
+def test_crash_tilt_boundary(deg, crashed):
+    m = _monitor(crash_tilt_rad=math.radians(60.0))
+    m.update(0.0, np.array([[0, 0, 1], [0, 0.5, 1]]), [_tilted(deg), LEVEL])
+    s = m.summary()
+    assert s.crashed is crashed
+    assert (s.crash_reason is not None and "cf1 tilted" in s.crash_reason) is crashed
+
+
+def test_a_crash_latches_with_its_first_reason():
+    m = _monitor()
+    m.update(0.0, np.array([[0, 0, 0.01], [0, 0.5, 1]]), [LEVEL, LEVEL])
+    m.update(0.1, np.array([[0, 0, 1], [0, 0.5, 1]]), [LEVEL, _tilted(89)])
+    s = m.summary()
+    assert s.crashed and "cf1 below" in s.crash_reason
+
+
+@pytest.mark.parametrize("separation, broke", [(0.03 + EPS, True), (0.03 - EPS, False)])
+def test_rod_break_boundary(separation, broke):
+    m = _monitor(rod_break_m=0.03)
+    drones = np.array([[0, 0, 1.0], [0, 0.5, 1.0]])
+    rod = drones + [[0, 0, separation], [0, 0, 0]]
+    m.update(0.0, drones, [LEVEL, LEVEL], None, (drones, rod))
+    assert m.rod_broke is broke
+    assert m.summary().max_pivot_separation_m == pytest.approx(separation)
+
+
+@pytest.mark.parametrize("error, arrived", [(0.25, True), (0.25 + EPS, False)])
+def test_goal_tolerance_boundary(error, arrived):
+    # 1.25 - 1 is exactly 0.25 in binary: the boundary itself counts as arrived
+    m = _monitor(goal_tolerance_m=0.25, arrival_dwell_s=0.0)
+    m.update(0.0, np.array([[1 + error, 0, 1], [1, 0.5, 1]]), [LEVEL, LEVEL])
+    assert m.arrived is arrived
