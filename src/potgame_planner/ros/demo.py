@@ -50,8 +50,9 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
+from potgame_shared.ros.share import SOURCE_ROOT, default_scenario_path
+
 from ..scenario import load_scenario
-from .share import SOURCE_ROOT
 
 EXE = ("sim_node", "planner_node")
 
@@ -536,7 +537,7 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
     cmds, config, extra_env, kind = _commands(prefix, use_source)
     domain = default_domain_id() if domain_id is None else int(domain_id)
     env = _child_env(extra_env, domain)
-    world = _World.load(scenario or str(config / "scenarios" / "rod_two_humans.yaml"))
+    world = _World.load(scenario or str(default_scenario_path(config)))
 
     sim_summary_path = out / "sim_summary.json"
     if sim_summary_path.exists():

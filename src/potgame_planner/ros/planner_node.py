@@ -100,7 +100,6 @@ every solve to exercise this.
 from __future__ import annotations
 
 import json
-import signal
 import sys
 import threading
 import traceback
@@ -113,10 +112,15 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.clock import JumpThreshold
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
+
+from potgame_shared.ros.interrupt import InterruptOnce
+from potgame_shared.ros.parameters import unknown_parameter_error
+from potgame_shared.ros.share import default_scenario_path
 
 from ..potential import NotAPotentialGameError
 from ..receding import PlannerConfig, PlannerConfigError, RecedingPlanner
@@ -124,8 +128,6 @@ from ..scenario import ScenarioError, load_scenario
 from .conversions import path_msg, pose_from_msg
 from .crazyswarm import command_stream
 from .markers import planner_markers
-from .parameters import unknown_parameter_error
-from .share import default_scenario_path
 from ..receding.worker import WorkerSolver
 
 EXIT_OK, EXIT_CONFIG, EXIT_INTERRUPTED = 0, 2, 130
@@ -378,25 +380,6 @@ class PlannerNode(Node):
         return out
 
 
-class _Interrupts:
-    """SIGINT handler: the first one stops the node (KeyboardInterrupt), later ones are counted.
-
-    ``ros2 launch`` without a TTY signals the whole process group, and a user
-    presses Ctrl-C twice: a second KeyboardInterrupt during ``destroy_node()``
-    (joining the planning thread, stopping the solver worker) would skip the
-    rest of the clean-up and print a traceback.  Installed before
-    ``rclpy.init``, which keeps it as the handler it chains to.
-    """
-
-    def __init__(self):
-        self.count = 0
-
-    def __call__(self, signum, frame):
-        self.count += 1
-        if self.count == 1:
-            raise KeyboardInterrupt
-
-
 def main(args=None) -> int:
     """Run the planner until Ctrl-C / shutdown.
 
@@ -406,19 +389,22 @@ def main(args=None) -> int:
         0 after an external shutdown, 130 after SIGINT (one or more), 2 on a
         bad configuration, 1 on any other failure to run.
     """
-    interrupts = _Interrupts()
-    signal.signal(signal.SIGINT, interrupts)
-    rclpy.init(args=args)
+    interrupt = InterruptOnce().install()
+    # rclpy keeps SIGTERM (shutdown -> the spin returns); SIGINT is InterruptOnce's
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGTERM)
     node = None
     code = EXIT_OK
     try:
-        node = PlannerNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
         try:
-            executor.spin()
+            node = PlannerNode()
+            executor = SingleThreadedExecutor()
+            executor.add_node(node)
+            try:
+                executor.spin()
+            finally:
+                executor.shutdown(timeout_sec=5.0)
         finally:
-            executor.shutdown(timeout_sec=5.0)
+            interrupt.disarm()          # from here on SIGINT cannot break the clean-up
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (PlannerConfigError, ScenarioError, NotAPotentialGameError) as e:
@@ -431,10 +417,9 @@ def main(args=None) -> int:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    if interrupts.count and code == EXIT_OK:
+    if interrupt.interrupted and code == EXIT_OK:
         code = EXIT_INTERRUPTED
     return code
-
 
 if __name__ == "__main__":
     sys.exit(main())
