@@ -1,0 +1,1 @@
+"""ROS helpers both nodes (and the demo) need; the only ROS code in potgame_shared."""

@@ -1,0 +1,119 @@
+"""Record every topic of a ROS graph into an MCAP file (``ros2 bag record -a`` in-process).
+
+:class:`TopicRecorder` runs on a node the caller owns and spins: every
+``discover_period_s`` it looks for new topics, subscribes each with a *raw*
+subscription (the CDR bytes are written as received, never decoded and
+re-encoded) and a QoS compatible with its publishers (best effort when any
+publisher is best effort, e.g. poses with sensor-data QoS; reliable
+otherwise), and hands each message to a
+:class:`~potgame_shared.recording.McapRecorder`.  Topics whose type the
+recorder does not know (e.g. ``crazyflie_interfaces`` from a user's
+workspace) are skipped and listed in :attr:`TopicRecorder.skipped`.
+"""
+from __future__ import annotations
+
+import importlib
+import threading
+import time
+from typing import Dict, Iterable
+
+from rclpy.node import Node
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
+
+from ..recording import McapRecorder, RecordingError, qos_metadata
+
+DEFAULT_EXCLUDE = ("/parameter_events",)
+
+
+def message_class(type_name: str):
+    """The Python class of ``pkg/msg/Type`` (ImportError/AttributeError if absent)."""
+    package, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.{kind}"), name)
+
+
+class TopicRecorder:
+    """Subscribe every topic of the graph and write it to ``recorder``.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        Spun by the caller (its executor thread runs the callbacks).
+    recorder : McapRecorder
+    exclude : iterable of str
+        Topic names not to record.
+    discover_period_s : float
+        Wall period of the topic discovery timer (s).
+
+    Attributes
+    ----------
+    skipped : dict topic -> str
+        Topics not recorded and why.
+    """
+
+    def __init__(self, node: Node, recorder: McapRecorder,
+                 exclude: Iterable[str] = DEFAULT_EXCLUDE, discover_period_s: float = 0.5):
+        self.node = node
+        self.recorder = recorder
+        self.exclude = set(exclude)
+        self.skipped: Dict[str, str] = {}
+        self._subs: Dict[str, object] = {}
+        self._lock = threading.Lock()
+        self._open = True
+        self._timer = node.create_timer(discover_period_s, self.discover)
+        self.discover()
+
+    def discover(self) -> None:
+        """Subscribe topics that appeared since the last call."""
+        for topic, types in self.node.get_topic_names_and_types():
+            if topic in self._subs or topic in self.exclude or topic in self.skipped:
+                continue
+            if len(types) != 1:
+                self.skipped[topic] = f"several types {types}"
+                continue
+            self._subscribe(topic, types[0])
+
+    def _subscribe(self, topic: str, type_name: str) -> None:
+        try:
+            cls = message_class(type_name)
+            self.recorder.add_topic(topic, type_name, self._offered_qos(topic))
+        except (ImportError, AttributeError, ValueError, RecordingError) as err:
+            self.skipped[topic] = str(err)
+            return
+        infos = self.node.get_publishers_info_by_topic(topic)
+        best_effort = any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
+                          for i in infos)
+        latched = bool(infos) and all(
+            i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
+        qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST, depth=100,
+            reliability=ReliabilityPolicy.BEST_EFFORT if best_effort
+            else ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+            else DurabilityPolicy.VOLATILE)
+        self._subs[topic] = self.node.create_subscription(
+            cls, topic, lambda data, t=topic, n=type_name: self._on_message(t, n, data),
+            qos, raw=True)
+
+    def _offered_qos(self, topic: str) -> str:
+        infos = self.node.get_publishers_info_by_topic(topic)
+        if not infos:
+            return qos_metadata(True)
+        q = infos[0].qos_profile
+        return qos_metadata(q.reliability != ReliabilityPolicy.BEST_EFFORT, max(1, q.depth),
+                            q.durability == DurabilityPolicy.TRANSIENT_LOCAL)
+
+    def _on_message(self, topic: str, type_name: str, data: bytes) -> None:
+        with self._lock:
+            if self._open:
+                self.recorder.write(topic, type_name, data, time.time_ns())
+
+    @property
+    def topics(self) -> list:
+        """Recorded topic names, sorted."""
+        return sorted(self._subs)
+
+    def stop(self) -> None:
+        """Stop recording (the subscriptions stay until the node is destroyed)."""
+        with self._lock:
+            self._open = False
+        self._timer.cancel()

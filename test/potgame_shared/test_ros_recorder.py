@@ -1,0 +1,65 @@
+"""TopicRecorder over a real (private, localhost) ROS graph: every topic lands in the file."""
+import os
+import threading
+import time
+
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import qos_profile_sensor_data
+from std_msgs.msg import String
+
+from potgame_shared.recording import McapRecorder
+from potgame_shared.ros.recorder import TopicRecorder
+
+DOMAIN_ID = 40 + os.getpid() % 20
+
+
+def test_records_every_topic_with_a_compatible_qos(tmp_path):
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=DOMAIN_ID)
+    try:
+        talker = rclpy.create_node("talker", context=ctx)
+        listener = rclpy.create_node("bag_recorder", context=ctx)
+        pose_pub = talker.create_publisher(PoseStamped, "/cf1/pose", qos_profile_sensor_data)
+        status_pub = talker.create_publisher(String, "/planner/status", 10)
+        rec = McapRecorder(tmp_path / "graph.mcap")
+        recorder = TopicRecorder(listener, rec, discover_period_s=0.1)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(talker)
+        ex.add_node(listener)
+        spin = threading.Thread(target=ex.spin, daemon=True)
+        spin.start()
+        deadline = time.monotonic() + 10.0
+        while len(recorder.topics) < 2 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert {"/cf1/pose", "/planner/status"} <= set(recorder.topics), recorder.skipped
+        time.sleep(0.3)                     # let the subscriptions match
+        sent = 50
+        for k in range(sent):
+            msg = PoseStamped()
+            msg.header.frame_id = "world"
+            msg.pose.position.x = float(k)
+            msg.pose.orientation.w = 1.0
+            pose_pub.publish(msg)
+            status_pub.publish(String(data=f"{k}"))
+            time.sleep(0.01)
+        time.sleep(0.5)
+        recorder.stop()
+        ex.shutdown(timeout_sec=2.0)
+        rec.close()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    with open(tmp_path / "graph.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        got = {}
+        for _, channel, message, msg in reader.iter_decoded_messages():
+            got.setdefault(channel.topic, []).append((message.log_time, msg))
+    # reliable: every message; best effort on loopback: nearly all
+    assert [m.data for _, m in got["/planner/status"]] == [str(k) for k in range(sent)]
+    xs = [m.pose.position.x for _, m in got["/cf1/pose"]]
+    assert len(xs) >= 0.8 * sent and xs == sorted(xs)
+    times = [t for t, _ in got["/planner/status"]]
+    assert times == sorted(times) and 0.3e9 < times[-1] - times[0] < 5e9
