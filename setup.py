@@ -82,6 +82,7 @@ setup(
         'console_scripts': [
             'planner_node = potgame_planner.ros.planner_node:main',
             'sim_node = potgame_sim.ros.sim_node:main',
+            'guardian_node = potgame_guardian.ros.guardian_node:main',
             'potgame = potgame_planner.cli:main',
         ],
     },

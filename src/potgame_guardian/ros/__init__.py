@@ -1,0 +1,1 @@
+"""``guardian_node``: the ROS layer of the guardian."""

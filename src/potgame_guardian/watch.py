@@ -1,0 +1,149 @@
+"""The guardian's decision, without ROS: which drones to hand over, and when."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+from typing import Dict, List, Optional
+
+from potgame_shared import fields as F
+
+ACTIONS = ("hold", "land")
+FIRMWARE_CUTOFF_S = 2.0
+"""Crazyflie firmware: motors stop 2 s after the last streamed setpoint."""
+
+
+class GuardianConfigError(F.FieldError):
+    """A guardian parameter is invalid; the message starts with its name."""
+
+
+@dataclass
+class GuardianConfig:
+    """Parameters of ``guardian_node`` (the defaults are the one source of truth).
+
+    Attributes
+    ----------
+    scenario : str
+        Scenario YAML naming the drones (empty = the package's default scenario).
+    drones : list of str
+        Drones to guard; empty = every drone of the scenario.
+    command_interface : str
+        ``standard`` (this project's simulator) or ``crazyswarm2`` (a
+        Crazyswarm2 server: ``crazyflie_interfaces`` setpoint and service types).
+    silence_timeout_s : float
+        A drone whose setpoint stream has been silent this long (s, wall
+        clock) after it started is handed over.  Well below the firmware's
+        0.5 s stabilize timeout, above the planner's 0.05 s stream period.
+    heartbeat_timeout_s : float
+        Every streamed drone is handed over when ``/planner/status`` has been
+        silent this long (s) after it was first heard; 0 = do not watch it.
+    action : str
+        After ``notify_setpoints_stop``: ``hold`` (the high-level commander
+        holds position) or ``land``.
+    land_duration_s : float
+        ``land``: descent time (s).
+    land_height_m : float
+        ``land``: final height (m above the floor).
+    check_rate_hz : float
+        How often the guardian checks (Hz).
+    """
+
+    scenario: str = field(default="", metadata={"doc": "scenario YAML naming the drones "
+                                                        "(empty = the package default)"})
+    drones: list = field(default_factory=list, metadata={
+        "doc": "drones to guard (empty = every drone of the scenario)"})
+    command_interface: str = field(default="standard", metadata={
+        "doc": "standard | crazyswarm2 (setpoint and service types)"})
+    silence_timeout_s: float = field(default=0.3, metadata={
+        "doc": "hand a drone over when its setpoints stop this long (s)"})
+    heartbeat_timeout_s: float = field(default=1.0, metadata={
+        "doc": "hand every drone over when /planner/status stops this long (s); 0 = off"})
+    action: str = field(default="hold", metadata={"doc": "hold | land after "
+                                                         "notify_setpoints_stop"})
+    land_duration_s: float = field(default=3.0, metadata={"doc": "land: descent time (s)"})
+    land_height_m: float = field(default=0.0, metadata={"doc": "land: final height (m)"})
+    check_rate_hz: float = field(default=50.0, metadata={"doc": "check rate (Hz)"})
+
+    def validate(self) -> "GuardianConfig":
+        """Check every field; raise :class:`GuardianConfigError` naming the bad one."""
+        err = GuardianConfigError
+        F.text("scenario", self.scenario, error=err)
+        if isinstance(self.drones, (str, bytes)) or not isinstance(self.drones, (list, tuple)):
+            raise err("drones", f"expected a list of names, got {self.drones!r}")
+        for i, name in enumerate(self.drones):
+            F.text(f"drones[{i}]", name, nonempty=True, error=err)
+        self.drones = list(self.drones)
+        F.choice("command_interface", self.command_interface, ("standard", "crazyswarm2"),
+                 error=err)
+        F.choice("action", self.action, ACTIONS, error=err)
+        self.silence_timeout_s = F.number("silence_timeout_s", self.silence_timeout_s,
+                                          above=0.0, maximum=0.5, error=err)
+        self.heartbeat_timeout_s = F.number("heartbeat_timeout_s", self.heartbeat_timeout_s,
+                                            minimum=0.0, maximum=FIRMWARE_CUTOFF_S / 2,
+                                            error=err)
+        self.land_duration_s = F.number("land_duration_s", self.land_duration_s, above=0.0,
+                                        error=err)
+        self.land_height_m = F.number("land_height_m", self.land_height_m, minimum=0.0,
+                                      error=err)
+        self.check_rate_hz = F.number("check_rate_hz", self.check_rate_hz, minimum=10.0,
+                                      error=err)
+        return self
+
+    @classmethod
+    def field_names(cls) -> List[str]:
+        return [f.name for f in fields(cls)]
+
+
+class SilenceWatch:
+    """Tracks when each drone's stream and the planner's heartbeat were last heard.
+
+    A drone is *armed* once a setpoint for it has been seen; :meth:`due`
+    returns the armed drones that must be handed over now and disarms them,
+    so each silence is acted on once.  A new setpoint re-arms the drone (a
+    restarted planner takes over again).
+
+    Parameters
+    ----------
+    drones : list of str
+    silence_timeout_s, heartbeat_timeout_s : float
+        See :class:`GuardianConfig` (``heartbeat_timeout_s = 0``: not watched).
+    """
+
+    def __init__(self, drones, silence_timeout_s: float, heartbeat_timeout_s: float = 0.0):
+        self.drones = list(drones)
+        self.silence_timeout_s = float(silence_timeout_s)
+        self.heartbeat_timeout_s = float(heartbeat_timeout_s)
+        self.last_setpoint: Dict[str, Optional[float]] = {d: None for d in self.drones}
+        self.armed: Dict[str, bool] = {d: False for d in self.drones}
+        self.last_heartbeat: Optional[float] = None
+        self._heartbeat_acted = False
+
+    def saw_setpoint(self, drone: str, t: float) -> None:
+        """A setpoint for ``drone`` was seen at time ``t`` (s)."""
+        if drone in self.last_setpoint:
+            self.last_setpoint[drone] = t
+            self.armed[drone] = True
+
+    def saw_heartbeat(self, t: float) -> None:
+        """The planner's status was seen at time ``t`` (s)."""
+        self.last_heartbeat = t
+        self._heartbeat_acted = False
+
+    def due(self, t: float) -> Dict[str, str]:
+        """Drones to hand over at time ``t``, each with the reason; disarms them."""
+        out = {}
+        # one hand-over per heartbeat silence, even if setpoints keep re-arming drones
+        heart_silent = (self.heartbeat_timeout_s > 0 and self.last_heartbeat is not None
+                        and t - self.last_heartbeat > self.heartbeat_timeout_s
+                        and not self._heartbeat_acted)
+        for d in self.drones:
+            if not self.armed[d]:
+                continue
+            silent = t - self.last_setpoint[d]
+            if silent > self.silence_timeout_s:
+                out[d] = f"no setpoint for {silent:.3f} s"
+            elif heart_silent:
+                out[d] = f"no planner heartbeat for {t - self.last_heartbeat:.3f} s"
+            if d in out:
+                self.armed[d] = False
+        if heart_silent:
+            self._heartbeat_acted = True
+        return out

@@ -1,0 +1,84 @@
+"""The guardian's decision: hand a drone over once per silence, never before it streamed."""
+import pytest
+
+from potgame_guardian import GuardianConfig, SilenceWatch
+from potgame_guardian.watch import GuardianConfigError
+
+
+def test_silent_stream_is_handed_over_once_and_rearmed_by_a_new_setpoint():
+    w = SilenceWatch(["cf1", "cf2"], silence_timeout_s=0.3)
+    assert w.due(10.0) == {}                      # nothing streamed yet: nothing to guard
+    for k in range(10):
+        w.saw_setpoint("cf1", 0.05 * k)
+        w.saw_setpoint("cf2", 0.05 * k)
+    assert w.due(0.45 + 0.3) == {}                # exactly at the timeout: not yet
+    due = w.due(0.45 + 0.301)
+    assert set(due) == {"cf1", "cf2"} and "no setpoint for 0.301 s" in due["cf1"]
+    assert w.due(5.0) == {}                       # acted on once
+    w.saw_setpoint("cf2", 6.0)                    # a restarted planner streams again
+    assert w.due(6.2) == {} and set(w.due(6.31)) == {"cf2"}
+
+
+def test_one_drone_silent_the_other_streaming():
+    w = SilenceWatch(["cf1", "cf2"], silence_timeout_s=0.3)
+    w.saw_setpoint("cf1", 0.0)
+    w.saw_setpoint("cf2", 0.0)
+    w.saw_setpoint("cf2", 0.3)
+    assert set(w.due(0.35)) == {"cf1"}
+
+
+def test_heartbeat_silence_hands_over_streaming_drones_once():
+    w = SilenceWatch(["cf1"], silence_timeout_s=0.3, heartbeat_timeout_s=1.0)
+    w.saw_heartbeat(0.0)
+    for k in range(40):                           # setpoints keep coming, status stopped at 0
+        t = 0.05 * k
+        w.saw_setpoint("cf1", t)
+        due = w.due(t)
+        if t > 1.0 + 1e-9:
+            break
+        assert due == {}
+    assert "no planner heartbeat" in due["cf1"]
+    w.saw_setpoint("cf1", t + 0.05)
+    assert w.due(t + 0.05) == {}                  # no repeat until the heartbeat returns
+    w.saw_heartbeat(t + 0.1)
+    w.saw_setpoint("cf1", t + 0.1)
+    assert w.due(t + 0.15) == {}
+
+
+def test_heartbeat_watch_can_be_off():
+    w = SilenceWatch(["cf1"], silence_timeout_s=0.3, heartbeat_timeout_s=0.0)
+    w.saw_heartbeat(0.0)
+    w.saw_setpoint("cf1", 100.0)
+    assert w.due(100.1) == {}
+
+
+@pytest.mark.parametrize("field,value,match", [
+    ("silence_timeout_s", 0.6, "<= 0.5"),          # later than the firmware's level-off
+    ("silence_timeout_s", 0.0, "> 0"),
+    ("heartbeat_timeout_s", 1.5, "<= 1"),
+    ("action", "panic", "hold, land"),
+    ("drones", "cf1", "list of names"),
+    ("land_duration_s", float("nan"), "NaN"),
+    ("command_interface", "ros1", "standard, crazyswarm2"),
+])
+def test_bad_parameters_name_the_field(field, value, match):
+    with pytest.raises(GuardianConfigError, match=match) as err:
+        GuardianConfig(**{field: value}).validate()
+    assert str(err.value).startswith(field)
+
+
+def test_defaults_are_valid():
+    cfg = GuardianConfig().validate()
+    assert cfg.silence_timeout_s < 0.5 and cfg.action == "hold"
+
+
+def test_parameter_file_lists_every_field_with_its_default():
+    import dataclasses
+    from pathlib import Path
+
+    import yaml
+    path = Path(__file__).resolve().parents[2] / "config" / "guardian.yaml"
+    params = yaml.safe_load(path.read_text())["guardian_node"]["ros__parameters"]
+    defaults = {f.name: (f.default if f.default is not dataclasses.MISSING
+                         else f.default_factory()) for f in dataclasses.fields(GuardianConfig)}
+    assert params == defaults
