@@ -1,0 +1,290 @@
+"""The lockstep episode runner: simulator and planner in one process, the node's timing.
+
+:func:`run_lockstep` advances a :class:`potgame_sim.Simulation` control step
+by control step and runs a ROS-free
+:class:`potgame_planner.receding.RecedingPlanner` with the timing of
+``planner_node`` + ``sim_node`` (no DDS):
+
+- **poses**: the simulator "publishes" drone (measured, noisy) and person
+  poses at ``pose_rate_hz`` of sim time (100 Hz, ``sim_node``'s default),
+  after the control step that reaches each publishing time; a planning cycle
+  sees the latest of them;
+- **planning cycles** (``planner_node._plan_loop``): the first is due one
+  ``period_s`` after t = 0; each next one is due ``period_s`` after the
+  previous one was due, but starts no earlier than the previous cycle's end
+  (a cycle that overran is followed at once) and, if it began a period or
+  more late, the schedule restarts from its start;
+- **latency**: a cycle that solves ends ``latency`` after it began:
+  ``measured`` = the solve's wall time in this process (both attempts), or
+  ``fixed:SECONDS`` = that constant (bit-identical reruns); a cycle that does
+  not solve (bad inputs, infeasible start) ends at once.  The simulation is
+  paused while the solver computes, then advanced through the latency with
+  the setpoints the node would have streamed meanwhile: they are sampled
+  from the planner's state *during* the solve (after the warm start was read,
+  before the new plan is adopted; :class:`LatencySolver`), exactly when the
+  node's streaming timer would call ``planner.setpoint``;
+- **setpoints** stream at ``setpoint_rate_hz`` (20 Hz) at multiples of
+  ``1 / setpoint_rate_hz`` of sim time; each is applied from the first
+  control step at or after its time (DDS delay ~0); nothing is sent while the
+  planner is ``idle``.
+
+A slow solve therefore costs here what it costs in the node: the previous
+plan (its tail, or a hover when it runs out) flies for the whole latency, a
+solve longer than a period delays the next cycle, and a late result is
+adopted with its elapsed part skipped (plans are time-indexed).
+
+Fixed latency makes an episode a pure function of its inputs only if the
+solver has no wall-clock cap: the runner then sets ``max_solve_time_s = 0``
+(iteration caps only; see :func:`effective_config`).  The planner's own
+"result later than the horizon" check still uses wall time; cycles where it
+fired although the modelled latency was shorter are counted
+(``wall_clock_too_late``) so a loss of determinism is visible.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Dict, List, Optional
+
+from . import adapter
+
+_EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class Latency:
+    """How long a solve takes in sim time.
+
+    Attributes
+    ----------
+    mode : str
+        ``measured`` or ``fixed``.
+    seconds : float
+        The fixed latency (s), ``fixed`` only.
+    """
+
+    mode: str = "measured"
+    seconds: float = 0.0
+
+    @classmethod
+    def parse(cls, text: str) -> "Latency":
+        """``"measured"`` or ``"fixed:SECONDS"`` (SECONDS >= 0).
+
+        Raises
+        ------
+        ValueError
+            Anything else (the message says what is accepted).
+        """
+        if text == "measured":
+            return cls()
+        if isinstance(text, str) and text.startswith("fixed:"):
+            try:
+                s = float(text[6:])
+            except ValueError:
+                s = math.nan
+            if math.isfinite(s) and s >= 0:
+                return cls("fixed", s)
+        raise ValueError(f"expected 'measured' or 'fixed:SECONDS' (SECONDS >= 0), got {text!r}")
+
+    def __str__(self) -> str:
+        return "measured" if self.mode == "measured" else f"fixed:{self.seconds:g}"
+
+
+def effective_config(config, latency: Latency):
+    """The planner configuration an episode runs with (no wall-time cap if fixed)."""
+    if latency.mode == "fixed":
+        return dataclasses.replace(config, max_solve_time_s=0.0)
+    return config
+
+
+class LatencySolver:
+    """Wraps the planner's solver: measures the solve and streams meanwhile.
+
+    ``on_solved(latency_s)`` is called inside ``solve``, after the real
+    solve and before the planner adopts its result; the runner uses it to
+    sample the setpoints of the latency window from the old plan.
+    """
+
+    def __init__(self, inner, latency: Latency):
+        self.inner, self.latency = inner, latency
+        self.build_time_s = getattr(inner, "build_time_s", 0.0)
+        self.on_solved: Optional[Callable[[float], None]] = None
+        self.wall_times: List[float] = []
+        self.solved_this_cycle: Optional[float] = None
+
+    def solve(self, req):
+        t0 = time.perf_counter()
+        out = self.inner.solve(req)
+        wall = time.perf_counter() - t0
+        self.wall_times.append(wall)
+        lat = wall if self.latency.mode == "measured" else self.latency.seconds
+        self.solved_this_cycle = lat
+        if self.on_solved is not None:
+            self.on_solved(lat)
+        return out
+
+    def close(self) -> None:
+        """The inner solver is shared across episodes: nothing to release."""
+
+
+@dataclass
+class StepRecord:
+    """What the runner reports after every control step (for the outcome recorder)."""
+
+    t: float
+    drones: Dict[str, object]
+    people: Dict[str, object]
+    contacts: list
+
+
+@dataclass
+class LockstepResult:
+    """Timing facts of one episode.
+
+    Attributes
+    ----------
+    end_reason : str
+        ``arrived``, ``crashed`` or ``time_limit``.
+    sim_time_s : float
+    cycles : list of dict
+        Per planning cycle: ``t`` (start, s), ``latency_s``, ``mode``,
+        ``status``.
+    wall_solve_times_s : list of float
+        Wall time of every solve (s).
+    wall_clock_too_late : int
+        Cycles the planner discarded as later than the horizon by wall time
+        although the modelled latency was shorter (fixed latency only).
+    planner_status : dict
+        :meth:`RecedingPlanner.status` at the end.
+    monitor : dict
+        The simulator's :class:`~potgame_sim.MonitorSummary` at the end.
+    """
+
+    end_reason: str
+    sim_time_s: float
+    cycles: List[dict] = field(default_factory=list)
+    wall_solve_times_s: List[float] = field(default_factory=list)
+    wall_clock_too_late: int = 0
+    planner_status: dict = field(default_factory=dict)
+    monitor: dict = field(default_factory=dict)
+
+
+def run_lockstep(spec, people, config, latency: Latency, time_limit_s: float,
+                 disturbance=None, on_step: Optional[Callable[[StepRecord], None]] = None,
+                 sim_setup: Optional[Callable] = None) -> LockstepResult:
+    """Fly one episode.
+
+    Parameters
+    ----------
+    spec : ScenarioSpec
+        The episode's scenario (:func:`potgame_campaign.adapter.episode_scenario`).
+    people : sequence of (name, TimedPath)
+    config : PlannerConfig
+        Already passed through :func:`effective_config`.
+    latency : Latency
+    time_limit_s : float
+        Sim-time limit (s).
+    disturbance : mapping, optional
+        DisturbanceConfig fields for the simulator.
+    on_step : callable, optional
+        Called with a :class:`StepRecord` after every control step.
+    sim_setup : callable, optional
+        Called with the Simulation once it is built (e.g. to read geometry).
+    """
+    solver_box: Dict[str, LatencySolver] = {}
+
+    def wrap(inner):
+        solver_box["s"] = LatencySolver(inner, latency)
+        return solver_box["s"]
+
+    planner = adapter.make_planner(spec, config, wrap)
+    solver = solver_box["s"]
+    sim = adapter.make_simulation(spec, people, disturbance)
+    if sim_setup is not None:
+        sim_setup(sim)
+    period = config.period_s
+    stream_dt = 1.0 / config.setpoint_rate_hz
+    pose_dt = 0.01                         # sim_node's pose_rate_hz default (100 Hz)
+    names_d, names_h = list(planner.drones), list(planner.humans)
+    state = {"next_stream": stream_dt, "next_pose": pose_dt, "end": None}
+    poses_d = {n: adapter.drone_pose(sim, n) for n in names_d}     # published at t = 0
+    poses_h = {n: adapter.human_pose(sim, n) for n in names_h}
+    pending: List[tuple] = []              # (time, setpoints) streamed during a solve
+
+    def on_solved(lat: float) -> None:
+        # the node's streaming timer fires during the solve, on the old plan
+        t_end = sim.time + lat
+        tk = state["next_stream"]
+        while tk < t_end - _EPS:
+            pending.append((tk, planner.setpoint(tk)))
+            tk += stream_dt
+    solver.on_solved = on_solved
+
+    def send(setpoints, t):
+        for n, sp in setpoints.items():
+            sim.set_setpoint(n, adapter.to_sim_setpoint(sp, t))
+
+    def advance_to(t_target: float) -> bool:
+        """Step until sim time >= t_target; False when the episode ended."""
+        while sim.time < t_target - _EPS:
+            now = sim.time
+            if now >= state["next_stream"] - _EPS:
+                tk = state["next_stream"]
+                if pending and abs(pending[0][0] - tk) < _EPS:
+                    send(pending.pop(0)[1], tk)
+                else:
+                    send(planner.setpoint(tk), tk)
+                state["next_stream"] = tk + stream_dt
+            sim.step()
+            t = sim.time
+            if t >= state["next_pose"] - _EPS:
+                for n in names_d:
+                    poses_d[n] = adapter.drone_pose(sim, n)
+                for n in names_h:
+                    poses_h[n] = adapter.human_pose(sim, n)
+                state["next_pose"] += pose_dt * max(
+                    1, math.floor((t - state["next_pose"]) / pose_dt) + 1)
+            if on_step is not None:
+                d, h = adapter.true_positions(sim)
+                on_step(StepRecord(t, d, h, adapter.contacts(sim)))
+            mon = sim.monitor
+            if mon.crashed:
+                state["end"] = "crashed"
+            elif mon.arrived:
+                state["end"] = "arrived"
+            elif t >= time_limit_s - _EPS:
+                state["end"] = "time_limit"
+            if state["end"]:
+                return False
+        return True
+
+    cycles: List[dict] = []
+    too_late = 0
+    try:
+        due, finish = period, 0.0
+        while advance_to(max(due, finish)):
+            start = sim.time
+            solver.solved_this_cycle = None
+            pending.clear()
+            res = planner.update(start, dict(poses_d), dict(poses_h))
+            lat = solver.solved_this_cycle or 0.0
+            if res.status == "too_late" and latency.mode == "fixed" \
+                    and lat < planner.horizon * planner.dt:
+                too_late += 1
+            cycles.append({"t": round(start, 6), "latency_s": lat, "mode": res.mode,
+                           "status": res.status})
+            finish = start + lat
+            if not advance_to(finish):
+                break
+            due += period
+            if due <= start + _EPS or due - start > 2 * period:
+                due = start + period
+        status = planner.status()
+        monitor = sim.monitor.summary().to_dict()
+    finally:
+        planner.close()
+        sim.close()
+    return LockstepResult(state["end"], monitor["sim_time_s"],
+                          cycles, list(solver.wall_times), too_late, status, monitor)
