@@ -263,8 +263,9 @@ def run_lockstep(spec, people, config, latency: Latency, time_limit_s: float,
     cycles: List[dict] = []
     too_late = 0
     try:
-        due, finish = period, 0.0
-        while advance_to(max(due, finish)):
+        due = period
+        # a cycle starts when due, but never before the previous one ended (advance_to(finish))
+        while advance_to(due):
             start = sim.time
             solver.solved_this_cycle = None
             pending.clear()
