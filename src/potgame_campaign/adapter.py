@@ -298,6 +298,9 @@ def contacts(sim: Simulation) -> List[tuple]:
     out = []
     for i, (na, ba) in enumerate(bodies):
         for nb, bb in bodies[i + 1:] + people:
-            if pb.getContactPoints(bodyA=ba, bodyB=bb, physicsClientId=cid):
+            # PyBullet also lists points up to its contact threshold apart: touching
+            # means a contact distance (index 8) of zero or less
+            pts = pb.getContactPoints(bodyA=ba, bodyB=bb, physicsClientId=cid)
+            if any(pt[8] <= 0.0 for pt in pts):
                 out.append((na, nb))
     return out

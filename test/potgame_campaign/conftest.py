@@ -25,4 +25,3 @@ def smoke_preset():
 def base_scene(people_preset):
     d = people_preset.data
     return adapter.parse_base_scenario(d["base_scenario_text"], d["base_scenario"])
-

@@ -94,7 +94,7 @@ def test_contact_counts_although_the_centre_stays_outside_the_keepout(base_scene
 
 def test_a_person_walking_past_at_a_distance_is_no_collision(base_scene):
     x, y = base_scene.starts["cf1"][:2]
-    people = [("h1", walk([[x + 3.0, y - 0.9], [x - 3.0, y - 0.9]], 1.5, 0.0))]
+    people = [("h1", walk([[x + 3.0, y - 0.75], [x - 3.0, y - 0.75]], 1.5, 0.0))]
     rec = _hovering_drones_and(base_scene, people)
-    assert rec.min_clear["h1"] == pytest.approx(0.9, abs=0.03)
+    assert rec.min_clear["h1"] == pytest.approx(0.75, abs=0.03)
     assert not rec.contacts and rec.inside_keepout_t is None
