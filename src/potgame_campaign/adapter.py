@@ -56,7 +56,6 @@ from potgame_sim import DisturbanceConfig, Setpoint as SimSetpoint, Simulation, 
     world_config_from_scenario
 from potgame_sim.rotations import quat_to_yaw
 
-from .paths import TimedPath
 
 # A person as in the shipped rod scenario (used when the base scenario has none).
 DEFAULT_PERSON = dict(height=1.0, Q=[0.1, 0.1, 0.0, 0.0], R=[1.0, 1.0], Qf=[1.0, 1.0, 0.0, 0.0],
@@ -111,10 +110,9 @@ def parse_base_scenario(text: str, source: str) -> BaseScene:
     except yaml.YAMLError:
         raise ScenarioError(f"{source}: not valid YAML") from None
     spec = parse_scenario(data, source=source)
-    path = source
     drones = tuple(a.name for a in spec.drones)
     if not drones:
-        raise ValueError(f"{path}: the base scenario has no drone (6-D integrator agent)")
+        raise ValueError(f"{source}: the base scenario has no drone (6-D integrator agent)")
     grouped, groups = set(), []
     for rod in spec.rods:
         groups.append(tuple(rod.drones))
@@ -153,7 +151,7 @@ def episode_scenario(base: BaseScene, starts: Mapping[str, np.ndarray],
 
     Parameters
     ----------
-    people : sequence of (name, TimedPath)
+    people : sequence of (name, :class:`~potgame_campaign.paths.TimedPath`)
     """
     src = {a.name: a for a in base.spec.agents}
     agents: List[AgentSpec] = []

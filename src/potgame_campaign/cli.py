@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 from typing import List, Optional
@@ -132,7 +131,7 @@ def run(args) -> int:
         done = _read_jsonl(jsonl)
     elif out.exists() and any(out.iterdir()):
         raise InputError(f"--out: {out} is not empty (use --resume or another folder)")
-    from .distributed import SchedulerError, client_for, episode_task
+    from .distributed import SchedulerError, client_for
     try:
         ctx = client_for(args.workers, args.scheduler)
         client = ctx.__enter__()

@@ -29,7 +29,6 @@ from __future__ import annotations
 import logging
 import os
 from contextlib import contextmanager
-from functools import lru_cache
 
 _PRESETS: dict = {}
 
@@ -49,8 +48,8 @@ def episode_task(preset_data: dict, seed: int, index: int):
     return run_episode(preset, seed, index)
 
 
-@lru_cache(maxsize=1)
 def _quiet_logs() -> None:
+    # the progress bar is the output; Dask's INFO lines would drown it
     for name in ("distributed", "distributed.worker", "distributed.nanny",
                  "distributed.scheduler", "distributed.core", "distributed.comm"):
         logging.getLogger(name).setLevel(logging.ERROR)

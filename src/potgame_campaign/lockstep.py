@@ -208,18 +208,19 @@ def run_lockstep(spec, people, config, latency: Latency, time_limit_s: float,
     stream_dt = 1.0 / config.setpoint_rate_hz
     pose_dt = 0.01                         # sim_node's pose_rate_hz default (100 Hz)
     names_d, names_h = list(planner.drones), list(planner.humans)
-    state = {"next_stream": stream_dt, "next_pose": pose_dt, "end": None}
+    # streaming ticks at k / setpoint_rate_hz (an integer count: no drift)
+    state = {"tick": 1, "next_pose": pose_dt, "end": None}
     poses_d = {n: adapter.drone_pose(sim, n) for n in names_d}     # published at t = 0
     poses_h = {n: adapter.human_pose(sim, n) for n in names_h}
-    pending: List[tuple] = []              # (time, setpoints) streamed during a solve
+    pending: List[tuple] = []              # (tick, setpoints) streamed during a solve
 
     def on_solved(lat: float) -> None:
         # the node's streaming timer fires during the solve, on the old plan
         t_end = sim.time + lat
-        tk = state["next_stream"]
-        while tk < t_end - _EPS:
-            pending.append((tk, planner.setpoint(tk)))
-            tk += stream_dt
+        k = state["tick"]
+        while k * stream_dt < t_end - _EPS:
+            pending.append((k, planner.setpoint(k * stream_dt)))
+            k += 1
     solver.on_solved = on_solved
 
     def send(setpoints, t):
@@ -230,13 +231,14 @@ def run_lockstep(spec, people, config, latency: Latency, time_limit_s: float,
         """Step until sim time >= t_target; False when the episode ended."""
         while sim.time < t_target - _EPS:
             now = sim.time
-            if now >= state["next_stream"] - _EPS:
-                tk = state["next_stream"]
-                if pending and abs(pending[0][0] - tk) < _EPS:
+            k = state["tick"]
+            if now >= k * stream_dt - _EPS:
+                tk = k * stream_dt
+                if pending and pending[0][0] == k:
                     send(pending.pop(0)[1], tk)
                 else:
                     send(planner.setpoint(tk), tk)
-                state["next_stream"] = tk + stream_dt
+                state["tick"] = k + 1
             sim.step()
             t = sim.time
             if t >= state["next_pose"] - _EPS:
