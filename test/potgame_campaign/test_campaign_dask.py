@@ -122,3 +122,15 @@ def test_campaign_on_an_external_scheduler_and_two_workers(two_workers, tmp_path
     finally:
         for p in reversed(procs):
             _stop(p)
+
+
+def test_replay_reproduces_a_fixed_latency_episode(two_workers, tmp_path, capsys):
+    _, out = two_workers
+    stored = {json.loads(x)["index"]: json.loads(x) for x in _lines(out)}[1]
+    png = tmp_path / "ep1.png"
+    capsys.readouterr()
+    code = main(["replay", str(out / "episodes.jsonl"), "--episode", "1", "--plot", str(png)])
+    report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert code == (1 if stored["collision"] or stored["crashed"] else 0)
+    assert report["same_outcome"] and report["replayed"] == report["stored"]
+    assert png.stat().st_size > 1000
