@@ -10,8 +10,17 @@ merely *local* equilibrium):
    agent ``i``'s own constrained OCP (its cost, its dynamics and bounds, every
    constraint that involves it, the others as constants) and report
    ``nash_gap_i = J_i(solution) - J_i(best response)``.  At a GNE no agent can
-   improve, so the gap is ~0 up to solver tolerance (it can be slightly
-   negative when the best-response solve stops at a worse local point).
+   improve, so the gap is ~0 up to solver tolerance.
+
+The candidate is a feasible point of every best-response problem, so the
+first start of each best response is the candidate itself (IPOPT, whatever
+backend the joint solve used: an interior-point method from a feasible start
+is reliable on these single-agent problems); a second, fresh start (the
+default initial guess) catches improving deviations far from the candidate.
+The better feasible result is kept, and each agent's record says which start
+won and why the other was not kept.  A best response that ends *above* the
+candidate's cost (a negative gap: the solver stopped at a worse local point)
+is reported with that explanation; it found no improving deviation.
 
 Because ``P - J_i`` does not depend on agent ``i``'s variables, an improving
 best response lowers the potential by exactly the gap; :func:`solve_certified`
@@ -19,8 +28,10 @@ uses that to restart the joint solve from the improved point.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Dict, Mapping
+import dataclasses
+import time
+from dataclasses import dataclass, field
+from typing import Dict, List, Mapping
 
 import numpy as np
 
@@ -29,6 +40,44 @@ from .initial_guess import straight_bowed_guess
 from .ocp import PotentialOCP, TrajectoryOCP
 from .settings import SolverSettings
 from .solution import Solution
+
+#: The starts of every best response, in the order they are tried.
+STARTS = ("candidate", "fresh")
+
+
+@dataclass
+class Attempt:
+    """One best-response solve of one agent from one start.
+
+    Attributes
+    ----------
+    start : str
+        ``"candidate"`` (the candidate's own trajectory) or ``"fresh"`` (the
+        default initial guess).
+    status : str
+        The solve's status (``"solved"`` or a failure word).
+    cost : float
+        The agent's cost ``J_i`` at the returned point (meaningful only when
+        ``status == "solved"``).
+    iterations : int
+    time_s : float
+        Wall time of the solve (s).
+    """
+
+    start: str
+    status: str
+    cost: float
+    iterations: int
+    time_s: float
+
+    @property
+    def success(self) -> bool:
+        return self.status == "solved" and bool(np.isfinite(self.cost))
+
+    def describe(self) -> str:
+        if self.success:
+            return f"{self.start} start {self.cost:.6g}"
+        return f"{self.start} start {self.status} after {self.iterations} it."
 
 
 @dataclass
@@ -39,18 +88,32 @@ class Certificate:
     ----------
     nash_gap_per_agent : dict name -> float or None
         ``J_i(solution) - J_i(best response)``; ``None`` if agent ``i``'s
-        best-response solve failed.
+        best-response solve failed from every start.  Negative when the kept
+        best response ended above the candidate's cost (see
+        ``note_per_agent``).
     best_response_cost_per_agent : dict name -> float or None
     nash_gap : float
-        ``max_i gap_i / max(1, |J_i|)`` (``inf`` if any best response failed).
+        ``max_i gap_i / max(1, |J_i|)`` (``inf`` if any best response failed
+        or the candidate is not a feasible finite point).
     kkt_residual_per_agent : dict name -> float
         Own stationarity residual with the joint multipliers (inf-norm).
     tol : float
         Relative gap tolerance for ``certified``.
     certified : bool
-        Every best response solved and ``nash_gap <= tol`` and the candidate
-        is feasible.
+        The candidate is feasible (its solve succeeded and it satisfies every
+        best-response problem's constraints), every best response solved
+        from at least one start, and ``nash_gap <= tol``.
     best_responses : dict name -> Solution
+        The kept best response of each agent whose best response solved.
+    reason : str
+        Why the certificate does not hold (``""`` when certified).
+    start_per_agent : dict name -> str or None
+        The start whose best response was kept (``None``: all failed).
+    note_per_agent : dict name -> str
+        Every start's outcome, and why the one not kept lost (or failed).
+    attempts_per_agent : dict name -> list of Attempt
+    time_s : float
+        Wall time of the whole certification (s).
     """
 
     nash_gap_per_agent: Dict[str, float | None]
@@ -60,21 +123,54 @@ class Certificate:
     tol: float
     certified: bool
     best_responses: Dict[str, Solution]
+    reason: str = ""
+    start_per_agent: Dict[str, str | None] = field(default_factory=dict)
+    note_per_agent: Dict[str, str] = field(default_factory=dict)
+    attempts_per_agent: Dict[str, List[Attempt]] = field(default_factory=dict)
+    time_s: float = 0.0
 
     def to_dict(self) -> dict:
         return {"nash_gap_per_agent": self.nash_gap_per_agent,
                 "best_response_cost_per_agent": self.best_response_cost_per_agent,
                 "nash_gap": self.nash_gap if np.isfinite(self.nash_gap) else None,
                 "kkt_residual_per_agent": self.kkt_residual_per_agent,
-                "certified": self.certified, "certificate_tol": self.tol}
+                "certified": self.certified, "certificate_tol": self.tol,
+                "certificate_reason": self.reason,
+                "best_response_start_per_agent": self.start_per_agent,
+                "best_response_note_per_agent": self.note_per_agent,
+                "certification_time_s": self.time_s}
 
     def summary(self) -> str:
         parts = []
         for n, gap in self.nash_gap_per_agent.items():
             g = "failed" if gap is None else f"{gap:+.2e}"
-            parts.append(f"{n} gap {g} kkt {self.kkt_residual_per_agent.get(n, float('nan')):.1e}")
-        verdict = "certified GNE" if self.certified else "NOT certified"
-        return f"{verdict}: nash_gap {self.nash_gap:.2e} (tol {self.tol:g}); " + "; ".join(parts)
+            kkt = self.kkt_residual_per_agent.get(n, float("nan"))
+            start = self.start_per_agent.get(n)
+            parts.append(f"{n} gap {g} kkt {kkt:.1e}" + (f" ({start})" if start else ""))
+        verdict = "certified GNE" if self.certified else f"NOT certified ({self.reason})"
+        lines = [f"{verdict}: nash_gap {self.nash_gap:.2e} (tol {self.tol:g}), "
+                 f"{self.time_s:.2f} s; " + "; ".join(parts)]
+        # Say why wherever a start failed or the kept best response did not improve.
+        for n, gap in self.nash_gap_per_agent.items():
+            failed_start = not all(a.success for a in self.attempts_per_agent.get(n, ()))
+            worse = gap is not None and gap < -self.tol * max(
+                1.0, abs(gap + self.best_response_cost_per_agent[n]))
+            if gap is None or worse or failed_start:
+                lines.append(f"  {n}: {self.note_per_agent.get(n, '')}")
+        return "\n".join(lines)
+
+
+def best_response_settings(settings: SolverSettings | None = None) -> SolverSettings:
+    """The settings of every best-response solve: IPOPT at tolerance <= 1e-8.
+
+    Caps (iterations, wall time) and the feasibility tolerance come from
+    ``settings``; the backend is IPOPT whatever ``settings`` says, because
+    each best response starts at the candidate, a feasible point, from which
+    an interior-point method is reliable (``altro``'s penalty loop and
+    projection are not, measured on 16 unicycles).
+    """
+    s = settings if settings is not None else SolverSettings()
+    return dataclasses.replace(s, backend="ipopt", tol=min(s.tol, 1e-8))
 
 
 class EquilibriumCertifier:
@@ -84,14 +180,20 @@ class EquilibriumCertifier:
     ----------
     game : Game
     settings : SolverSettings, optional
-        Settings of the best-response solves (default: the joint settings
-        with a tighter tolerance).
+        Settings of the joint solve; the best responses use
+        :func:`best_response_settings` of them.
     tol : float
         Relative gap tolerance.
     fresh_start : bool
         Also solve each best response from the default initial guess (not
-        only warm-started at the candidate) and keep the better; catches
-        improving deviations that are far from the candidate.
+        only from the candidate) and keep the better; catches improving
+        deviations that are far from the candidate.
+
+    Attributes
+    ----------
+    best_response : dict name -> TrajectoryOCP
+        The agents whose best responses are checked (callers may drop some,
+        e.g. agents whose per-solve input boxes the problems do not model).
     """
 
     def __init__(self, game: Game, settings: SolverSettings | None = None, tol: float = 1e-4,
@@ -99,57 +201,114 @@ class EquilibriumCertifier:
         self.game = game
         self.tol = float(tol)
         self.fresh_start = fresh_start
-        s = settings if settings is not None else SolverSettings()
-        br_settings = SolverSettings(**{**vars(s), "tol": min(s.tol, 1e-8)})
+        br_settings = best_response_settings(settings)
         self.best_response = {a.name: TrajectoryOCP(game, br_settings, free=[a.name])
                               for a in game.agents}
 
     def certify(self, solution: Solution, x0: Mapping[str, np.ndarray],
                 goals: Mapping[str, np.ndarray], ocp: TrajectoryOCP | None = None) -> Certificate:
         """Certify ``solution`` (a joint solution from ``x0`` toward ``goals``)."""
-        gaps, br_costs, brs = {}, {}, {}
+        t0 = time.perf_counter()
+        names = list(self.best_response)
         finite = all(np.all(np.isfinite(solution.states[n])) and
                      np.all(np.isfinite(solution.inputs[n])) for n in self.game.names)
         if not finite:
             # A non-finite candidate is no equilibrium; there is nothing to fix others to.
-            none = {n: None for n in self.game.names}
-            cert = Certificate(none, dict(none), float("inf"), {}, self.tol, False, {})
+            none = {n: None for n in names}
+            cert = Certificate(none, dict(none), float("inf"), {}, self.tol, False, {},
+                               reason="the candidate has non-finite trajectories",
+                               time_s=time.perf_counter() - t0)
             solution.certificate = cert
             return cert
-        rel = []
+        gaps, br_costs, brs, starts, notes, attempts, rel = {}, {}, {}, {}, {}, {}, []
+        violation = 0.0
         guess_states, guess_inputs = straight_bowed_guess(self.game, x0, goals)
         for name, br in self.best_response.items():
             others = [n for n in self.game.names if n != name]
             fixed_x = {n: solution.states[n] for n in others}
             fixed_u = {n: solution.inputs[n] for n in others}
-            starts = [({name: solution.states[name]}, {name: solution.inputs[name]})]
+            # The candidate must be feasible for this agent's problem (its
+            # dynamics, bounds and every constraint involving it): checked
+            # here, not taken from the joint solver's word.
+            w = br.pack({name: solution.states[name]}, {name: solution.inputs[name]})
+            violation = max(violation, br.violation(w, br.params(x0, goals, fixed_x, fixed_u)))
+            initials = {"candidate": ({name: solution.states[name]},
+                                      {name: solution.inputs[name]})}
             if self.fresh_start:
-                starts.append(({name: guess_states[name]}, {name: guess_inputs[name]}))
-            best = None
-            for initial in starts:
+                initials["fresh"] = ({name: guess_states[name]}, {name: guess_inputs[name]})
+            tried, results = [], {}
+            for start, initial in initials.items():
                 r = br.solve(x0, goals, initial=initial, fixed_states=fixed_x,
                              fixed_inputs=fixed_u)
-                if r.success and (best is None or r.costs[name] < best.costs[name]):
-                    best = r
-            if best is None:
-                gaps[name] = br_costs[name] = None
+                tried.append(Attempt(start, r.status, float(r.costs[name]), r.iterations,
+                                     r.solve_time_s))
+                results[start] = r
+            attempts[name] = tried
+            ok = [a for a in tried if a.success]
+            J = float(solution.costs[name])
+            if not ok:
+                gaps[name] = br_costs[name] = starts[name] = None
+                notes[name] = "best response failed from every start: " + \
+                    ", ".join(a.describe() for a in tried)
                 rel.append(np.inf)
                 continue
-            brs[name] = best
-            J = solution.costs[name]
-            br_costs[name] = best.costs[name]
-            gaps[name] = J - best.costs[name]
+            win = min(ok, key=lambda a: a.cost)
+            brs[name], starts[name] = results[win.start], win.start
+            br_costs[name] = win.cost
+            gaps[name] = J - win.cost
+            notes[name] = _note(J, win, tried, self.tol * max(1.0, abs(J)))
             # A non-finite cost or gap can never certify (NaN is not <= tol).
             rel.append(gaps[name] / max(1.0, abs(J)) if np.isfinite(gaps[name]) else np.inf)
         kkt = {}
         if ocp is not None and solution.lam_g is not None and set(ocp.free) == set(self.game.names):
             p = ocp.params(x0, goals)
             kkt = ocp.kkt_residual(solution.w, p, solution.lam_g, solution.lam_x)
-        nash_gap = float(np.max(rel))
-        certified = bool(solution.success and np.isfinite(nash_gap) and nash_gap <= self.tol)
-        cert = Certificate(gaps, br_costs, nash_gap, kkt, self.tol, certified, brs)
+        nash_gap = float(np.max(rel)) if rel else float("inf")
+        feas_tol = next(iter(self.best_response.values())).settings.feasibility_tol \
+            if self.best_response else 0.0
+        reason = _reason(solution, violation, feas_tol, gaps, rel, names, nash_gap, self.tol)
+        cert = Certificate(gaps, br_costs, nash_gap, kkt, self.tol, not reason, brs,
+                           reason=reason, start_per_agent=starts, note_per_agent=notes,
+                           attempts_per_agent=attempts, time_s=time.perf_counter() - t0)
         solution.certificate = cert
         return cert
+
+
+def _note(J: float, win: Attempt, tried: List[Attempt], slack: float) -> str:
+    """Which start won and why each other start lost or failed.
+
+    ``slack``: how far above the candidate's cost ``J`` the kept best
+    response may end before the note calls it a worse local point.
+    """
+    words = [f"{win.start} start kept ({win.cost:.6g} vs candidate {J:.6g})"]
+    for a in tried:
+        if a is win:
+            continue
+        if a.success:
+            words.append(f"{a.start} start ended higher ({a.cost:.6g})")
+        else:
+            words.append(f"{a.start} start failed: {a.status} after {a.iterations} it.")
+    if win.cost > J + slack:
+        words.append("every start ended above the candidate's cost (worse local point); "
+                     "no improving deviation found")
+    return "; ".join(words)
+
+
+def _reason(solution, violation, feas_tol, gaps, rel, names, nash_gap, tol) -> str:
+    """Why the certificate fails, in words (``""`` when it holds)."""
+    if not solution.success:
+        return f"the candidate's solve did not succeed (status {solution.status})"
+    if not violation <= feas_tol:
+        return f"the candidate violates its constraints by {violation:.2e} (> {feas_tol:g})"
+    if not names:
+        return "no best response to check"
+    failed = [n for n in names if gaps[n] is None]
+    if failed:
+        return f"best response of {', '.join(failed)} failed from every start"
+    if not nash_gap <= tol:
+        worst = names[int(np.argmax(rel))]
+        return f"{worst} improves by {gaps[worst]:.3e} (relative {nash_gap:.2e} > {tol:g})"
+    return ""
 
 
 def solve_certified(ocp: PotentialOCP, certifier: EquilibriumCertifier,

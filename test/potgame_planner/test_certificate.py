@@ -1,11 +1,12 @@
 """The equilibrium certificate: ~0 at the solution, positive away from it."""
 import copy
+import dataclasses
 
 import numpy as np
 import pytest
 
 from potgame_planner import PotentialOCP
-from potgame_planner.certificate import EquilibriumCertifier, solve_certified
+from potgame_planner.certificate import STARTS, EquilibriumCertifier, solve_certified
 from potgame_planner.solution import evaluate_costs
 
 
@@ -116,3 +117,104 @@ def test_nan_trajectories_are_never_feasible_or_certified(solved, four_unicycles
     cert = certifier.certify(bad, four_unicycles.x0, four_unicycles.goals)
     assert not cert.certified
     assert not np.isfinite(cert.nash_gap)
+
+
+# ------------------------------------------------ the candidate must be feasible
+def test_a_candidate_whose_solve_failed_is_never_certified(solved, four_unicycles):
+    """The equilibrium trajectories themselves, but their solve did not succeed."""
+    game, ocp, certifier, sol = solved
+    failed = copy.deepcopy(sol)
+    failed.status = "max_iter"
+    cert = certifier.certify(failed, four_unicycles.x0, four_unicycles.goals, ocp)
+    assert not cert.certified
+    assert "did not succeed" in cert.reason and "max_iter" in cert.reason
+
+
+def test_an_infeasible_candidate_is_never_certified(solved, four_unicycles):
+    """The equilibrium of the same swap at 0.2 m separation, which its own solver
+    calls solved, violates the 0.3 m game: every agent's best response in the
+    0.3 m game costs more than its cost there (a negative gap), so only the
+    certificate's own feasibility check can refuse it."""
+    game, ocp, certifier, sol = solved
+    loose_spec = dataclasses.replace(four_unicycles, constraints=[
+        dataclasses.replace(c, distance=0.2) for c in four_unicycles.constraints])
+    loose_game = loose_spec.game()
+    loose = PotentialOCP(loose_game, four_unicycles.solver).solve(four_unicycles.x0,
+                                                                   four_unicycles.goals)
+    assert loose.success and min(loose.min_distances.values()) < 0.3 - 1e-3
+    cert = certifier.certify(loose, four_unicycles.x0, four_unicycles.goals)
+    assert max(g for g in cert.nash_gap_per_agent.values()) < 0   # the gaps alone would pass
+    assert not cert.certified
+    assert "violates its constraints" in cert.reason
+
+
+# -------------------------------------------- which start won, and why (issue 13)
+def test_every_best_response_says_which_start_won(solved, four_unicycles):
+    game, ocp, certifier, sol = solved
+    cert = certifier.certify(sol, four_unicycles.x0, four_unicycles.goals, ocp)
+    assert cert.certified and cert.reason == ""
+    for n in game.names:
+        assert [a.start for a in cert.attempts_per_agent[n]] == list(STARTS)
+        won = cert.start_per_agent[n]
+        kept = min((a for a in cert.attempts_per_agent[n] if a.success), key=lambda a: a.cost)
+        assert won == kept.start and cert.best_response_cost_per_agent[n] == kept.cost
+        assert cert.note_per_agent[n].startswith(f"{won} start kept")
+    d = cert.to_dict()
+    assert d["best_response_start_per_agent"] == cert.start_per_agent
+    assert d["certificate_reason"] == "" and d["certification_time_s"] > 0
+
+
+class _FailsFrom:
+    """A best-response OCP whose solves from the named start report failure."""
+
+    def __init__(self, br, fail_candidate: bool, fail_fresh: bool, name: str, candidate):
+        self.br, self.name, self.candidate = br, name, candidate
+        self.fail = {"candidate": fail_candidate, "fresh": fail_fresh}
+
+    def solve(self, x0, goals, initial=None, **kw):
+        r = self.br.solve(x0, goals, initial=initial, **kw)
+        start = ("candidate" if np.array_equal(initial[0][self.name], self.candidate)
+                 else "fresh")
+        if self.fail[start]:
+            r = copy.copy(r)
+            r.status = "restoration_failed"
+        return r
+
+    def __getattr__(self, attr):
+        return getattr(self.br, attr)
+
+
+def test_a_failed_start_is_reported_and_the_other_start_kept(four_unicycles, solved):
+    game, ocp, _, sol = solved
+    certifier = EquilibriumCertifier(game, four_unicycles.solver, tol=1e-4)
+    certifier.best_response["a2"] = _FailsFrom(certifier.best_response["a2"], True, False,
+                                               "a2", sol.states["a2"])
+    cert = certifier.certify(sol, four_unicycles.x0, four_unicycles.goals, ocp)
+    assert cert.start_per_agent["a2"] == "fresh"
+    assert "candidate start failed: restoration_failed" in cert.note_per_agent["a2"]
+    assert "a2:" in cert.summary() and "restoration_failed" in cert.summary()
+    # The fresh start reaches the same best response here: still certified.
+    assert cert.certified, cert.summary()
+
+
+def test_a_best_response_failing_from_every_start_gives_a_reason(four_unicycles, solved):
+    game, ocp, _, sol = solved
+    certifier = EquilibriumCertifier(game, four_unicycles.solver, tol=1e-4)
+    certifier.best_response["a3"] = _FailsFrom(certifier.best_response["a3"], True, True,
+                                               "a3", sol.states["a3"])
+    cert = certifier.certify(sol, four_unicycles.x0, four_unicycles.goals, ocp)
+    assert not cert.certified and not np.isfinite(cert.nash_gap)
+    assert cert.nash_gap_per_agent["a3"] is None and cert.start_per_agent["a3"] is None
+    assert cert.reason == "best response of a3 failed from every start"
+    assert "a3: best response failed from every start" in cert.summary()
+    assert cert.to_dict()["nash_gap"] is None
+
+
+def test_best_responses_use_ipopt_whatever_the_joint_backend(four_unicycles):
+    """altro's penalty loop from the candidate (a point on the constraint
+    boundary) failed on 16 unicycles where IPOPT did not (issue 13)."""
+    settings = dataclasses.replace(four_unicycles.solver, backend="altro")
+    certifier = EquilibriumCertifier(four_unicycles.game(), settings)
+    for br in certifier.best_response.values():
+        assert br.settings.backend == "ipopt" and br.settings.tol <= 1e-8
+        assert br.settings.max_iter == settings.max_iter
