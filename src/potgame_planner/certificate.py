@@ -202,6 +202,7 @@ class EquilibriumCertifier:
         self.tol = float(tol)
         self.fresh_start = fresh_start
         br_settings = best_response_settings(settings)
+        self.feasibility_tol = br_settings.feasibility_tol
         self.best_response = {a.name: TrajectoryOCP(game, br_settings, free=[a.name])
                               for a in game.agents}
 
@@ -222,41 +223,22 @@ class EquilibriumCertifier:
             return cert
         gaps, br_costs, brs, starts, notes, attempts, rel = {}, {}, {}, {}, {}, {}, []
         violation = 0.0
-        guess_states, guess_inputs = straight_bowed_guess(self.game, x0, goals)
-        for name, br in self.best_response.items():
-            others = [n for n in self.game.names if n != name]
-            fixed_x = {n: solution.states[n] for n in others}
-            fixed_u = {n: solution.inputs[n] for n in others}
-            # The candidate must be feasible for this agent's problem (its
-            # dynamics, bounds and every constraint involving it): checked
-            # here, not taken from the joint solver's word.
-            w = br.pack({name: solution.states[name]}, {name: solution.inputs[name]})
-            violation = max(violation, br.violation(w, br.params(x0, goals, fixed_x, fixed_u)))
-            initials = {"candidate": ({name: solution.states[name]},
-                                      {name: solution.inputs[name]})}
-            if self.fresh_start:
-                initials["fresh"] = ({name: guess_states[name]}, {name: guess_inputs[name]})
-            tried, results = [], {}
-            for start, initial in initials.items():
-                r = br.solve(x0, goals, initial=initial, fixed_states=fixed_x,
-                             fixed_inputs=fixed_u)
-                tried.append(Attempt(start, r.status, float(r.costs[name]), r.iterations,
-                                     r.solve_time_s))
-                results[start] = r
-            attempts[name] = tried
-            ok = [a for a in tried if a.success]
+        guess = straight_bowed_guess(self.game, x0, goals)
+        for name in names:
+            v, attempts[name], results = self._respond(name, solution, x0, goals, guess)
+            violation = max(violation, v)
+            ok = [a for a in attempts[name] if a.success]
             J = float(solution.costs[name])
             if not ok:
                 gaps[name] = br_costs[name] = starts[name] = None
                 notes[name] = "best response failed from every start: " + \
-                    ", ".join(a.describe() for a in tried)
+                    ", ".join(a.describe() for a in attempts[name])
                 rel.append(np.inf)
                 continue
             win = min(ok, key=lambda a: a.cost)
-            brs[name], starts[name] = results[win.start], win.start
-            br_costs[name] = win.cost
+            brs[name], starts[name], br_costs[name] = results[win.start], win.start, win.cost
             gaps[name] = J - win.cost
-            notes[name] = _note(J, win, tried, self.tol * max(1.0, abs(J)))
+            notes[name] = _note(J, win, attempts[name], self.tol * max(1.0, abs(J)))
             # A non-finite cost or gap can never certify (NaN is not <= tol).
             rel.append(gaps[name] / max(1.0, abs(J)) if np.isfinite(gaps[name]) else np.inf)
         kkt = {}
@@ -264,14 +246,42 @@ class EquilibriumCertifier:
             p = ocp.params(x0, goals)
             kkt = ocp.kkt_residual(solution.w, p, solution.lam_g, solution.lam_x)
         nash_gap = float(np.max(rel)) if rel else float("inf")
-        feas_tol = next(iter(self.best_response.values())).settings.feasibility_tol \
-            if self.best_response else 0.0
-        reason = _reason(solution, violation, feas_tol, gaps, rel, names, nash_gap, self.tol)
+        reason = _reason(solution, violation, self.feasibility_tol, gaps, rel, names, nash_gap,
+                         self.tol)
         cert = Certificate(gaps, br_costs, nash_gap, kkt, self.tol, not reason, brs,
                            reason=reason, start_per_agent=starts, note_per_agent=notes,
                            attempts_per_agent=attempts, time_s=time.perf_counter() - t0)
         solution.certificate = cert
         return cert
+
+    def _respond(self, name, solution, x0, goals, guess):
+        """Agent ``name``'s best response from every start.
+
+        Returns
+        -------
+        (float, list of Attempt, dict start -> Solution)
+            The candidate's largest violation in this agent's problem, and
+            the solves in :data:`STARTS` order.
+        """
+        br = self.best_response[name]
+        others = [n for n in self.game.names if n != name]
+        fixed_x = {n: solution.states[n] for n in others}
+        fixed_u = {n: solution.inputs[n] for n in others}
+        # The candidate must be feasible for this agent's problem (its dynamics,
+        # bounds, every constraint involving it): checked here, not taken from
+        # the joint solver's word.
+        own = ({name: solution.states[name]}, {name: solution.inputs[name]})
+        violation = br.violation(br.pack(*own), br.params(x0, goals, fixed_x, fixed_u))
+        initials = {"candidate": own}
+        if self.fresh_start:
+            initials["fresh"] = ({name: guess[0][name]}, {name: guess[1][name]})
+        tried, results = [], {}
+        for start, initial in initials.items():
+            r = br.solve(x0, goals, initial=initial, fixed_states=fixed_x, fixed_inputs=fixed_u)
+            tried.append(Attempt(start, r.status, float(r.costs[name]), r.iterations,
+                                 r.solve_time_s))
+            results[start] = r
+        return violation, tried, results
 
 
 def _note(J: float, win: Attempt, tried: List[Attempt], slack: float) -> str:
