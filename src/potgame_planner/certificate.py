@@ -18,9 +18,11 @@ backend the joint solve used: an interior-point method from a feasible start
 is reliable on these single-agent problems); a second, fresh start (the
 default initial guess) catches improving deviations far from the candidate.
 The better feasible result is kept, and each agent's record says which start
-won and why the other was not kept.  A best response that ends *above* the
-candidate's cost (a negative gap: the solver stopped at a worse local point)
-is reported with that explanation; it found no improving deviation.
+won and why the other was not kept.  A best response whose every start ended
+*above* the candidate's cost (a negative gap beyond the tolerance: the solver
+left the candidate for a worse local point) confirms nothing about the
+candidate's neighbourhood: the certificate is then "inconclusive", not
+certified, and says so.
 
 Because ``P - J_i`` does not depend on agent ``i``'s variables, an improving
 best response lowers the potential by exactly the gap; :func:`solve_certified`
@@ -102,7 +104,9 @@ class Certificate:
     certified : bool
         The candidate is feasible (its solve succeeded and it satisfies every
         best-response problem's constraints), every best response solved
-        from at least one start, and ``nash_gap <= tol``.
+        from at least one start, and every relative gap is within
+        ``[-tol, tol]`` (below ``-tol`` no start stayed at the candidate's
+        cost: inconclusive).
     best_responses : dict name -> Solution
         The kept best response of each agent whose best response solved.
     reason : str
@@ -221,7 +225,7 @@ class EquilibriumCertifier:
                                time_s=time.perf_counter() - t0)
             solution.certificate = cert
             return cert
-        gaps, br_costs, brs, starts, notes, attempts, rel = {}, {}, {}, {}, {}, {}, []
+        gaps, br_costs, brs, starts, notes, attempts, rel = {}, {}, {}, {}, {}, {}, {}
         violation = 0.0
         guess = straight_bowed_guess(self.game, x0, goals)
         for name in names:
@@ -233,21 +237,20 @@ class EquilibriumCertifier:
                 gaps[name] = br_costs[name] = starts[name] = None
                 notes[name] = "best response failed from every start: " + \
                     ", ".join(a.describe() for a in attempts[name])
-                rel.append(np.inf)
+                rel[name] = np.inf
                 continue
             win = min(ok, key=lambda a: a.cost)
             brs[name], starts[name], br_costs[name] = results[win.start], win.start, win.cost
             gaps[name] = J - win.cost
             notes[name] = _note(J, win, attempts[name], self.tol * max(1.0, abs(J)))
             # A non-finite cost or gap can never certify (NaN is not <= tol).
-            rel.append(gaps[name] / max(1.0, abs(J)) if np.isfinite(gaps[name]) else np.inf)
+            rel[name] = gaps[name] / max(1.0, abs(J)) if np.isfinite(gaps[name]) else np.inf
         kkt = {}
         if ocp is not None and solution.lam_g is not None and set(ocp.free) == set(self.game.names):
             p = ocp.params(x0, goals)
             kkt = ocp.kkt_residual(solution.w, p, solution.lam_g, solution.lam_x)
-        nash_gap = float(np.max(rel)) if rel else float("inf")
-        reason = _reason(solution, violation, self.feasibility_tol, gaps, rel, names, nash_gap,
-                         self.tol)
+        nash_gap = float(max(rel.values())) if rel else float("inf")
+        reason = _reason(solution, violation, self.feasibility_tol, gaps, rel, self.tol)
         cert = Certificate(gaps, br_costs, nash_gap, kkt, self.tol, not reason, brs,
                            reason=reason, start_per_agent=starts, note_per_agent=notes,
                            attempts_per_agent=attempts, time_s=time.perf_counter() - t0)
@@ -299,25 +302,36 @@ def _note(J: float, win: Attempt, tried: List[Attempt], slack: float) -> str:
         else:
             words.append(f"{a.start} start failed: {a.status} after {a.iterations} it.")
     if win.cost > J + slack:
-        words.append("every start ended above the candidate's cost (worse local point); "
-                     "no improving deviation found")
+        words.append("every start ended above the candidate's cost (a worse local point): "
+                     "inconclusive, no start confirmed the candidate")
     return "; ".join(words)
 
 
-def _reason(solution, violation, feas_tol, gaps, rel, names, nash_gap, tol) -> str:
-    """Why the certificate fails, in words (``""`` when it holds)."""
+def _reason(solution, violation, feas_tol, gaps, rel, tol) -> str:
+    """Why the certificate fails, in words (``""`` when it holds).
+
+    ``gaps``, ``rel``: per agent, the gap (``None``: every start failed) and
+    the relative gap (``inf`` when failed).
+    """
     if not solution.success:
         return f"the candidate's solve did not succeed (status {solution.status})"
     if not violation <= feas_tol:
         return f"the candidate violates its constraints by {violation:.2e} (> {feas_tol:g})"
-    if not names:
+    if not rel:
         return "no best response to check"
-    failed = [n for n in names if gaps[n] is None]
+    improving = {n: r for n, r in rel.items() if np.isfinite(r) and r > tol}
+    if improving:
+        worst = max(improving, key=improving.get)
+        return f"{worst} improves by {gaps[worst]:.3e} (relative {rel[worst]:.2e} > {tol:g})"
+    failed = [n for n, r in rel.items() if not np.isfinite(r)]
     if failed:
         return f"best response of {', '.join(failed)} failed from every start"
-    if not nash_gap <= tol:
-        worst = names[int(np.argmax(rel))]
-        return f"{worst} improves by {gaps[worst]:.3e} (relative {nash_gap:.2e} > {tol:g})"
+    # Every start ended above the candidate: no start was seen to stay at the
+    # candidate's cost, so nothing says it cannot be improved nearby.
+    worse = [n for n, r in rel.items() if r < -tol]
+    if worse:
+        return (f"best response of {', '.join(worse)} inconclusive: every start ended "
+                f"above the candidate's cost")
     return ""
 
 

@@ -165,7 +165,7 @@ def test_every_best_response_says_which_start_won(solved, four_unicycles):
 
 
 class _FailsFrom:
-    """A best-response OCP whose solves from the named start report failure."""
+    """A best-response OCP whose solves from the named starts report failure."""
 
     def __init__(self, br, fail_candidate: bool, fail_fresh: bool, name: str, candidate):
         self.br, self.name, self.candidate = br, name, candidate
@@ -184,17 +184,35 @@ class _FailsFrom:
         return getattr(self.br, attr)
 
 
-def test_a_failed_start_is_reported_and_the_other_start_kept(four_unicycles, solved):
+def test_a_failed_fresh_start_is_reported_and_the_candidate_start_kept(four_unicycles, solved):
     game, ocp, _, sol = solved
     certifier = EquilibriumCertifier(game, four_unicycles.solver, tol=1e-4)
-    certifier.best_response["a2"] = _FailsFrom(certifier.best_response["a2"], True, False,
+    certifier.best_response["a2"] = _FailsFrom(certifier.best_response["a2"], False, True,
                                                "a2", sol.states["a2"])
     cert = certifier.certify(sol, four_unicycles.x0, four_unicycles.goals, ocp)
-    assert cert.start_per_agent["a2"] == "fresh"
-    assert "candidate start failed: restoration_failed" in cert.note_per_agent["a2"]
-    assert "a2:" in cert.summary() and "restoration_failed" in cert.summary()
-    # The fresh start reaches the same best response here: still certified.
     assert cert.certified, cert.summary()
+    assert cert.start_per_agent["a2"] == "candidate"
+    assert "fresh start failed: restoration_failed" in cert.note_per_agent["a2"]
+    assert "a2: " + cert.note_per_agent["a2"] in cert.summary()
+
+
+def test_a_best_response_that_only_ends_worse_is_inconclusive(four_unicycles, solved):
+    """Issue 13's case: the candidate start failed and the fresh start succeeded
+    at a worse local point (on this swap every fresh start ends ~6 above the
+    equilibrium cost): a negative gap, which must not certify."""
+    game, ocp, _, sol = solved
+    certifier = EquilibriumCertifier(game, four_unicycles.solver, tol=1e-4)
+    certifier.best_response["a4"] = _FailsFrom(certifier.best_response["a4"], True, False,
+                                               "a4", sol.states["a4"])
+    cert = certifier.certify(sol, four_unicycles.x0, four_unicycles.goals, ocp)
+    assert cert.start_per_agent["a4"] == "fresh"
+    assert cert.nash_gap_per_agent["a4"] < -1e-4 * sol.costs["a4"]
+    assert not cert.certified
+    assert cert.reason == "best response of a4 inconclusive: every start ended above the " \
+                          "candidate's cost"
+    note = cert.note_per_agent["a4"]
+    assert "candidate start failed: restoration_failed" in note and "inconclusive" in note
+    assert "a4: " + note in cert.summary()
 
 
 def test_a_best_response_failing_from_every_start_gives_a_reason(four_unicycles, solved):
@@ -218,3 +236,4 @@ def test_best_responses_use_ipopt_whatever_the_joint_backend(four_unicycles):
     for br in certifier.best_response.values():
         assert br.settings.backend == "ipopt" and br.settings.tol <= 1e-8
         assert br.settings.max_iter == settings.max_iter
+
