@@ -94,8 +94,9 @@ def run_family(name: str, games: int, backend: str, tol: float, log=print) -> li
                 f"{cert.nash_gap:.1e} ({cert.time_s:.1f} s; starts kept: "
                 f"{row['won_by_candidate']} candidate, {row['won_by_fresh']} fresh)"
                 + (f" reason: {cert.reason}" if cert.reason else ""))
-            for n, f in row["failed_starts"].items():
-                log(f"    {n}: {cert.note_per_agent[n]}")
+            # The certificate's own lines for agents with a failed start or a negative gap.
+            for line in cert.summary().splitlines()[1:]:
+                log(f"  {line}")
         else:
             log(f"  seed {seed}: {sol.status} in {sol.iterations} it. (not converged)")
         rows.append(row)
@@ -119,7 +120,7 @@ def run_receding(cycles: int, log=print) -> dict:
         f"{ocp.settings.backend}, best responses of {', '.join(certifier.best_response)}")
     x0, goals, initial = dict(spec.x0), spec.goals, None
     times, certified, solved = [], 0, 0
-    for _ in range(cycles):
+    for cycle in range(cycles):
         sol = ocp.solve(x0, goals, initial=initial)
         if not sol.success:
             initial = None
@@ -128,6 +129,8 @@ def run_receding(cycles: int, log=print) -> dict:
         cert = certifier.certify(sol, x0, goals, ocp)
         times.append(cert.time_s)
         certified += cert.certified
+        if not cert.certified:
+            log(f"  cycle {cycle}: not certified: {cert.summary()}")
         # Advance one step along the plan and shift it as the next guess.
         x0 = {n: s[1] for n, s in sol.states.items()}
         initial = ({n: np.vstack([s[1:], s[-1:]]) for n, s in sol.states.items()},

@@ -18,11 +18,11 @@ backend the joint solve used: an interior-point method from a feasible start
 is reliable on these single-agent problems); a second, fresh start (the
 default initial guess) catches improving deviations far from the candidate.
 The better feasible result is kept, and each agent's record says which start
-won and why the other was not kept.  A best response whose every start ended
-*above* the candidate's cost (a negative gap beyond the tolerance: the solver
-left the candidate for a worse local point) confirms nothing about the
-candidate's neighbourhood: the certificate is then "inconclusive", not
-certified, and says so.
+won and why the other was not kept.  A negative gap (every start ended
+*above* the candidate's cost: the solver left the candidate for a worse local
+point) is explained in the agent's note; when the candidate start itself
+failed, nothing explored the candidate's neighbourhood, and the certificate
+is "inconclusive": not certified, with that reason.
 
 Because ``P - J_i`` does not depend on agent ``i``'s variables, an improving
 best response lowers the potential by exactly the gap; :func:`solve_certified`
@@ -96,7 +96,7 @@ class Certificate:
     best_response_cost_per_agent : dict name -> float or None
     nash_gap : float
         ``max_i gap_i / max(1, |J_i|)`` (``inf`` if any best response failed
-        or the candidate is not a feasible finite point).
+        from every start or the candidate is not finite).
     kkt_residual_per_agent : dict name -> float
         Own stationarity residual with the joint multipliers (inf-norm).
     tol : float
@@ -104,9 +104,9 @@ class Certificate:
     certified : bool
         The candidate is feasible (its solve succeeded and it satisfies every
         best-response problem's constraints), every best response solved
-        from at least one start, and every relative gap is within
-        ``[-tol, tol]`` (below ``-tol`` no start stayed at the candidate's
-        cost: inconclusive).
+        from at least one start, every relative gap is at most ``tol``, and
+        no agent's gap is below ``-tol`` with a failed candidate start
+        (inconclusive).
     best_responses : dict name -> Solution
         The kept best response of each agent whose best response solved.
     reason : str
@@ -168,10 +168,10 @@ def best_response_settings(settings: SolverSettings | None = None) -> SolverSett
     """The settings of every best-response solve: IPOPT at tolerance <= 1e-8.
 
     Caps (iterations, wall time) and the feasibility tolerance come from
-    ``settings``; the backend is IPOPT whatever ``settings`` says, because
-    each best response starts at the candidate, a feasible point, from which
-    an interior-point method is reliable (``altro``'s penalty loop and
-    projection are not, measured on 16 unicycles).
+    ``settings``; the backend is IPOPT whatever ``settings`` says: each best
+    response starts at the candidate, a feasible point often on the boundary
+    of many constraints, where ``altro``'s penalty loop and projection failed
+    on 16 unicycles and IPOPT (primal warm start) did not, or far less often.
     """
     s = settings if settings is not None else SolverSettings()
     return dataclasses.replace(s, backend="ipopt", tol=min(s.tol, 1e-8))
@@ -250,7 +250,8 @@ class EquilibriumCertifier:
             p = ocp.params(x0, goals)
             kkt = ocp.kkt_residual(solution.w, p, solution.lam_g, solution.lam_x)
         nash_gap = float(max(rel.values())) if rel else float("inf")
-        reason = _reason(solution, violation, self.feasibility_tol, gaps, rel, self.tol)
+        reason = _reason(solution, violation, self.feasibility_tol, gaps, rel, attempts,
+                         self.tol)
         cert = Certificate(gaps, br_costs, nash_gap, kkt, self.tol, not reason, brs,
                            reason=reason, start_per_agent=starts, note_per_agent=notes,
                            attempts_per_agent=attempts, time_s=time.perf_counter() - t0)
@@ -303,15 +304,16 @@ def _note(J: float, win: Attempt, tried: List[Attempt], slack: float) -> str:
             words.append(f"{a.start} start failed: {a.status} after {a.iterations} it.")
     if win.cost > J + slack:
         words.append("every start ended above the candidate's cost (a worse local point): "
-                     "inconclusive, no start confirmed the candidate")
+                     + ("no improvement found from the candidate" if _candidate_start_solved(tried)
+                        else "inconclusive, the candidate's neighbourhood was not explored"))
     return "; ".join(words)
 
 
-def _reason(solution, violation, feas_tol, gaps, rel, tol) -> str:
+def _reason(solution, violation, feas_tol, gaps, rel, attempts, tol) -> str:
     """Why the certificate fails, in words (``""`` when it holds).
 
-    ``gaps``, ``rel``: per agent, the gap (``None``: every start failed) and
-    the relative gap (``inf`` when failed).
+    ``gaps``, ``rel``, ``attempts``: per agent, the gap (``None``: every start
+    failed), the relative gap (``inf`` when failed) and the solves.
     """
     if not solution.success:
         return f"the candidate's solve did not succeed (status {solution.status})"
@@ -326,13 +328,18 @@ def _reason(solution, violation, feas_tol, gaps, rel, tol) -> str:
     failed = [n for n, r in rel.items() if not np.isfinite(r)]
     if failed:
         return f"best response of {', '.join(failed)} failed from every start"
-    # Every start ended above the candidate: no start was seen to stay at the
-    # candidate's cost, so nothing says it cannot be improved nearby.
-    worse = [n for n, r in rel.items() if r < -tol]
+    # The candidate start failed and the others ended above the candidate:
+    # nothing explored the candidate's neighbourhood.  (A candidate start that
+    # converged higher did explore it and found no improvement.)
+    worse = [n for n, r in rel.items() if r < -tol and not _candidate_start_solved(attempts[n])]
     if worse:
-        return (f"best response of {', '.join(worse)} inconclusive: every start ended "
-                f"above the candidate's cost")
+        return (f"best response of {', '.join(worse)} inconclusive: the candidate start "
+                f"failed and the others ended above the candidate's cost")
     return ""
+
+
+def _candidate_start_solved(attempts: List[Attempt]) -> bool:
+    return any(a.start == "candidate" and a.success for a in attempts)
 
 
 def solve_certified(ocp: PotentialOCP, certifier: EquilibriumCertifier,

@@ -165,19 +165,22 @@ def test_every_best_response_says_which_start_won(solved, four_unicycles):
 
 
 class _FailsFrom:
-    """A best-response OCP whose solves from the named starts report failure."""
+    """A best-response OCP whose solves from the named starts report failure
+    (and whose candidate start, with ``drift``, ends that much higher)."""
 
-    def __init__(self, br, fail_candidate: bool, fail_fresh: bool, name: str, candidate):
-        self.br, self.name, self.candidate = br, name, candidate
+    def __init__(self, br, fail_candidate: bool, fail_fresh: bool, name: str, candidate,
+                 drift: float = 0.0):
+        self.br, self.name, self.candidate, self.drift = br, name, candidate, drift
         self.fail = {"candidate": fail_candidate, "fresh": fail_fresh}
 
     def solve(self, x0, goals, initial=None, **kw):
-        r = self.br.solve(x0, goals, initial=initial, **kw)
+        r = copy.copy(self.br.solve(x0, goals, initial=initial, **kw))
         start = ("candidate" if np.array_equal(initial[0][self.name], self.candidate)
                  else "fresh")
         if self.fail[start]:
-            r = copy.copy(r)
             r.status = "restoration_failed"
+        if start == "candidate":
+            r.costs = {**r.costs, self.name: r.costs[self.name] + self.drift}
         return r
 
     def __getattr__(self, attr):
@@ -208,11 +211,26 @@ def test_a_best_response_that_only_ends_worse_is_inconclusive(four_unicycles, so
     assert cert.start_per_agent["a4"] == "fresh"
     assert cert.nash_gap_per_agent["a4"] < -1e-4 * sol.costs["a4"]
     assert not cert.certified
-    assert cert.reason == "best response of a4 inconclusive: every start ended above the " \
-                          "candidate's cost"
+    assert cert.reason == "best response of a4 inconclusive: the candidate start failed " \
+                          "and the others ended above the candidate's cost"
     note = cert.note_per_agent["a4"]
     assert "candidate start failed: restoration_failed" in note and "inconclusive" in note
     assert "a4: " + note in cert.summary()
+
+
+def test_a_candidate_start_that_converges_higher_found_no_improvement(four_unicycles, solved):
+    """An interior-point solve from the candidate can drift to a worse local point
+    (bound push); it started at the candidate and found nothing better, so the
+    negative gap does not block the certificate, and the note says why."""
+    game, ocp, _, sol = solved
+    certifier = EquilibriumCertifier(game, four_unicycles.solver, tol=1e-4)
+    certifier.best_response["a1"] = _FailsFrom(certifier.best_response["a1"], False, True,
+                                               "a1", sol.states["a1"], drift=0.5)
+    cert = certifier.certify(sol, four_unicycles.x0, four_unicycles.goals, ocp)
+    assert cert.nash_gap_per_agent["a1"] == pytest.approx(-0.5, abs=1e-6)
+    assert cert.certified, cert.summary()
+    assert "no improvement found from the candidate" in cert.note_per_agent["a1"]
+    assert "a1: " + cert.note_per_agent["a1"] in cert.summary()
 
 
 def test_a_best_response_failing_from_every_start_gives_a_reason(four_unicycles, solved):
