@@ -170,8 +170,9 @@ def best_response_settings(settings: SolverSettings | None = None) -> SolverSett
     Caps (iterations, wall time) and the feasibility tolerance come from
     ``settings``; the backend is IPOPT whatever ``settings`` says: each best
     response starts at the candidate, a feasible point often on the boundary
-    of many constraints, where ``altro``'s penalty loop and projection failed
-    on 16 unicycles and IPOPT (primal warm start) did not, or far less often.
+    of many constraints.  On 5 random 16-unicycle games (altro joint solves)
+    best responses with ``altro`` failed from the candidate, with FATROP 1/5
+    games were certified, with IPOPT 4/5 (the independent check: 4/5).
     """
     s = settings if settings is not None else SolverSettings()
     return dataclasses.replace(s, backend="ipopt", tol=min(s.tol, 1e-8))
