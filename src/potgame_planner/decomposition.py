@@ -1,0 +1,259 @@
+"""Exact decomposition of the potential OCP into independent components.
+
+The potential is the sum of the agents' own costs (Theorem 2's premise,
+checked), and a shared constraint couples only the agents it names.  After
+the rows that cannot be active during the horizon are pruned
+(:mod:`potgame_planner.reachability`), the agents fall into connected
+components that share no constraint: the joint OCP is then the product of
+the components' OCPs (separate variables, separate costs, block-diagonal
+constraints), its KKT system separates into theirs, and the joint optimum is
+the tuple of the components' optima.  :class:`DecomposedOCP` solves each
+component with the ordinary :class:`~potgame_planner.ocp.PotentialOCP`
+(built once per component structure and cached, so a receding-horizon loop
+whose components recur does not rebuild) and merges the results into one
+joint :class:`~potgame_planner.solution.Solution`.  ``docs/scaling.md``
+states the argument and its conditions.
+"""
+from __future__ import annotations
+
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import Dict, List, Mapping, Sequence, Tuple
+
+import casadi as ca
+import numpy as np
+
+from .constraints import CylinderClearance, MinDistance
+from .game import Game
+from .ocp import PotentialOCP
+from .potential import build_potential
+from .reachability import Component, InteractionGraph, InteractionModel, interactions_of
+from .settings import SolverSettings
+from .solution import Solution
+
+
+@dataclass
+class DecomposedSolve:
+    """What the last :meth:`DecomposedOCP.solve` did.
+
+    Attributes
+    ----------
+    graph : InteractionGraph
+        Components and pruned rows of this solve.
+    solutions : list of Solution
+        One per component, in ``graph.components`` order.
+    ocps : list of PotentialOCP
+        The (cached) OCP of each component.
+    analysis_time_s : float
+        Wall time of building the graph (s).
+    """
+
+    graph: InteractionGraph
+    solutions: List[Solution]
+    ocps: List[PotentialOCP]
+    analysis_time_s: float
+
+
+def _goal_couplings(game: Game) -> List[Tuple[str, str]]:
+    """Pairs (i, j) where agent i's cost reads agent j's goal: a sub-game
+    without j could not even build i's cost, so they share a component."""
+    potential = build_potential(game, check=True)       # Theorem 2 premise, named error
+    x = ca.SX.sym("x", game.state_dim)
+    u = ca.SX.sym("u", game.input_dim)
+    g = ca.SX.sym("goal", game.state_dim)
+    slices = game.state_slices()
+    pairs = []
+    for a in game.names:
+        expr = potential.agent_running[a](x, u, g) + potential.agent_terminal[a](x, g)
+        jac = ca.jacobian(expr, g).sparsity()
+        used = {c for c in range(game.state_dim) if jac.has_nz(0, c)}
+        pairs += [(a, b) for b, s in slices.items()
+                  if b != a and any(s.start <= c < s.stop for c in used)]
+    return pairs
+
+
+class DecomposedOCP:
+    """The potential OCP of a game, solved component by component.
+
+    Parameters
+    ----------
+    game : Game
+        Must be a potential game (each cost reads only its agent's variables).
+    settings : SolverSettings, optional
+        Used for every component OCP (same backend, tolerances, wall-time
+        cap per component).
+    workers : int
+        Components solved at once (threads); 1 = one after another.
+    margin_m : float
+        Pruning margin of :func:`~potgame_planner.reachability.interaction_graph`.
+    """
+
+    def __init__(self, game: Game, settings: SolverSettings | None = None, workers: int = 1,
+                 margin_m: float = 1e-3):
+        if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) \
+                or workers < 1:
+            raise ValueError(f"workers must be a positive integer, got {workers!r}")
+        self.game = game
+        self.settings = settings if settings is not None else SolverSettings()
+        self.settings.validate()
+        self.workers = int(workers)
+        self.margin_m = float(margin_m)
+        self.model = InteractionModel(game, _goal_couplings(game))
+        self._cache: Dict[Tuple[Tuple[str, ...], Tuple[int, ...]], PotentialOCP] = {}
+        self.last: DecomposedSolve | None = None
+        self._last_solution: Solution | None = None
+
+    @property
+    def built(self) -> int:
+        """Number of component OCPs built so far (the cache size)."""
+        return len(self._cache)
+
+    def component_ocp(self, comp: Component) -> PotentialOCP:
+        """The PotentialOCP of one component structure (built on first use)."""
+        key = (comp.agents, comp.constraints)
+        if key not in self._cache:
+            sub = Game(tuple(self.game.agent(n) for n in comp.agents),
+                       tuple(self.game.constraints[i] for i in comp.constraints),
+                       dt=self.game.dt, horizon=self.game.horizon)
+            self._cache[key] = PotentialOCP(sub, self.settings)
+        return self._cache[key]
+
+    def solve(self, x0: Mapping[str, np.ndarray], goals: Mapping[str, np.ndarray],
+              initial: Tuple[Mapping, Mapping] | None = None,
+              warm_start: Solution | None = None,
+              input_bounds: Mapping[str, Tuple[np.ndarray, np.ndarray]] | None = None
+              ) -> Solution:
+        """Solve every component and merge the results.
+
+        Parameters
+        ----------
+        x0, goals : mapping name -> ndarray (n_i,)
+            For every agent of the game.
+        initial : (states, inputs), optional
+            Initial guess per agent, arrays (T+1, n_i) and (T, m_i).
+        warm_start : Solution, optional
+            A previous joint solution; a component whose structure is the same
+            as in the last solve is warm-started from its own last solution
+            (duals, altro state), any other from the primal trajectories.
+        input_bounds : mapping name -> (lo, hi), optional
+            Per-solve input boxes (also tighten the reachability bounds).
+
+        Returns
+        -------
+        Solution
+            The joint solution: every agent's trajectories and cost,
+            ``objective`` the sum of the components', ``max_violation`` the
+            largest of the components' and of the pruned rows' (checked on
+            the trajectories), ``status`` ``"solved"`` only if every component
+            solved and the pruned rows hold; ``solve_time_s`` the wall time of
+            the component solves; ``lam_g``/``lam_x`` ``None`` (there is no
+            joint row layout).
+        """
+        game = self.game
+        for n in game.names:
+            if n not in goals:
+                raise ValueError(f"goals: missing goal of agent {n!r}")
+        t0 = time.perf_counter()
+        graph = self.model.graph(x0, input_bounds, self.margin_m)
+        analysis = time.perf_counter() - t0
+        ocps = [self.component_ocp(c) for c in graph.components]
+        previous = {}
+        if warm_start is not None and warm_start is self._last_solution and self.last:
+            previous = {(c.agents, c.constraints): s
+                        for c, s in zip(self.last.graph.components, self.last.solutions)}
+        jobs = []
+        for comp, ocp in zip(graph.components, ocps):
+            kw = {}
+            if input_bounds:
+                kw["input_bounds"] = {n: b for n, b in input_bounds.items() if n in comp.agents}
+            prev = previous.get((comp.agents, comp.constraints))
+            if prev is not None:
+                kw["warm_start"] = prev
+            elif warm_start is not None or initial is not None:
+                src = (warm_start.states, warm_start.inputs) if warm_start is not None else initial
+                kw["initial"] = ({n: src[0][n] for n in comp.agents},
+                                 {n: src[1][n] for n in comp.agents})
+            jobs.append((ocp, kw))
+        t1 = time.perf_counter()
+        if self.workers > 1 and len(jobs) > 1:
+            with ThreadPoolExecutor(max_workers=min(self.workers, len(jobs))) as pool:
+                sols = list(pool.map(lambda job: job[0].solve(x0, goals, **job[1]), jobs))
+        else:
+            sols = [ocp.solve(x0, goals, **kw) for ocp, kw in jobs]
+        wall = time.perf_counter() - t1
+        self.last = DecomposedSolve(graph, sols, ocps, analysis)
+        merged = self._merge(graph, sols, wall if self.workers > 1 else
+                             sum(s.solve_time_s for s in sols))
+        self._last_solution = merged
+        return merged
+
+    # ---------------------------------------------------------------- merge
+    def _merge(self, graph: InteractionGraph, sols: Sequence[Solution],
+               solve_time_s: float) -> Solution:
+        game, T = self.game, self.game.horizon
+        states, inputs, costs, dists = {}, {}, {}, {}
+        for s in sols:
+            states.update(s.states)
+            inputs.update(s.inputs)
+            costs.update(s.costs)
+            dists.update(s.min_distances)
+        pruned_viol, pruned_dist = _pruned_rows(game, graph.pruned, states, inputs)
+        dists.update(pruned_dist)
+        viol = max([s.max_violation for s in sols] + [pruned_viol])
+        bad = [s for s in sols if s.status != "solved"]
+        if bad:
+            status = bad[0].status
+        else:
+            status = "solved" if pruned_viol <= self.settings.feasibility_tol else "infeasible"
+        raw = sorted({s.solver_status for s in sols})
+        labels = [c.label() for c in game.constraints if c.label() in dists]
+        return Solution(
+            status=status, solver_status=" | ".join(raw),
+            iterations=max(s.iterations for s in sols), solve_time_s=solve_time_s,
+            backend=self.settings.backend,
+            states={n: states[n] for n in game.names}, inputs={n: inputs[n] for n in game.names},
+            costs={n: costs[n] for n in game.names},
+            objective=float(sum(s.objective for s in sols)), max_violation=float(viol),
+            min_distances={k: dists[k] for k in labels}, w=_joint_w(game, states, inputs),
+            lam_g=None, lam_x=None, free=game.names)
+
+
+def _joint_w(game: Game, states, inputs) -> np.ndarray:
+    """Trajectories in the joint OCP's layout ``[X_0, U_0, ..., X_T]``."""
+    T = game.horizon
+    X = np.hstack([np.asarray(states[n], float).reshape(T + 1, -1) for n in game.names])
+    U = np.hstack([np.asarray(inputs[n], float).reshape(T, -1) for n in game.names])
+    return np.concatenate([np.hstack([X[:T], U]).reshape(-1), X[T]])
+
+
+def _pruned_rows(game: Game, pruned: Sequence[int], states, inputs):
+    """Largest violation (upper bound, m) of the pruned rows on the merged
+    trajectories, and the reported distance of each distance-type one.
+
+    A pruned row is a distance condition (:class:`Interaction`); with
+    ``r`` the measured separation minus the sweep, ``g = (d^2 - r^2)/(2d)``
+    is at most ``d - r`` whenever it is positive.
+    """
+    worst, dists = 0.0, {}
+    for i in pruned:
+        c = game.constraints[i]
+        for it in interactions_of(c):
+            pa = np.asarray(states[it.a], float)[1:, list(it.dims_a)]
+            pb = np.asarray(states[it.b], float)[1:, list(it.dims_b)]
+            r = np.linalg.norm(pa - pb, axis=1)
+            if isinstance(c, (MinDistance, CylinderClearance)):
+                dists[c.label()] = float(r.min())
+            if it.sweep_s > 0:
+                v = np.abs(np.asarray(inputs[it.b], float)[:, it.sweep_input])
+                r = r - it.sweep_s * np.maximum(v, it.sweep_min_speed)
+            worst = max(worst, float(np.max(it.distance - r)))
+    return max(worst, 0.0), dists
+
+
+def solve_decomposed(game: Game, x0: Mapping[str, np.ndarray], goals: Mapping[str, np.ndarray],
+                     settings: SolverSettings | None = None, workers: int = 1,
+                     **solve_kw) -> Solution:
+    """One-shot :meth:`DecomposedOCP.solve` (builds the component OCPs; keep a
+    :class:`DecomposedOCP` to solve repeatedly without rebuilding)."""
+    return DecomposedOCP(game, settings, workers).solve(x0, goals, **solve_kw)
