@@ -69,11 +69,14 @@ def _load() -> str:
 
 
 def measure(groups: int, per_group: int, horizon: int, repeats: int, backends) -> list:
-    """Rows ``(backend, method, build_s, median_s, status, max_state_diff_m)``.
+    """Rows ``(backend, method, build_s, median_s, status, iterations, objective,
+    max_state_diff_m)``.
 
     ``median_s``: median wall time of a whole ``solve`` call (s), for the
-    decomposition including the graph and the merge; ``max_state_diff_m``:
-    largest difference to the joint solution's states.
+    decomposition including the graph and the merge; ``iterations``: the
+    joint solve's, or the largest component's; ``max_state_diff_m``: largest
+    difference to the joint solution's states (a different local
+    equilibrium shows here and in ``objective``).
     """
     game, x0, goals = separated_circles(groups, per_group, horizon)
     rows = []
@@ -88,7 +91,8 @@ def measure(groups: int, per_group: int, horizon: int, repeats: int, backends) -
             t1 = time.perf_counter()
             joint.solve(x0, goals)
             times.append(time.perf_counter() - t1)       # wall time of the whole call
-        rows.append((backend, "joint", joint_build, float(np.median(times)), ref.status, 0.0))
+        rows.append((backend, "joint", joint_build, float(np.median(times)), ref.status,
+                     ref.iterations, ref.objective, 0.0))
         for workers in (1, 2):
             t0 = time.perf_counter()
             dec = DecomposedOCP(game, settings, workers=workers)
@@ -101,7 +105,8 @@ def measure(groups: int, per_group: int, horizon: int, repeats: int, backends) -
                 times.append(time.perf_counter() - t1)    # graph + solves + merge
             diff = max(float(np.max(np.abs(sol.states[n] - ref.states[n]))) for n in game.names)
             rows.append((backend, f"decomposed, {workers} thread{'s' if workers > 1 else ''}",
-                         build, float(np.median(times)), sol.status, diff))
+                         build, float(np.median(times)), sol.status, sol.iterations,
+                         sol.objective, diff))
     return rows
 
 
@@ -118,9 +123,10 @@ def main(argv=None) -> None:
     rows = measure(args.groups, args.per_group, args.horizon, args.repeats,
                    args.backends.split(","))
     print(f"{'backend':8} {'method':24} {'build s':>8} {'median ms':>10} {'status':8} "
-          f"{'max |dx| vs joint':>18}")
-    for backend, method, build, med, status, diff in rows:
-        print(f"{backend:8} {method:24} {build:8.2f} {1e3 * med:10.1f} {status:8} {diff:18.2e}")
+          f"{'iter':>5} {'objective':>10} {'max |dx| vs joint':>18}")
+    for backend, method, build, med, status, iters, obj, diff in rows:
+        print(f"{backend:8} {method:24} {build:8.2f} {1e3 * med:10.1f} {status:8} {iters:5d} "
+              f"{obj:10.3f} {diff:18.2e}")
     print(f"after: {_load()}")
 
 

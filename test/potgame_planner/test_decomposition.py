@@ -378,3 +378,14 @@ def test_a_game_that_is_not_a_potential_game_is_refused():
     agents = [Agent("a", integrator(2), CustomCost(nosy)), Agent("b", integrator(2), q)]
     with pytest.raises(NotAPotentialGameError, match="agent 'a'"):
         DecomposedOCP(Game(agents, [], dt=0.1, horizon=3))
+
+
+def test_the_measurement_runs_and_agrees_with_the_joint_solve(capsys):
+    from potgame_planner.decomposition_bench import main
+    main(["--groups", "2", "--per-group", "3", "--horizon", "10", "--repeats", "1",
+          "--backends", "ipopt"])
+    lines = capsys.readouterr().out.splitlines()
+    rows = [ln.split() for ln in lines if ln.startswith("ipopt")]
+    assert len(rows) == 3 and all("solved" in r for r in rows), lines
+    assert all(float(r[-1]) <= 1e-5 for r in rows)            # max |dx| vs joint (m)
+    assert lines[0].startswith("2 groups x 3 unicycles, T = 10; before: load")
