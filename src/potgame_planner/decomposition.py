@@ -146,9 +146,13 @@ class DecomposedOCP:
             ``objective`` the sum of the components', ``max_violation`` the
             largest of the components' and of the pruned rows' (checked on
             the trajectories), ``status`` ``"solved"`` only if every component
-            solved and the pruned rows hold; ``solve_time_s`` the wall time of
-            the component solves; ``lam_g``/``lam_x`` ``None`` (there is no
-            joint row layout).
+            solved and the pruned rows hold (else the first failed
+            component's status, or ``"infeasible"``); ``iterations`` the
+            largest component's; ``solver_status`` the components' distinct
+            statuses joined by ``" | "``; ``solve_time_s`` the summed solve
+            times of the components (with ``workers > 1`` the wall time of
+            the parallel section); ``w`` in the joint layout; ``lam_g``,
+            ``lam_x`` ``None`` (there is no joint row layout).
         """
         game = self.game
         for n in game.names:
