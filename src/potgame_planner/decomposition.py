@@ -84,7 +84,10 @@ class DecomposedOCP:
         Used for every component OCP (same backend, tolerances, wall-time
         cap per component).
     workers : int
-        Components solved at once (threads); 1 = one after another.
+        Components solved at once (threads); 1 = one after another.  The
+        GIL bounds the gain (CasADi takes it back between C calls, altro's
+        loops are Python) and IPOPT serialises its MUMPS calls across
+        threads; see ``docs/scaling.md`` for what it measured on 2 cores.
     margin_m : float
         Pruning margin of :func:`~potgame_planner.reachability.interaction_graph`.
     """
