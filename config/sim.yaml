@@ -23,6 +23,8 @@ sim_node:
     goal_tolerance_m: 0.1       # arrival: every drone within this of its goal ...
     arrival_dwell_s: 0.5        # ... for this long (sim time) -> exit 0
     exit_on_arrival: true
+    # Instead: end (exit 0) when every drone has arrived and then landed.
+    exit_when_landed: false
     # Hold sim time at 0 (poses and /clock published, no physics, humans standing)
     # until every drone's /<cf>/cmd_full_state or /<cf>/cmd_position has a
     # publisher (DDS discovery can take seconds); give up with exit 1 after
@@ -32,7 +34,15 @@ sim_node:
     human_speed_mps: 1.0        # all humans (<= 1.5); per human: humans.<name>.speed_mps
     human_start_delay_s: 0.0    # humans wait this long before walking
     rod_mass_kg: 0.01
-    watchdog_timeout_s: 0.5     # firmware-like: no setpoint -> hover in place
+    # The Crazyflie firmware's commander watchdog, s of sim time after the last
+    # streamed setpoint: level attitude, altitude kept (x/y drift) ...
+    watchdog_stabilize_s: 0.5
+    watchdog_shutdown_s: 2.0    # ... then motors off: the drone falls
+    # Spawn on the floor, motors off, until takeoff (or a streamed setpoint).
+    start_on_ground: false
+    # Types of the per-drone and /all high-level services (takeoff, land, go_to,
+    # notify_setpoints_stop): standard (stand-ins) | crazyswarm2 (crazyflie_interfaces).
+    command_interface: standard
     summary_path: ""            # JSON run summary written at exit (empty = none)
     # Seeded disturbances for robustness tests (potgame_sim.disturbances); all
     # off here, and off they draw no random numbers (runs stay deterministic).

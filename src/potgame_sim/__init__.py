@@ -6,8 +6,11 @@ No ROS here: the ROS layer is :mod:`potgame_sim.ros`. Main entry points:
   ``RodConfig``, ``RatesConfig``, ``MonitorConfig``, ``DisturbanceConfig``) and
   ``ConfigError``;
 - :class:`~potgame_sim.simulation.Simulation` (``step``, ``set_setpoint``,
-  ``drone_state``, ``measured_pose``, ``human_pose``, ``monitor``);
-- :class:`~potgame_sim.setpoint.Setpoint`;
+  the high-level commands ``takeoff`` / ``land`` / ``go_to`` /
+  ``notify_setpoints_stop``, ``mode``, ``phase``, ``drone_state``,
+  ``measured_pose``, ``human_pose``, ``monitor``);
+- :class:`~potgame_sim.setpoint.Setpoint`; the firmware's commander
+  :class:`~potgame_sim.commander.Commander` and its ``CommanderMode``;
 - :func:`~potgame_sim.scenario_adapter.world_config_from_scenario`.
 """
 
@@ -17,13 +20,15 @@ from .controller import CascadedController, ControllerGains
 from .crazyflie import CrazyflieParams, Mixer
 from .disturbances import Disturbances
 from .monitor import MonitorSummary, SafetyMonitor
-from .setpoint import ControlMode, Setpoint, SetpointWatchdog
+from .commander import Commander, CommanderMode
+from .setpoint import Setpoint
 from .scenario_adapter import world_config_from_scenario
 from .simulation import Simulation
 
 __all__ = [
-    "CascadedController", "ConfigError", "ControlMode", "ControllerGains", "CrazyflieParams",
+    "CascadedController", "Commander", "CommanderMode", "ConfigError", "ControllerGains",
+    "CrazyflieParams",
     "DisturbanceConfig", "Disturbances", "DroneConfig", "HumanConfig", "Mixer", "MonitorConfig",
     "MonitorSummary", "RatesConfig", "RodConfig", "SafetyMonitor", "Setpoint",
-    "SetpointWatchdog", "Simulation", "WorldConfig", "world_config_from_scenario",
+    "Simulation", "WorldConfig", "world_config_from_scenario",
 ]

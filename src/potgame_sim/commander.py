@@ -91,7 +91,7 @@ class _Trajectory:
     yaw1: float
     t0: float
     duration: float
-    landing: bool
+    kind: str              # "takeoff", "go_to", "land" or "hold" (after a hand-over)
 
     def at(self, now: float) -> Setpoint:
         tau = (now - self.t0) / self.duration
@@ -174,7 +174,7 @@ class Commander:
             return False, "motors are off after a watchdog shutdown"
         p = np.asarray(position, float)
         goal = np.array([p[0], p[1], float(height)])
-        self._start_trajectory(now, p, goal, yaw, yaw, duration_s, landing=False)
+        self._start_trajectory(now, p, goal, yaw, yaw, duration_s, "takeoff")
         return True, "taking off"
 
     def land(self, now: float, position, yaw: float, height: float,
@@ -185,7 +185,7 @@ class Commander:
             return False, f"cannot land: {self.mode.value}"
         p = np.asarray(position, float)
         self._start_trajectory(now, p, np.array([p[0], p[1], float(height)]), yaw, yaw,
-                               duration_s, landing=True)
+                               duration_s, "land")
         return True, "landing"
 
     def go_to(self, now: float, position, yaw: float, goal, goal_yaw: float,
@@ -197,12 +197,12 @@ class Commander:
         p = np.asarray(position, float)
         g = np.asarray(goal, float) + (p if relative else 0.0)
         self._start_trajectory(now, p, g, yaw, (yaw + goal_yaw) if relative else goal_yaw,
-                               duration_s, landing=False)
+                               duration_s, "go_to")
         return True, "going"
 
-    def _start_trajectory(self, now, start, goal, yaw0, yaw1, duration, landing) -> None:
+    def _start_trajectory(self, now, start, goal, yaw0, yaw1, duration, kind) -> None:
         self._trajectory = _Trajectory(start, goal, float(yaw0), float(yaw1), float(now),
-                                       float(duration), landing)
+                                       float(duration), kind)
         self._stream = None
         self._stream_valid_until = None
         self.mode = CommanderMode.HIGH_LEVEL
@@ -238,17 +238,33 @@ class Commander:
 
     def _hold_here(self, now, position, yaw) -> None:
         p = np.asarray(position, float)
-        self._start_trajectory(now, p, p.copy(), yaw, yaw, 1e-3, landing=False)
+        self._start_trajectory(now, p, p.copy(), yaw, yaw, 1e-3, "hold")
 
     def _high_level(self, now: float) -> CommanderOutput:
         traj = self._trajectory
-        if traj.landing and traj.done(now):
+        if traj.kind == "land" and traj.done(now):
             self.mode = CommanderMode.LANDED
             self._trajectory = None
             return CommanderOutput(None, motors_off=True)
         sp = traj.at(now) if not traj.done(now) else Setpoint(position=traj.goal,
                                                               yaw=traj.yaw1, stamp=now)
         return CommanderOutput(sp)
+
+    def phase(self, now: float) -> str:
+        """The flight phase at ``now``: the mode, with the high-level one told apart.
+
+        One of ``on_ground``, ``hold_start``, ``streaming``, ``watchdog_level``,
+        ``motors_off``, ``taking_off``, ``going``, ``landing``, ``hold`` (a
+        finished take-off / go_to, or the hold after ``notify_setpoints_stop``)
+        and ``landed``.
+        """
+        if self.mode is not CommanderMode.HIGH_LEVEL:
+            return self.mode.value
+        traj = self._trajectory
+        if traj.done(now) and traj.kind != "land":
+            return "hold"
+        return {"takeoff": "taking_off", "go_to": "going", "land": "landing",
+                "hold": "hold"}[traj.kind]
 
     @property
     def streaming_since(self) -> float | None:

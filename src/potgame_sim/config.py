@@ -58,7 +58,9 @@ class DroneConfig:
     name : str
         Namespace, e.g. ``cf1``.
     start : tuple of float, shape (3,)
-        Spawn (and initial hover) position in m.
+        Spawn (and initial hover) position in m; with
+        ``WorldConfig.start_on_ground`` the drone rests on the floor below it
+        and ``start[2]`` is only the scenario's flight height.
     yaw : float
         Initial yaw in rad.
     goal : tuple of float, shape (3,), optional
@@ -335,6 +337,10 @@ class WorldConfig:
         most this much (m).
     disturbance : DisturbanceConfig
         Wind, gusts and pose-measurement noise (default: all off).
+    start_on_ground : bool
+        The drones spawn resting on the floor below their start positions,
+        motors off, until a ``takeoff`` (or a streamed setpoint); default:
+        spawned hovering at the start positions.
     """
 
     drones: list = field(default_factory=list)
@@ -345,6 +351,7 @@ class WorldConfig:
     gui: bool = False
     rod_start_tolerance_m: float = 0.02
     disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
+    start_on_ground: bool = False
 
     def validate(self) -> "WorldConfig":
         """Check every field; raise :class:`ConfigError` naming the bad one.
@@ -370,6 +377,7 @@ class WorldConfig:
         self.rates.validate("rates")
         self.monitor.validate("monitor")
         self.disturbance.validate("disturbance")
+        F.boolean("start_on_ground", self.start_on_ground, error=ConfigError)
         if self.rod is not None:
             self.rod.validate("rod")
             drones = {d.name: d for d in self.drones}

@@ -17,8 +17,14 @@ The gains are accelerations (per unit mass / inertia), so they do not depend
 on the payload.
 
 Both loops run at the control rate; the result is turned into rotor thrusts
-by :class:`potgame_sim.crazyflie.Mixer`. The setpoint types and the watchdog
-live in :mod:`potgame_sim.setpoint` (re-exported here).
+by :class:`potgame_sim.crazyflie.Mixer`. The setpoint type lives in
+:mod:`potgame_sim.setpoint` (re-exported here).
+
+Level mode (``update(..., level=True)``, the firmware watchdog's first
+stage, see :mod:`potgame_sim.commander`): x/y control is off -- zero
+horizontal acceleration command and no horizontal integral, so the attitude
+is levelled and the drone drifts with its momentum -- while the altitude and
+yaw of the setpoint are still held.
 
 Tuning (defaults of :class:`ControllerGains`, 240 Hz, 20 ms motor lag): the
 position gains are the reference cascaded-PID gains divided by the mass
@@ -40,10 +46,11 @@ import numpy as np
 
 from .crazyflie import CrazyflieParams, Mixer
 from .rotations import cross, norm3, vee
-from .setpoint import ControlMode, Setpoint, SetpointWatchdog
+from .setpoint import Setpoint
 
-__all__ = ["CascadedController", "ControlMode", "ControlOutput", "ControllerGains", "Setpoint",
-           "SetpointWatchdog"]
+__all__ = ["CascadedController", "ControlOutput", "ControllerGains", "Setpoint"]
+
+_XY = np.array([True, True, False])
 
 
 @dataclass
@@ -143,7 +150,8 @@ class CascadedController:
         self._integral[:] = 0.0
 
     def update(self, setpoint: Setpoint, position: np.ndarray, velocity: np.ndarray,
-               rotation: np.ndarray, omega_body: np.ndarray) -> ControlOutput:
+               rotation: np.ndarray, omega_body: np.ndarray,
+               level: bool = False) -> ControlOutput:
         """Compute rotor thrusts for the current state.
 
         Parameters
@@ -156,6 +164,9 @@ class CascadedController:
             Body-to-world rotation.
         omega_body : ndarray, shape (3,)
             Angular velocity in rad/s, body frame.
+        level : bool
+            x/y control off (see the module docstring): only the setpoint's
+            altitude and yaw are tracked, the attitude is levelled.
 
         Returns
         -------
@@ -165,10 +176,15 @@ class CascadedController:
         e_p = setpoint.position - position
         e_v = setpoint.velocity - velocity
         active = np.abs(e_p) < self.gains.i_range
+        if level:                       # no horizontal integral (and none kept for later)
+            active = active & ~_XY
+            self._integral[:2] = 0.0
         self._integral = np.clip(self._integral + np.where(active, e_p, 0.0) * self.dt,
                                  -self._ilim, self._ilim)
         acc = (setpoint.acceleration + self._kp * e_p + self._kd * e_v
                + self._ki * self._integral)
+        if level:                       # zero horizontal acceleration: level attitude
+            acc[:2] = 0.0
         acc = self._limit_acceleration(acc, g)
         force = self.mass_ff * (acc + np.array([0.0, 0.0, g]))
         z_des = force / norm3(force)

@@ -19,7 +19,14 @@ Measures, at every update:
   it, continuously for ``arrival_dwell_s``; the arrival time is the start of
   that stretch;
 - crashes: a drone centre below ``crash_height_m`` or tilted more than
-  ``crash_tilt_rad`` (latched).
+  ``crash_tilt_rad`` (latched).  Being low is not a crash in the phases that
+  belong on the floor (:data:`GROUND_PHASES`: on the ground, taking off,
+  landing, landed); a drone whose motors the firmware watchdog stopped has
+  that said in the crash reason;
+- flight phases (when the simulation passes them): each drone's current
+  phase (:meth:`potgame_sim.commander.Commander.phase`) and the sim time
+  each phase began, so a run can be checked to have gone take-off ->
+  streaming -> hold / landing -> landed.
 """
 
 from __future__ import annotations
@@ -31,6 +38,10 @@ import numpy as np
 
 from .config import MonitorConfig
 from .rotations import tilt_angle
+
+GROUND_PHASES = frozenset({"on_ground", "taking_off", "landing", "landed"})
+"""Phases in which a drone near the floor is where it should be (not a crash)."""
+_WATCHDOG_CUT = "motors stopped by the firmware watchdog (2 s without a streamed setpoint)"
 
 
 @dataclass
@@ -71,6 +82,10 @@ class MonitorSummary:
         Which drone and why.
     sim_time_s : float
         Sim time of the last update in s.
+    phases : dict of str to str
+        Each drone's current flight phase (empty when none were given).
+    phase_log : dict of str to list of dict
+        Per drone, every phase in order with the sim time ``t`` (s) it began.
     """
 
     arrived: bool
@@ -88,6 +103,8 @@ class MonitorSummary:
     crashed: bool
     crash_reason: str | None
     sim_time_s: float
+    phases: dict
+    phase_log: dict
 
     def to_dict(self) -> dict:
         """JSON-ready dict (plain Python types)."""
@@ -148,10 +165,12 @@ class SafetyMonitor:
         self._within_since: float | None = None
         self.arrived = False
         self.arrival_time: float | None = None
+        self.phases: dict = {}
+        self.phase_log: dict = {n: [] for n in self.drone_names}
 
     def update(self, t: float, drone_positions: np.ndarray, drone_rotations: np.ndarray,
                human_positions: np.ndarray | None = None, rod_pivots=None,
-               rod_forces=None) -> None:
+               rod_forces=None, phases=None) -> None:
         """Add one sample.
 
         Parameters
@@ -173,8 +192,12 @@ class SafetyMonitor:
             Reaction force of each rod joint in N (see
             :meth:`potgame_sim.rod.Rod.constraint_forces`); only the
             magnitudes are used.
+        phases : mapping of str to str, optional
+            Each drone's flight phase now (see the module docstring).
         """
         self.time = float(t)
+        if phases is not None:
+            self._update_phases(phases)
         pos = np.asarray(drone_positions, dtype=float).reshape(-1, 3)
         self._update_crash(pos, np.asarray(drone_rotations, dtype=float).reshape(-1, 3, 3))
         if human_positions is not None and len(self.human_names):
@@ -185,19 +208,33 @@ class SafetyMonitor:
             self._update_rod_force(rod_forces)
         self._update_arrival(pos)
 
+    def _update_phases(self, phases) -> None:
+        for name, phase in phases.items():
+            if self.phases.get(name) != phase:
+                self.phases[name] = phase
+                self.phase_log[name].append({"phase": phase, "t": round(self.time, 4)})
+
     def _update_crash(self, pos: np.ndarray, rots: np.ndarray) -> None:
         if self.crashed:
             return
         for name, p, r in zip(self.drone_names, pos, rots):
             tilt = tilt_angle(r)
-            if p[2] < self.config.crash_height_m:
+            phase = self.phases.get(name)
+            if p[2] < self.config.crash_height_m and phase not in GROUND_PHASES:
                 self.crash_reason = f"{name} below {self.config.crash_height_m} m (z={p[2]:.3f})"
             elif tilt > self.config.crash_tilt_rad:
                 self.crash_reason = f"{name} tilted {math.degrees(tilt):.0f} deg"
             else:
                 continue
+            if phase == "motors_off":
+                self.crash_reason += f": {_WATCHDOG_CUT}"
             self.crashed = True
             return
+
+    def all_landed_after_arrival(self) -> bool:
+        """Every drone arrived at its goal and has landed since (phase ``landed``)."""
+        return (self.arrived and bool(self.drone_names)
+                and all(self.phases.get(n) == "landed" for n in self.drone_names))
 
     def _update_humans(self, pos: np.ndarray, humans: np.ndarray) -> None:
         # plain loops: faster than broadcasting for a handful of bodies
@@ -268,7 +305,9 @@ class SafetyMonitor:
             rod_error_m=self.rod_error, max_rod_error_m=self.max_rod_error,
             max_pivot_separation_m=self.max_pivot_separation, rod_broke=self.rod_broke,
             rod_force_n=self.rod_force, max_rod_force_n=self.max_rod_force,
-            crashed=self.crashed, crash_reason=self.crash_reason, sim_time_s=self.time)
+            crashed=self.crashed, crash_reason=self.crash_reason, sim_time_s=self.time,
+            phases=dict(self.phases),
+            phase_log={n: [dict(e) for e in log] for n, log in self.phase_log.items()})
 
     def snapshot(self) -> dict:
         """Compact JSON-ready state for ``/sim/monitor``."""
@@ -286,4 +325,7 @@ class SafetyMonitor:
             "goal_error_m": [round(float(e), 4) for e in self.goal_errors],
             "arrived": s.arrived,
             "crashed": s.crashed,
+            "crash_reason": s.crash_reason,
+            "phases": s.phases,
+            "phase_since": {n: log[-1]["t"] for n, log in self.phase_log.items() if log},
         }

@@ -17,7 +17,9 @@ from potgame_shared import fields as F
 
 from .config import (MAX_HUMAN_SPEED, ConfigError, DisturbanceConfig, HumanConfig,
                      MonitorConfig, RatesConfig, RodConfig)
-from .setpoint import WATCHDOG_TIMEOUT_S
+from .commander import SHUTDOWN_TIMEOUT_S, STABILIZE_TIMEOUT_S
+
+COMMAND_INTERFACES = ("standard", "crazyswarm2")
 
 
 def _param(default, doc: str, **limits) -> Any:
@@ -55,6 +57,10 @@ class SimNodeConfig:
         (:class:`~potgame_sim.config.MonitorConfig`).
     exit_on_arrival : bool
         End the run (exit 0) on arrival; false = run until ``timeout_s``.
+    exit_when_landed : bool
+        Instead of ending on arrival: end the run (exit 0) once every drone
+        has arrived and then landed (phase ``landed``); overrides
+        ``exit_on_arrival``.
     start_when_connected : bool
         Hold sim time at 0 until every drone's setpoint topic has a publisher.
     connect_timeout_s : float
@@ -66,9 +72,20 @@ class SimNodeConfig:
         Sim time (s, >= 0) the humans stand at their start before walking.
     rod_mass_kg : float
         Mass of the carried rod, kg (:class:`~potgame_sim.config.RodConfig`).
-    watchdog_timeout_s : float
-        Setpoint silence (s of sim time) after which a drone hovers in place
-        (:data:`~potgame_sim.setpoint.WATCHDOG_TIMEOUT_S`).
+    watchdog_stabilize_s, watchdog_shutdown_s : float
+        The firmware commander watchdog (s of sim time after the last streamed
+        setpoint): level attitude with the altitude kept, then motors off
+        (:data:`~potgame_sim.commander.STABILIZE_TIMEOUT_S`,
+        :data:`~potgame_sim.commander.SHUTDOWN_TIMEOUT_S`);
+        ``0 < watchdog_stabilize_s < watchdog_shutdown_s``.
+    start_on_ground : bool
+        The drones spawn resting on the floor, motors off, until ``takeoff``
+        or a streamed setpoint (``WorldConfig.start_on_ground``).
+    command_interface : str
+        Types of the high-level services (``takeoff``, ``land``, ``go_to``,
+        ``notify_setpoints_stop`` per drone and ``/all``):
+        ``standard`` (stand-ins, :mod:`potgame_shared.ros.highlevel`) or
+        ``crazyswarm2`` (``crazyflie_interfaces``, when importable).
     summary_path : str
         Write the run summary as JSON here at exit; empty = don't.
     disturbance : DisturbanceConfig
@@ -99,6 +116,8 @@ class SimNodeConfig:
         minimum=0)
     exit_on_arrival: bool = _param(
         True, "end the run (exit 0) on arrival; false = keep running until timeout")
+    exit_when_landed: bool = _param(
+        False, "instead: end the run (exit 0) when every drone has arrived and then landed")
     start_when_connected: bool = _param(
         True, "hold sim time at 0 (poses and /clock published, no physics, humans standing) "
               "until every drone's cmd_full_state or cmd_position topic has a publisher")
@@ -113,8 +132,17 @@ class SimNodeConfig:
         HumanConfig.start_delay_s, "sim time the humans stand at their start before walking",
         minimum=0)
     rod_mass_kg: float = _param(RodConfig.mass, "mass of the carried rod", above=0)
-    watchdog_timeout_s: float = _param(
-        WATCHDOG_TIMEOUT_S, "no setpoint for this long (sim time) -> hover in place", above=0)
+    watchdog_stabilize_s: float = _param(
+        STABILIZE_TIMEOUT_S, "firmware watchdog: no streamed setpoint for this long (sim "
+                             "time) -> level attitude, altitude kept, x/y drift", above=0)
+    watchdog_shutdown_s: float = _param(
+        SHUTDOWN_TIMEOUT_S, "firmware watchdog: ... for this long -> motors off, the drone "
+                            "falls", above=0)
+    start_on_ground: bool = _param(
+        False, "drones spawn on the floor, motors off, until takeoff or a streamed setpoint")
+    command_interface: str = _param(
+        "standard", "high-level service types: standard (stand-ins) | crazyswarm2 "
+                    "(crazyflie_interfaces)")
     summary_path: str = _param("", "write the run summary as JSON here at exit (empty = don't)")
     disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
 
@@ -167,4 +195,10 @@ class SimNodeConfig:
             else:
                 setattr(self, f.name, F.number(f.name, v, error=ConfigError,
                                                **f.metadata["limits"]))
+        F.choice("command_interface", self.command_interface, COMMAND_INTERFACES,
+                 error=ConfigError)
+        if self.watchdog_shutdown_s <= self.watchdog_stabilize_s:
+            raise ConfigError("watchdog_shutdown_s", f"must be > watchdog_stabilize_s "
+                              f"({self.watchdog_stabilize_s:g}), got "
+                              f"{self.watchdog_shutdown_s:g}")
         return self

@@ -11,10 +11,25 @@ next to the rotor forces; after every control step one noisy pose
 measurement per drone is drawn (:meth:`Simulation.measured_pose`, what the
 node publishes). The controllers always use the true state.
 
-Start condition: the drones are spawned at their start poses already
-hovering (zero velocity, controllers holding the start position, mode
-``HOLD_START``) -- there is no take-off phase. The rod drones' thrust
-feed-forward includes half the rod's weight each.
+What each drone's controller tracks is decided by its firmware commander
+(:class:`potgame_sim.commander.Commander`): the newest streamed setpoint
+(:meth:`Simulation.set_setpoint`) has priority; 0.5 s after the last one the
+watchdog levels the attitude and keeps only the altitude (x/y control off,
+the controller's ``level`` mode: the drone drifts), 2 s after it the motors
+stop (zero rotor thrust: the drone falls, and the monitor's crash reason
+says the watchdog cut the motors).  The high-level commands
+(:meth:`takeoff`, :meth:`land`, :meth:`go_to`,
+:meth:`notify_setpoints_stop`: after it the high-level commander holds the
+position) are recorded in :attr:`Simulation.commands`, with the drone's mode
+and stream silence at the call, so a test can tell a hand-over from a
+watchdog stage.
+
+Start condition: by default the drones are spawned at their start poses
+already hovering (zero velocity, holding the start position, mode
+``HOLD_START``).  With ``WorldConfig.start_on_ground`` they rest on the
+floor below it, motors off (``ON_GROUND``), until a ``takeoff`` or a
+streamed setpoint.  The rod drones' thrust feed-forward includes half the
+rod's weight each.
 """
 
 from __future__ import annotations
@@ -22,6 +37,7 @@ from __future__ import annotations
 import numpy as np
 
 from .config import WorldConfig
+from .commander import SHUTDOWN_TIMEOUT_S, STABILIZE_TIMEOUT_S, Commander, CommanderMode
 from .controller import CascadedController, ControllerGains
 from .crazyflie import CrazyflieParams
 from .disturbances import Disturbances
@@ -30,7 +46,7 @@ from .humans import HumanBody, WalkPath
 from .monitor import SafetyMonitor
 from .rod import Rod
 from .rotations import matrix_to_yaw
-from .setpoint import WATCHDOG_TIMEOUT_S, ControlMode, Setpoint, SetpointWatchdog
+from .setpoint import Setpoint
 from .world import PhysicsWorld
 
 _COLORS = [(0.1, 0.3, 0.9, 1.0), (0.1, 0.7, 0.3, 1.0), (0.6, 0.1, 0.8, 1.0),
@@ -48,8 +64,9 @@ class Simulation:
         Vehicle parameters (all drones alike).
     gains : ControllerGains, optional
         Controller gains (all drones alike).
-    watchdog_timeout_s : float
-        Setpoint watchdog timeout in s of sim time.
+    stabilize_timeout_s, shutdown_timeout_s : float
+        The firmware watchdog's stages, s of sim time after the last
+        streamed setpoint (level attitude; motors off).
 
     Attributes
     ----------
@@ -59,11 +76,19 @@ class Simulation:
         Updated every control step.
     disturbances : Disturbances
         The seeded wind/gust and pose-noise models.
+    commanders : dict of str to Commander
+        Each drone's firmware commander.
+    commands : list of dict
+        Every high-level command received, in order: ``t`` (sim s),
+        ``drone``, ``command``, ``ok``, ``reason``, ``mode`` (before the
+        call) and ``stream_silence_s`` (sim s since the drone's last streamed
+        setpoint, ``None`` if it never streamed).
     """
 
     def __init__(self, config: WorldConfig, params: CrazyflieParams | None = None,
                  gains: ControllerGains | None = None,
-                 watchdog_timeout_s: float = WATCHDOG_TIMEOUT_S) -> None:
+                 stabilize_timeout_s: float = STABILIZE_TIMEOUT_S,
+                 shutdown_timeout_s: float = SHUTDOWN_TIMEOUT_S) -> None:
         self.config = config.validate()
         self.params = params or CrazyflieParams()
         rates = config.rates
@@ -77,11 +102,15 @@ class Simulation:
         if config.rod is not None:
             for n in config.rod.drones:
                 payload[n] = 0.5 * config.rod.mass
+        ground = config.start_on_ground
+        # resting on the floor: the collision cylinder's bottom just above z = 0
+        rest_z = 0.5 * self.params.collision_height + 1e-3
         self.drones: dict[str, DroneBody] = {}
         for k, d in enumerate(config.drones):
             hover = (self.params.mass + payload[d.name]) * self.params.gravity / 4.0
-            self.drones[d.name] = DroneBody(cid, d.start, d.yaw, self.params, rates.physics_dt,
-                                            initial_thrust=hover,
+            spawn = (d.start[0], d.start[1], rest_z) if ground else d.start
+            self.drones[d.name] = DroneBody(cid, spawn, d.yaw, self.params, rates.physics_dt,
+                                            initial_thrust=0.0 if ground else hover,
                                             color=_COLORS[k % len(_COLORS)])
         self.rod: Rod | None = None
         if config.rod is not None:
@@ -92,10 +121,12 @@ class Simulation:
         self.controllers = {
             n: CascadedController(self.control_dt, self.params, gains, payload_mass=payload[n])
             for n in self.drone_names}
-        self.watchdogs = {
-            d.name: SetpointWatchdog(Setpoint.position_only(d.start, d.yaw),
-                                     timeout_s=watchdog_timeout_s)
+        self.commanders = {
+            d.name: Commander(Setpoint.position_only(d.start, d.yaw), on_ground=ground,
+                              stabilize_timeout_s=stabilize_timeout_s,
+                              shutdown_timeout_s=shutdown_timeout_s)
             for d in config.drones}
+        self.commands: list[dict] = []
         self.human_names = [h.name for h in config.humans]
         self.humans: dict[str, HumanBody] = {}
         for h in config.humans:
@@ -129,11 +160,52 @@ class Simulation:
             False if the setpoint was rejected (non-finite); the previous one
             is kept.
         """
-        return self.watchdogs[name].feed(setpoint, self.time)
+        return self.commanders[name].feed_stream(setpoint, self.time)
 
-    def mode(self, name: str) -> ControlMode:
-        """Controller mode of drone ``name`` (tracking, start hold, watchdog hold)."""
-        return self.watchdogs[name].mode
+    def mode(self, name: str) -> CommanderMode:
+        """Commander mode of drone ``name`` (streaming, watchdog stages, high level, ...)."""
+        return self.commanders[name].mode
+
+    def phase(self, name: str) -> str:
+        """Flight phase of drone ``name`` (:meth:`potgame_sim.commander.Commander.phase`)."""
+        return self.commanders[name].phase(self.time)
+
+    def takeoff(self, name: str, height: float, duration_s: float) -> tuple[bool, str]:
+        """High-level take-off of ``name`` to ``height`` (m) in ``duration_s`` (s)."""
+        return self._command(name, "takeoff", lambda c, now, p, yaw: c.takeoff(
+            now, p, yaw, height, duration_s))
+
+    def land(self, name: str, height: float, duration_s: float) -> tuple[bool, str]:
+        """High-level landing of ``name`` to ``height`` (m) in ``duration_s``, then motors off."""
+        return self._command(name, "land", lambda c, now, p, yaw: c.land(
+            now, p, yaw, height, duration_s))
+
+    def go_to(self, name: str, goal, yaw: float, duration_s: float,
+              relative: bool = False) -> tuple[bool, str]:
+        """High-level move of ``name`` to ``goal`` (m, shape (3,)) and ``yaw`` (rad)."""
+        return self._command(name, "go_to", lambda c, now, p, y: c.go_to(
+            now, p, y, goal, yaw, duration_s, relative))
+
+    def notify_setpoints_stop(self, name: str, remain_valid_ms: int = 0) -> tuple[bool, str]:
+        """Streaming to ``name`` ends: after ``remain_valid_ms`` the high level holds."""
+        def stop(c, now, p, yaw):
+            if c.notify_setpoints_stop(now, remain_valid_ms):
+                return True, f"holding after {int(remain_valid_ms)} ms"
+            return False, f"nothing to hand over: {c.mode.value}"
+        return self._command(name, "notify_setpoints_stop", stop)
+
+    def _command(self, name: str, kind: str, call) -> tuple[bool, str]:
+        """Apply one high-level command at the current sim time and record it."""
+        c = self.commanders[name]
+        st = self._states[name]
+        now = self.time
+        last = c.streaming_since
+        record = {"t": round(now, 4), "drone": name, "command": kind, "mode": c.mode.value,
+                  "stream_silence_s": None if last is None else round(now - last, 4)}
+        ok, reason = call(c, now, st.position, matrix_to_yaw(st.rotation))
+        record.update(ok=bool(ok), reason=reason)
+        self.commands.append(record)
+        return ok, reason
 
     # --- stepping -------------------------------------------------------
     def step(self, n: int = 1) -> None:
@@ -142,9 +214,15 @@ class Simulation:
             now = self.time
             for name, body in self.drones.items():
                 st = self._states[name]
-                sp = self.watchdogs[name].current(now, st.position, matrix_to_yaw(st.rotation))
-                out = self.controllers[name].update(sp, st.position, st.velocity,
-                                                    st.rotation, st.omega_body)
+                task = self.commanders[name].output(now, st.position,
+                                                    matrix_to_yaw(st.rotation))
+                ctrl = self.controllers[name]
+                if task.motors_off:
+                    ctrl.reset()            # a later take-off starts without old integral
+                    body.set_thrusts(np.zeros(4))
+                    continue
+                out = ctrl.update(task.setpoint, st.position, st.velocity, st.rotation,
+                                  st.omega_body, level=task.level)
                 body.set_thrusts(out.thrusts)
             for _ in range(self.substeps):
                 for body in self.drones.values():
@@ -178,7 +256,8 @@ class Simulation:
                if self.humans else None)
         piv = self.rod.pivots() if self.rod is not None else None
         forces = self.rod.constraint_forces() if self.rod is not None else None
-        self.monitor.update(self.time, pos, rot, hum, piv, forces)
+        phases = {n: self.commanders[n].phase(self.time) for n in self.drone_names}
+        self.monitor.update(self.time, pos, rot, hum, piv, forces, phases=phases)
 
     # --- state ----------------------------------------------------------
     def drone_state(self, name: str) -> DroneState:

@@ -8,7 +8,7 @@ from potgame_campaign import adapter
 from potgame_campaign.episode import OutcomeRecorder, run_episode
 from potgame_campaign.lockstep import Latency, effective_config, run_lockstep
 from potgame_campaign.paths import walk
-from potgame_sim import ControlMode
+from potgame_sim import CommanderMode
 
 
 def _crossing_person(base):
@@ -28,7 +28,7 @@ def _run(base, latency, time_limit=1.2):
 
     def on_step(rec):
         sim = seen["sim"]
-        if "tracking" not in seen and all(sim.mode(n) is ControlMode.TRACKING
+        if "tracking" not in seen and all(sim.mode(n) is CommanderMode.STREAMING
                                           for n in sim.drone_names):
             seen["tracking"] = rec.t
     res = run_lockstep(spec, people, cfg, lat, time_limit, on_step=on_step, sim_setup=setup)

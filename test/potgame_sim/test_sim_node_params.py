@@ -7,7 +7,7 @@ import yaml
 
 from potgame_sim.config import ConfigError, DisturbanceConfig
 from potgame_sim.node_config import SimNodeConfig
-from potgame_sim.setpoint import WATCHDOG_TIMEOUT_S, SetpointWatchdog
+from potgame_sim.commander import SHUTDOWN_TIMEOUT_S, STABILIZE_TIMEOUT_S, Commander
 from potgame_sim.simulation import Simulation
 
 YAML = Path(__file__).resolve().parents[2] / "config" / "sim.yaml"
@@ -47,11 +47,13 @@ def test_every_parameter_is_documented():
         assert text.strip(), name
 
 
-def test_one_watchdog_default():
-    # the node's default is the watchdog's and the simulation's (one constant)
-    assert SimNodeConfig().watchdog_timeout_s == WATCHDOG_TIMEOUT_S
-    assert SetpointWatchdog.__init__.__defaults__ == (WATCHDOG_TIMEOUT_S,)
-    assert Simulation.__init__.__defaults__[-1] == WATCHDOG_TIMEOUT_S
+def test_one_constant_per_firmware_timeout():
+    # the node's defaults are the commander's and the simulation's (one constant each)
+    cfg = SimNodeConfig()
+    assert (cfg.watchdog_stabilize_s, cfg.watchdog_shutdown_s) == (STABILIZE_TIMEOUT_S,
+                                                                  SHUTDOWN_TIMEOUT_S)
+    assert Commander.__init__.__defaults__[-2:] == (STABILIZE_TIMEOUT_S, SHUTDOWN_TIMEOUT_S)
+    assert Simulation.__init__.__defaults__[-2:] == (STABILIZE_TIMEOUT_S, SHUTDOWN_TIMEOUT_S)
 
 
 def _values(**changes):
@@ -64,7 +66,10 @@ def _values(**changes):
     ("timeout_s", -1.0, "timeout_s: must be > 0, got -1"),
     ("timeout_s", "5", "timeout_s: expected a number, got '5'"),
     ("real_time_factor", -0.5, "real_time_factor: must be >= 0, got -0.5"),
-    ("watchdog_timeout_s", 0.0, "watchdog_timeout_s: must be > 0, got 0"),
+    ("watchdog_stabilize_s", 0.0, "watchdog_stabilize_s: must be > 0, got 0"),
+    ("watchdog_shutdown_s", 0.5, "watchdog_shutdown_s: must be > watchdog_stabilize_s (0.5)"),
+    ("command_interface", "ros1", "command_interface: must be one of standard, crazyswarm2"),
+    ("start_on_ground", "yes", "start_on_ground: expected true or false"),
     ("human_speed_mps", 2.0, "human_speed_mps: must be <= 1.5, got 2"),
     ("arrival_dwell_s", float("nan"), "arrival_dwell_s: is NaN"),
     ("gui", 1, "gui: expected true or false, got 1"),

@@ -16,8 +16,32 @@ then steps the simulation on a wall-clock timer and
   depth 1; the newest valid setpoint of either wins; invalid ones (NaN/Inf,
   frame other than ``world``) are rejected with a throttled warning.
 
-Start: the drones spawn at their scenario start poses already hovering (the
-controllers hold the start position until the first setpoint; no take-off).
+- offers, per drone and for ``/all``, Crazyswarm2's high-level services
+  ``/<cf>/takeoff``, ``land``, ``go_to``, ``notify_setpoints_stop``
+  (:func:`potgame_shared.ros.highlevel.serve`; types by
+  ``command_interface``: ``standard`` = ``rcl_interfaces/SetParameters``
+  stand-ins, ``crazyswarm2`` = the real ``crazyflie_interfaces`` types, exit 2
+  when that package is not importable).  A streamed setpoint preempts any
+  high-level command, as on a Crazyflie.  Every call is recorded (sim time,
+  steady wall time ``wall_t``, the drone's mode and stream silence, outcome)
+  and listed in the summary's ``commands``.
+
+Onboard behaviour (:mod:`potgame_sim.commander`, the firmware's): the newest
+streamed setpoint is tracked; ``watchdog_stabilize_s`` (0.5 s of sim time)
+after the last one the attitude is levelled with only the altitude kept (the
+drone drifts), ``watchdog_shutdown_s`` (2 s) after it the motors stop and
+the drone falls (a crash: the monitor's reason says the watchdog cut the
+motors).  A streaming client must call ``notify_setpoints_stop`` (then the
+high-level commander holds the position) before it goes silent.
+
+Start: the drones spawn at their scenario start poses already hovering
+(holding the start position until the first setpoint), or with
+``start_on_ground`` resting on the floor below them, motors off, until
+``takeoff`` or a streamed setpoint.  ``/sim/monitor`` reports each drone's
+phase (``phases``: on_ground, taking_off, streaming, watchdog_level,
+motors_off, hold, going, landing, landed, hold_start) and when it began
+(``phase_since``); the summary has every phase with its start time
+(``phase_log``).
 With ``start_when_connected`` (default true) the simulation is held at t = 0
 -- poses and ``/clock`` are published at t = 0 (at ``pose_rate_hz`` of wall
 time) so the planner sees the world, but physics is not stepped and the
@@ -28,8 +52,6 @@ few seconds (2.6-2.9 s seen on a loaded machine); without the hold the sim
 clock would run and the humans walk while the planner is not yet connected.  If the publishers are not all there within
 ``connect_timeout_s`` of wall time, the node exits 1.  One line is logged
 when the run starts.
-The onboard watchdog makes a drone hover in place ``watchdog_timeout_s``
-(0.5 s of sim time) after its last setpoint.
 
 Parameters: one per field of :class:`potgame_sim.node_config.SimNodeConfig`
 (the one source of their defaults and descriptions; ``config/sim.yaml`` lists
@@ -47,12 +69,13 @@ published on ``/clock`` (run the planner with ``use_sim_time``).
 The planner is another process needing ~10-50 ms of wall time per solve and
 replans every 0.1 s of sim time, i.e. it can afford about
 ``0.1 / real_time_factor`` s of wall time per plan: above ~1-2 it falls
-behind, its setpoints arrive late or not at all (the watchdog then holds the
-drones), so run the closed-loop demo at 1.0. ``rtf = 0`` is for tests and
+behind, its setpoints arrive late or not at all (the watchdog then levels
+and finally drops the drones), so run the closed-loop demo at 1.0. ``rtf = 0`` is for tests and
 open-loop runs.
 
 End: exit code 0 when all drones are within ``goal_tolerance_m`` of their
-goals for ``arrival_dwell_s``; 1 on crash, when ``timeout_s`` of sim time
+goals for ``arrival_dwell_s`` (with ``exit_when_landed``: when they have
+arrived and then all landed); 1 on crash, when ``timeout_s`` of sim time
 pass without arrival, or when no setpoint publisher showed up within
 ``connect_timeout_s``; 2 on a bad scenario or parameter; 130 on Ctrl-C (SIGINT;
 a second SIGINT during shutdown, as ``ros2 launch`` sends, is ignored).
@@ -60,7 +83,8 @@ a second SIGINT during shutdown, as ``ros2 launch`` sends, is ignored).
 A one-line summary is
 printed and, if ``summary_path`` is set, written as JSON: ``{arrived,
 arrival_time_s, min_clearance_m, min_human_distance_m, max_rod_error_m,
-rod_broke, max_rod_force_n, crashed, sim_time_s, connect_wait_s, ...}``.
+rod_broke, max_rod_force_n, crashed, crash_reason, sim_time_s, connect_wait_s,
+phases, phase_log, commands, watchdog_trips, watchdog_shutdowns, ...}``.
 """
 
 from __future__ import annotations
@@ -86,6 +110,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from potgame_planner.scenario import ScenarioError, load_scenario
 from potgame_shared import fields as F
+from potgame_shared.ros import highlevel as hl
 from potgame_shared.ros.interrupt import InterruptOnce
 from potgame_shared.ros.parameters import unknown_parameter_error
 from potgame_shared.ros.share import default_scenario_path
@@ -134,7 +159,9 @@ class SimNode(Node):
         if unknown:
             raise ConfigError(*unknown)
         self.sim = Simulation(self._world_config(spec),
-                              watchdog_timeout_s=cfg.watchdog_timeout_s)
+                              stabilize_timeout_s=cfg.watchdog_stabilize_s,
+                              shutdown_timeout_s=cfg.watchdog_shutdown_s)
+        self.commands: list = []        # the sim's records plus the wall time of each call
         self.timeout_s = cfg.timeout_s
         rtf = cfg.real_time_factor
         self.get_logger().info(
@@ -150,7 +177,8 @@ class SimNode(Node):
         self._monitor_period = 1.0 / cfg.monitor_rate_hz
         self._next_pose = 0.0
         self._next_monitor = 0.0
-        self._exit_on_arrival = cfg.exit_on_arrival
+        self._exit_on_arrival = cfg.exit_on_arrival and not cfg.exit_when_landed
+        self._exit_when_landed = cfg.exit_when_landed
         self._start_when_connected = cfg.start_when_connected
         self._connect_timeout_s = cfg.connect_timeout_s
         self._make_interfaces()
@@ -199,6 +227,7 @@ class SimNode(Node):
             monitor=MonitorConfig(goal_tolerance_m=cfg.goal_tolerance_m,
                                   arrival_dwell_s=cfg.arrival_dwell_s),
             gui=cfg.gui, disturbance=cfg.disturbance)
+        world.start_on_ground = cfg.start_on_ground
         for h in world.humans:
             h.start_delay_s = cfg.human_start_delay_s
         return world.validate()
@@ -222,6 +251,42 @@ class SimNode(Node):
                 PoseStamped, f"/{name}/cmd_position",
                 lambda msg, n=name: self._on_setpoint(n, msg, setpoint_from_pose),
                 _SETPOINT_QOS))
+        self._services = []
+        for name in self.sim.drone_names + [hl.ALL]:
+            for kind in hl.SERVICES:
+                try:
+                    self._services.append(hl.serve(self, name, kind,
+                                                   self.config.command_interface,
+                                                   self._on_high_level))
+                except ImportError as err:
+                    raise ConfigError("command_interface", f"crazyswarm2 needs "
+                                      f"crazyflie_interfaces (source your Crazyswarm2 "
+                                      f"workspace): {err}") from None
+
+    def _on_high_level(self, drone: str, req: hl.HighLevelRequest) -> tuple:
+        """A high-level service call for ``drone`` (or every drone for ``all``)."""
+        if self.exit_code is not None:
+            return False, "the run has ended"
+        names = self.sim.drone_names if drone == hl.ALL else [drone]
+        results = []
+        for name in names:
+            if req.kind == "takeoff":
+                ok, why = self.sim.takeoff(name, req.height, req.duration_s)
+            elif req.kind == "land":
+                ok, why = self.sim.land(name, req.height, req.duration_s)
+            elif req.kind == "go_to":
+                ok, why = self.sim.go_to(name, req.goal, req.yaw, req.duration_s,
+                                         req.relative)
+            else:
+                ok, why = self.sim.notify_setpoints_stop(name, req.remain_valid_ms)
+            record = dict(self.sim.commands[-1], wall_t=round(time.monotonic(), 4),
+                          service=hl.service_name(drone, req.kind))
+            self.commands.append(record)
+            level = self.get_logger().info if ok else self.get_logger().warning
+            level(f"{record['service']} -> {name}: {'ok' if ok else 'refused'}: {why} "
+                  f"(was {record['mode']})")
+            results.append((ok, f"{name}: {why}"))
+        return all(ok for ok, _ in results), "; ".join(why for _, why in results)
 
     # ------------------------------------------------------------- callbacks
     def _on_setpoint(self, name: str, msg, convert) -> None:
@@ -314,7 +379,6 @@ class SimNode(Node):
 
     def _publish_monitor(self) -> None:
         snap = self.sim.monitor.snapshot()
-        snap["modes"] = {n: self.sim.mode(n).value for n in self.sim.drone_names}
         text = json.dumps(snap)
         self._monitor_pub.publish(String(data=text))
         self.get_logger().info(f"monitor {text}", throttle_duration_sec=2.0)
@@ -326,6 +390,8 @@ class SimNode(Node):
             self.finish(EXIT_FAILED, f"crash: {mon.crash_reason}")
         elif mon.arrived and self._exit_on_arrival:
             self.finish(EXIT_ARRIVED, "arrived")
+        elif self._exit_when_landed and mon.all_landed_after_arrival():
+            self.finish(EXIT_ARRIVED, "arrived and landed")
         elif self.sim.time >= self.timeout_s - 1e-9:
             self.finish(EXIT_ARRIVED if mon.arrived else EXIT_FAILED,
                         "arrived (timeout reached)" if mon.arrived else "timeout")
@@ -338,7 +404,10 @@ class SimNode(Node):
         out.update(
             wall_time_s=round(wall, 3),
             speed_x_real_time=round(self.sim.time / wall, 2) if wall > 0 else None,
-            watchdog_trips={n: self.sim.watchdogs[n].trips for n in self.sim.drone_names},
+            watchdog_trips={n: c.watchdog_levels for n, c in self.sim.commanders.items()},
+            watchdog_shutdowns={n: c.watchdog_shutdowns
+                                for n, c in self.sim.commanders.items()},
+            commands=list(self.commands),
             pacing_slips=self.pacer.slips,
             connect_wait_s=self._connect_wait_s)
         return out
