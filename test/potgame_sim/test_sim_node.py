@@ -404,3 +404,76 @@ def test_sigint_once_or_twice_exits_130_without_traceback(tmp_path, gap_s):
     assert "Traceback" not in text and "KeyboardInterrupt" not in text, text
     assert "sim_node: interrupted (exit 130)" in text
     assert json.loads(summary_path.read_text())["result"] == "interrupted"
+
+
+def _call(executor, client, req, limit_s=10.0):
+    """Call a high-level service and spin until its response: ``(ok, reason)``."""
+    from potgame_shared.ros import highlevel as hl
+    t0 = time.monotonic()
+    while not client.ready(req.kind):
+        assert time.monotonic() - t0 < limit_s, f"no server for {req.kind}"
+        executor.spin_once(timeout_sec=0.05)
+    fut = client.call(req)
+    while not fut.done():
+        assert time.monotonic() - t0 < limit_s, f"{req.kind}: no response"
+        executor.spin_once(timeout_sec=0.01)
+    return hl.read_response(fut.result())
+
+
+def test_high_level_services_take_off_go_and_land_from_the_floor(ros, tmp_path):
+    from potgame_shared.ros import highlevel as hl
+    node, executor = ros
+    monitor = []
+    node.create_subscription(String, "/sim/monitor",
+                             lambda m: monitor.append(json.loads(m.data)), 10)
+    clients = {n: hl.HighLevelClient(node, n, "standard") for n in ("cf1", "cf2", hl.ALL)}
+    proc, summary_path, log = _start_node(
+        tmp_path, "real_time_factor:=2.0", "timeout_s:=40.0", "start_on_ground:=true",
+        "start_when_connected:=false", "exit_when_landed:=true")
+
+    def wait_phase(phase, limit_s=30.0):
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < limit_s and proc.poll() is None:
+            executor.spin_once(timeout_sec=0.01)
+            if monitor and set(monitor[-1]["phases"].values()) == {phase}:
+                return monitor[-1]
+        raise AssertionError(f"never all {phase}: {monitor[-1:]}\n{log.read_text()}")
+
+    try:
+        first = wait_phase("on_ground")
+        assert first["crashed"] is False
+        assert _call(executor, clients["cf1"], hl.HighLevelRequest("land", duration_s=1.0)) \
+            == (False, "cf1: cannot land: on_ground")
+        ok, why = _call(executor, clients[hl.ALL],
+                        hl.HighLevelRequest("takeoff", height=1.0, duration_s=2.0))
+        assert ok, why
+        wait_phase("hold")
+        for n in ("cf1", "cf2"):
+            ok, why = _call(executor, clients[n], hl.HighLevelRequest(
+                "go_to", goal=GOALS[n], duration_s=2.0))
+            assert ok, why
+        t0 = time.monotonic()
+        while not (monitor and monitor[-1]["arrived"]):
+            assert time.monotonic() - t0 < 30 and proc.poll() is None, log.read_text()
+            executor.spin_once(timeout_sec=0.01)
+        ok, why = _call(executor, clients[hl.ALL],
+                        hl.HighLevelRequest("land", height=0.0, duration_s=2.0))
+        assert ok, why
+        _spin_until_exit(executor, proc, 30.0)
+    finally:
+        _stop(proc)
+    assert proc.returncode == 0, log.read_text()
+    summary = json.loads(summary_path.read_text())
+    assert summary["result"] == "arrived and landed" and summary["crashed"] is False
+    assert not summary["rod_broke"] and summary["max_rod_error_m"] < 0.03
+    for n in ("cf1", "cf2"):
+        log_n = summary["phase_log"][n]
+        phases = [e["phase"] for e in log_n]      # land may come before go_to finished
+        assert phases[:4] == ["on_ground", "taking_off", "hold", "going"], log_n
+        assert phases[-2:] == ["landing", "landed"] and len(phases) <= 7, log_n
+        assert all(a["t"] < b["t"] for a, b in zip(log_n, log_n[1:]))
+    calls = [(c["service"], c["drone"], c["ok"]) for c in summary["commands"]]
+    assert calls == [("/cf1/land", "cf1", False), ("/all/takeoff", "cf1", True),
+                     ("/all/takeoff", "cf2", True), ("/cf1/go_to", "cf1", True),
+                     ("/cf2/go_to", "cf2", True), ("/all/land", "cf1", True),
+                     ("/all/land", "cf2", True)]

@@ -282,9 +282,11 @@ class SimNode(Node):
             record = dict(self.sim.commands[-1], wall_t=round(time.monotonic(), 4),
                           service=hl.service_name(drone, req.kind))
             self.commands.append(record)
-            level = self.get_logger().info if ok else self.get_logger().warning
-            level(f"{record['service']} -> {name}: {'ok' if ok else 'refused'}: {why} "
-                  f"(was {record['mode']})")
+            line = f"{record['service']} -> {name}: {why} (was {record['mode']})"
+            if ok:          # rclpy: one severity per call site
+                self.get_logger().info(line)
+            else:
+                self.get_logger().warning(f"refused: {line}")
             results.append((ok, f"{name}: {why}"))
         return all(ok for ok, _ in results), "; ".join(why for _, why in results)
 
