@@ -56,3 +56,17 @@ planner_node:
     max_setpoint_speed_mps: 1.2
     max_setpoint_accel_mps2: 3.0
     solve_delay_s: 0.0            # TEST HOOK: sleep in every solve (s); keep 0
+    # Lifecycle (planner_node).  Drones measured below takeoff_below_m are on
+    # the floor: each takes off (/<cf>/takeoff) to its scenario start height,
+    # then planning begins (0 = never take off).
+    takeoff_below_m: 0.1
+    takeoff_duration_s: 2.5
+    takeoff_tolerance_m: 0.1      # take-off done: every drone this close to its start (m)
+    arrival_tolerance_m: 0.1      # arrival: every drone this close to its goal (m) ...
+    arrival_dwell_s: 0.5          # ... for this long (s)
+    on_arrival: hold              # hold (keep planning, stream the goal) | land
+    # SIGINT/SIGTERM/internal error: stop streaming, notify_setpoints_stop (the
+    # high-level commander holds each drone), then hold | land.
+    on_shutdown: hold
+    land_duration_s: 3.0          # descent time of a land (s)
+    # human_pose_topics: ["h1=/mocap/h1/pose"]   # per person; default /<person>/pose

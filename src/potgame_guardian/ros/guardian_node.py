@@ -15,11 +15,18 @@ hand-over is logged with the silence that caused it and published on
 ``/guardian/status`` (``std_msgs/String`` JSON: ``handovers`` list with
 drone, reason, wall time ``t``, ``silence_s``, service outcomes).
 
+Transport: like ``planner_node``, the guardian uses Fast DDS's UDPv4 transport
+only (``FASTDDS_BUILTIN_TRANSPORTS=UDPv4`` unless set): a participant killed
+with ``kill -9`` leaves shared-memory ports behind that stall everyone who
+sends to them by shared memory (~1 s per send, measured), and the guardian
+must not freeze exactly when the planner died.
+
 Exit codes: 0 after Ctrl-C/shutdown, 2 on a bad parameter or scenario.
 """
 from __future__ import annotations
 
 import json
+import os
 import sys
 from dataclasses import MISSING, fields
 
@@ -73,7 +80,8 @@ class GuardianNode(Node):
             _RELIABLE_1) for d in drones for suffix, cls in types.items()]
         self._subs.append(self.create_subscription(
             String, "/planner/status", lambda _m: self.watch.saw_heartbeat(self._t()), 10))
-        self._clients = {d: hl.HighLevelClient(self, d, self.config.command_interface) for d in drones}
+        self._hl_clients = {d: hl.HighLevelClient(self, d, self.config.command_interface)
+                           for d in drones}    # not _clients: rclpy Node keeps its own
         self._status_pub = self.create_publisher(String, "/guardian/status", 10)
         self._timer = self.create_timer(1.0 / self.config.check_rate_hz, self._check,
                                         clock=self._steady)
@@ -118,7 +126,7 @@ class GuardianNode(Node):
                   "silence_s": None if last is None else round(t - last, 4),
                   "action": self.config.action, "calls": {}}
         self.handovers.append(record)
-        client = self._clients[drone]
+        client = self._hl_clients[drone]
         requests = [hl.HighLevelRequest("notify_setpoints_stop", remain_valid_ms=0)]
         if self.config.action == "land":
             requests.append(hl.HighLevelRequest("land", height=self.config.land_height_m,
@@ -148,6 +156,7 @@ class GuardianNode(Node):
 
 def main(args=None) -> int:
     """Run the guardian until Ctrl-C; 0, or 2 on bad configuration."""
+    os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")    # module docstring
     rclpy.init(args=args)
     node, code = None, EXIT_OK
     try:

@@ -20,6 +20,7 @@ from ..settings import BACKENDS
 HUMAN_MODELS = ("bounded", "game")
 COMMANDS = ("full_state", "position")
 COMMAND_INTERFACES = ("standard", "crazyswarm2")
+HANDOVER_ACTIONS = ("hold", "land")
 
 
 class PlannerConfigError(FieldError):
@@ -162,6 +163,34 @@ class PlannerConfig:
     solve_delay_s : float
         TEST HOOK: sleep this long (s) inside every solve, to test streaming
         and deadline handling while solves are slow.  Keep 0 in real use.
+    takeoff_below_m : float
+        ``planner_node`` lifecycle: when the first poses show a drone below
+        this height (m), the drones are on the floor: each takes off through
+        the high-level commander (``/<cf>/takeoff``) to its scenario start
+        height before any planning; 0 = never take off (drones hover already).
+    takeoff_duration_s : float
+        Duration (s) of that take-off.
+    takeoff_tolerance_m : float
+        The take-off is done (planning and streaming begin) when every drone
+        is within this distance (m) of its start position, no earlier than
+        ``takeoff_duration_s`` after the command.
+    arrival_tolerance_m, arrival_dwell_s : float
+        Arrival: every drone within ``arrival_tolerance_m`` (m) of its goal
+        for ``arrival_dwell_s`` (s, node clock).
+    on_arrival : str
+        ``hold`` (default, the behaviour before the lifecycle): keep planning
+        and streaming the goal, so the drones still keep out of the people's
+        way; ``land``: ``notify_setpoints_stop``, then ``land`` every drone.
+    on_shutdown : str
+        On SIGINT/SIGTERM or an internal error the node stops streaming and
+        calls ``notify_setpoints_stop`` for every streamed drone (the
+        high-level commander then holds it); ``land`` also lands them.
+    land_duration_s : float
+        Descent time (s) of a ``land`` (``on_arrival`` / ``on_shutdown``).
+    human_pose_topics : list of str
+        Pose topic per person, ``"<person>=<topic>"`` (e.g.
+        ``"h1=/mocap/h1/pose"``); a person not listed uses ``/<person>/pose``.
+        Unknown persons and a person or topic given twice are errors.
     """
 
     scenario: str = field(default="", metadata=_doc(
@@ -236,6 +265,27 @@ class PlannerConfig:
         "simulator) | crazyswarm2 (crazyflie_interfaces FullState/Position)", "string"))
     solve_delay_s: float = field(default=0.0, metadata=_doc(
         "TEST HOOK: extra sleep in every solve (s); keep 0", "double"))
+    takeoff_below_m: float = field(default=0.1, metadata=_doc(
+        "a drone measured below this height (m) starts on the floor: take off to the "
+        "scenario start height first (0 = never)", "double"))
+    takeoff_duration_s: float = field(default=2.5, metadata=_doc(
+        "take-off duration (s)", "double"))
+    takeoff_tolerance_m: float = field(default=0.1, metadata=_doc(
+        "take-off done: every drone within this of its start position (m)", "double"))
+    arrival_tolerance_m: float = field(default=0.1, metadata=_doc(
+        "arrival: every drone within this of its goal (m) ...", "double"))
+    arrival_dwell_s: float = field(default=0.5, metadata=_doc(
+        "... for this long (s)", "double"))
+    on_arrival: str = field(default="hold", metadata=_doc(
+        "hold (keep planning and streaming the goal) | land (notify_setpoints_stop, land)",
+        "string"))
+    on_shutdown: str = field(default="hold", metadata=_doc(
+        "SIGINT/SIGTERM/internal error: notify_setpoints_stop, then hold | land", "string"))
+    land_duration_s: float = field(default=3.0, metadata=_doc(
+        "descent time of a land (s)", "double"))
+    human_pose_topics: List[str] = field(default_factory=list, metadata=_doc(
+        "pose topic per person, \"<person>=<topic>\" (others: /<person>/pose)",
+        "string_array"))
 
     # ------------------------------------------------------------ loading
     @classmethod
@@ -356,4 +406,35 @@ _RULES = {
     "human_Q": _weights(4),
     "human_R": _weights(2),
     "human_Qf": _weights(4),
+    "takeoff_below_m": _nonneg,
+    "arrival_dwell_s": _nonneg,
+    **{name: _positive for name in ("takeoff_duration_s", "takeoff_tolerance_m",
+                                    "arrival_tolerance_m", "land_duration_s")},
+    "on_arrival": _one_of(HANDOVER_ACTIONS),
+    "on_shutdown": _one_of(HANDOVER_ACTIONS),
 }
+
+
+def pose_topic_overrides(name: str, entries) -> dict:
+    """``["h1=/mocap/h1/pose", ...]`` as ``{"h1": "/mocap/h1/pose"}``; errors name the entry.
+
+    Checks the form only (a name, ``=``, an absolute topic; no name or topic
+    twice); which names are persons is the scenario's to say.
+    """
+    out, topics = {}, set()
+    for i, entry in enumerate(entries):
+        where = f"{name}[{i}]"
+        person, sep, topic = entry.partition("=")
+        person, topic = person.strip(), topic.strip()
+        if not sep or not person or not topic.startswith("/") or " " in topic:
+            raise _E(where, f"expected \"<person>=/<topic>\", got {entry!r}")
+        if person in out:
+            raise _E(where, f"person {person!r} given twice")
+        if topic in topics:
+            raise _E(where, f"topic {topic!r} given twice")
+        out[person] = topic
+        topics.add(topic)
+    return out
+
+
+_RULES["human_pose_topics"] = lambda n, v: (pose_topic_overrides(n, v), v)[1]

@@ -11,14 +11,63 @@ plus the standard ``use_sim_time`` (set it when the simulator publishes
 ``/clock``: the planning and streaming timers and all stamps then follow sim
 time).  Invalid values stop the node with a one-line error naming the
 parameter (exit status 2).  SIGINT (once, or again while it shuts down)
-stops it cleanly with exit status 130.
+stops it cleanly with exit status 130, SIGTERM with 0 -- both after the
+hand-over below.
+
+Lifecycle (``/planner/status`` ``lifecycle``; Crazyswarm2's high-level
+services ``/<cf>/takeoff``, ``land``, ``notify_setpoints_stop`` through
+:mod:`potgame_shared.ros.highlevel`, types by ``command_interface``)
+------------------------------------------------------------------------
+``waiting``
+    Until every drone's pose has arrived.  If one is below
+    ``takeoff_below_m``, the drones are on the floor: each is sent
+    ``takeoff`` to its scenario start height (``takeoff_duration_s``) ->
+    ``taking_off``; otherwise (they hover already) -> ``flying`` at once.
+``taking_off``
+    No planning, no streaming (a streamed setpoint would preempt the
+    take-off) until every drone is within ``takeoff_tolerance_m`` of its start
+    position, ``takeoff_duration_s`` after the command -> ``flying``.
+``flying``
+    Plan every ``period_s`` and stream (today's behaviour).  Arrival (every
+    drone within ``arrival_tolerance_m`` of its goal for
+    ``arrival_dwell_s``): ``on_arrival: hold`` -> ``arrived`` (planning and
+    streaming go on: the goal is held by the planner, which still keeps the
+    drones out of the people's way); ``on_arrival: land`` -> ``landing``.
+``landing`` -> ``landed``
+    Streaming stops, then ``notify_setpoints_stop`` and, once it answered,
+    ``land`` (``land_duration_s``) per drone; ``landed`` when the descent
+    time has passed and every drone is below ``takeoff_below_m`` (or, with
+    it 0, after the descent time).  The node then idles until stopped.
+``stopping``
+    SIGINT, SIGTERM, or an internal error escaping the executor: streaming
+    stops first (nothing is published any more), then every drone that was
+    streamed gets ``notify_setpoints_stop`` (``remain_valid_millisecs`` 0:
+    the high-level commander holds it where it is, before the firmware's
+    0.5 s watchdog levels it), and with ``on_shutdown: land`` a ``land``;
+    the node waits up to 2 s for the answers, then exits.  Never does it
+    just stop streaming (a Crazyflie drops after 2 s).  A ``kill -9``
+    cannot be handled here: that is ``guardian_node``'s job.
+
+People's poses on hardware
+--------------------------
+Crazyswarm2 republishes each Crazyflie's ``/<cf>/pose``; people (rigid
+bodies of the motion-capture system, e.g. a helmet) only appear in
+``motion_capture_tracking``'s one ``/poses`` topic
+(``motion_capture_tracking_interfaces/NamedPoseArray``: name + pose per
+body).  Give each person's topic with ``human_pose_topics``
+(``["h1=/mocap/h1/pose"]``; default ``/<person>/pose``) and relay: a small
+node subscribing ``/poses`` that, for every body whose ``name`` is a person,
+publishes a ``geometry_msgs/PoseStamped`` (``header.stamp`` = the array's
+stamp, ``header.frame_id = "world"``, ``pose`` = the body's pose) on that
+person's topic with sensor-data QoS.  The checks below apply to the relayed
+messages as to any pose.
 
 Topics (Crazyswarm2 naming, frame ``world``)
 --------------------------------------------
 Subscribed:
 
-- ``/<cf>/pose``, ``/<human>/pose`` (``geometry_msgs/PoseStamped``,
-  sensor-data QoS).  A message is rejected (counted per body and reported in
+- ``/<cf>/pose``, ``/<human>/pose`` or the person's ``human_pose_topics``
+  entry (``geometry_msgs/PoseStamped``, sensor-data QoS).  A message is rejected (counted per body and reported in
   the status with its reason) unless ``header.frame_id == "world"``, every
   number is finite and the quaternion has norm 1 +- 0.05.  A body whose
   latest message was rejected counts as an invalid input until a valid one
@@ -49,10 +98,25 @@ Published:
 - ``/planner/markers`` (``visualization_msgs/MarkerArray``): drones, rod,
   keep-out cylinders (physical and with margin), planned and predicted paths.
 - ``/planner/status`` (``std_msgs/String``, JSON), once per planning cycle:
+  ``lifecycle`` (the phase above) and ``lifecycle_since`` (node clock, s),
+  ``lifecycle_calls`` (the high-level calls made, with their outcome),
   ``mode`` (idle/plan/tail/hover) and ``reason``, ``solver_status``,
   ``solve_time_s``, ``cycle_time_s``, ``iterations``, ``nash_gap`` (with
   ``certify``), ``cycles``, ``deadline_misses``, ``fallbacks``, ``stale``,
   ``invalid``, ``rejected`` (per body), solve-time statistics, ...
+
+DDS transport (measured)
+------------------------
+:func:`main` makes this process use Fast DDS's UDPv4 transport only
+(``FASTDDS_BUILTIN_TRANSPORTS=UDPv4`` unless the variable is set).  With the
+default shared-memory transport a planner killed with ``kill -9`` leaves its
+shared-memory ports behind, and every other participant then stalls on
+sending to them (Fast DDS's port health check, ~1 s per send): measured on
+the 2-core test machine, the simulator and ``guardian_node`` both froze for
+~3 s after the kill, and the guardian's hand-over reached the simulator
+3.0 s after it (0.3 s with this setting) -- on hardware the Crazyswarm2
+server would freeze the same way while the firmware's 2 s cut runs.  A
+process without shared-memory ports cannot do that to the others.
 
 Threads, executor and the solver process (measured, not assumed)
 ----------------------------------------------------------------
@@ -100,11 +164,15 @@ every solve to exercise this.
 from __future__ import annotations
 
 import json
+import os
+import signal
 import sys
 import threading
+import time
 import traceback
 from dataclasses import MISSING, fields
 
+import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
@@ -118,12 +186,14 @@ from rclpy.clock import JumpThreshold
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
+from potgame_shared.ros import highlevel as hl
 from potgame_shared.ros.interrupt import InterruptOnce
 from potgame_shared.ros.parameters import unknown_parameter_error
 from potgame_shared.ros.share import default_scenario_path
 
 from ..potential import NotAPotentialGameError
 from ..receding import PlannerConfig, PlannerConfigError, RecedingPlanner
+from ..receding.config import pose_topic_overrides
 from ..scenario import ScenarioError, load_scenario
 from .conversions import path_msg, pose_from_msg
 from .crazyswarm import command_stream
@@ -137,8 +207,48 @@ _RELIABLE_10 = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
                           history=HistoryPolicy.KEEP_LAST, depth=10)
 
 
+_HANDOVER_WAIT_S = 2.0      # shutdown: longest wait for the hand-over's answers (wall s)
+_STREAMING = ("flying", "arrived")
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM: stop like Ctrl-C (hand over first), exit 0."""
+
+
+def _on_sigterm(signum, frame):
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)   # once; the clean-up must not break
+    raise _Terminated
+
+
 def _field_default(f):
     return f.default if f.default is not MISSING else f.default_factory()
+
+
+def _pose_topics(cfg: PlannerConfig, spec) -> dict:
+    """``{body: pose topic}`` of the drones and the planned people.
+
+    Raises
+    ------
+    PlannerConfigError
+        ``human_pose_topics`` names a body that is not a planned person, or
+        two bodies end up on one topic.
+    """
+    overrides = pose_topic_overrides("human_pose_topics", cfg.human_pose_topics)
+    drones = cfg.drones or [a.name for a in spec.drones]
+    people = cfg.humans or [a.name for a in spec.people]
+    unknown = sorted(set(overrides) - set(people))
+    if unknown:
+        raise PlannerConfigError("human_pose_topics", f"unknown person(s) "
+                                 f"{', '.join(unknown)} (people: {', '.join(people)})")
+    topics = {n: f"/{n}/pose" for n in drones}
+    topics.update({n: overrides.get(n, f"/{n}/pose") for n in people})
+    seen = {}
+    for body, topic in topics.items():
+        if topic in seen:
+            raise PlannerConfigError("human_pose_topics", f"{seen[topic]} and {body} both "
+                                     f"on {topic}")
+        seen[topic] = body
+    return topics
 
 
 class PlannerNode(Node):
@@ -167,6 +277,7 @@ class PlannerNode(Node):
         scenario = self.config.scenario or str(default_scenario_path())
         spec = load_scenario(scenario)
         cfg = self.config
+        self._topics = _pose_topics(cfg, spec)      # before the (slow) OCP build
         factory = None
         if cfg.solver_process:
             timeout = 1.0 + 2.0 * (cfg.max_solve_time_s or 1.0) + cfg.solve_delay_s \
@@ -191,11 +302,22 @@ class PlannerNode(Node):
         self.goals_rejected = 0
         self.setpoints_sent = 0
         self.internal_errors = 0
+        # lifecycle (module docstring); phase changes under _lock
+        agents = {a.name: a for a in spec.agents}
+        self._start_pos = {n: np.asarray(agents[n].x0[:3], float) for n in p.drones}
+        self.lifecycle = "waiting"
+        self._lifecycle_since = self._now()
+        self._phase_t0 = None            # node time of the take-off / land command
+        self._within_since = None        # arrival dwell
+        self._streamed = set()           # drones that got a setpoint
+        self.lifecycle_calls = []
+        self._pending_calls = 0
+        self._hl = {n: hl.HighLevelClient(self, n, cfg.command_interface) for n in p.drones}
 
         self._subs = []
         for name in p.drones + p.humans:
             self._subs.append(self.create_subscription(
-                PoseStamped, f"/{name}/pose", lambda m, n=name: self._on_pose(n, m),
+                PoseStamped, self._topics[name], lambda m, n=name: self._on_pose(n, m),
                 qos_profile_sensor_data))
         for name in p.drones:
             self._subs.append(self.create_subscription(
@@ -332,6 +454,10 @@ class PlannerNode(Node):
             drones, humans = dict(self._drone_poses), dict(self._human_poses)
             rejected = dict(self._latest_rejected)
         try:
+            if not self._lifecycle_step(now, drones):
+                # no planning in this phase; the status is still the heartbeat
+                self._status_pub.publish(String(data=json.dumps(self.status(now))))
+                return
             self.planner.update(now, drones, humans, rejected)
             self._publish_cycle(now, drones, humans)
         except Exception as e:         # never let a bug stop the setpoint stream
@@ -342,7 +468,147 @@ class PlannerNode(Node):
             self.get_logger().error(f"planning cycle failed: {e!r}\n{traceback.format_exc()}",
                                     throttle_duration_sec=5.0)
 
+    # ---------------------------------------------------------- lifecycle
+    def _set_phase(self, phase: str, now: float, why: str) -> None:
+        with self._lock:
+            if self.lifecycle == phase:
+                return
+            self.lifecycle, self._lifecycle_since = phase, now
+        self.get_logger().info(f"lifecycle: {phase} ({why})")
+
+    def _lifecycle_step(self, now: float, drones) -> bool:
+        """Advance the lifecycle on this cycle's poses; True = plan this cycle."""
+        cfg, names = self.config, self.planner.drones
+        phase = self.lifecycle
+        have_all = all(n in drones for n in names)
+        if phase == "waiting":
+            if cfg.takeoff_below_m <= 0:
+                self._set_phase("flying", now, "takeoff_below_m is 0: drones hover already")
+                return True
+            if not have_all:
+                return False
+            low = [n for n in names if drones[n].position[2] < cfg.takeoff_below_m]
+            if not low:
+                self._set_phase("flying", now, "every drone is in the air")
+                return True
+            missing = [n for n in names if not self._hl[n].ready("takeoff")]
+            if missing:
+                self.get_logger().warning(f"{', '.join(low)} on the floor; waiting for the "
+                                          f"takeoff service of {', '.join(missing)}",
+                                          throttle_duration_sec=2.0)
+                return False
+            for n in names:
+                self._call(n, hl.HighLevelRequest("takeoff", height=float(self._start_pos[n][2]),
+                                                  duration_s=cfg.takeoff_duration_s))
+            self._phase_t0 = now
+            self._set_phase("taking_off", now, f"{', '.join(low)} below "
+                            f"{cfg.takeoff_below_m:g} m")
+            return False
+        if phase == "taking_off":
+            up = have_all and all(
+                np.linalg.norm(drones[n].position - self._start_pos[n]) < cfg.takeoff_tolerance_m
+                for n in names)
+            if up and now - self._phase_t0 >= cfg.takeoff_duration_s:
+                self._set_phase("flying", now, "every drone hovers at its start")
+                return True
+            return False
+        if phase in _STREAMING:
+            if self._arrived(now, drones):
+                if cfg.on_arrival == "land":
+                    self._hand_over(now, "arrived", land=True)
+                    return False
+                self._set_phase("arrived", now, "every drone at its goal; holding it")
+            return True
+        if phase == "landing":
+            down = cfg.takeoff_below_m <= 0 or (have_all and all(
+                drones[n].position[2] < cfg.takeoff_below_m for n in names))
+            if down and now - self._phase_t0 >= cfg.land_duration_s:
+                self._set_phase("landed", now, "every drone on the floor")
+        return False
+
+    def _arrived(self, now: float, drones) -> bool:
+        cfg, p = self.config, self.planner
+        if not all(n in drones for n in p.drones):
+            self._within_since = None
+            return False
+        near = all(np.linalg.norm(drones[n].position - p.goals[n][:3])
+                   <= cfg.arrival_tolerance_m for n in p.drones)
+        if not near:
+            self._within_since = None
+            return False
+        if self._within_since is None:
+            self._within_since = now
+        return now - self._within_since >= cfg.arrival_dwell_s - 1e-9
+
+    def _hand_over(self, now: float, why: str, land: bool) -> None:
+        """Stop streaming, then notify_setpoints_stop (and land) every drone."""
+        self._set_phase("landing" if land and why == "arrived" else "stopping", now, why)
+        self._phase_t0 = now
+        with self._lock:
+            streamed = sorted(self._streamed)
+        for n in self.planner.drones:
+            land_req = hl.HighLevelRequest("land", height=0.0,
+                                           duration_s=self.config.land_duration_s)
+            if n in streamed:
+                self._call(n, hl.HighLevelRequest("notify_setpoints_stop", remain_valid_ms=0),
+                           then=land_req if land else None)
+            elif land:
+                self._call(n, land_req)
+
+    def _call(self, drone: str, req, then=None) -> None:
+        """Call a high-level service of ``drone``; ``then``: the next request once answered."""
+        record = {"drone": drone, "service": req.kind, "t": round(self._now(), 4),
+                  "outcome": "sent"}
+        with self._lock:
+            self.lifecycle_calls.append(record)
+            self._pending_calls += 1
+        if not self._hl[drone].ready(req.kind):
+            self.get_logger().error(f"{drone}: no {req.kind} service")
+            self._answered(record, False, "no server", then=None, drone=drone)
+            return
+        fut = self._hl[drone].call(req)
+        fut.add_done_callback(lambda f: self._on_answer(record, f, then, drone))
+
+    def _on_answer(self, record, fut, then, drone) -> None:
+        try:
+            ok, reason = hl.read_response(fut.result())
+        except Exception as e:           # the server went away mid-call
+            ok, reason = False, str(e)
+        self._answered(record, ok, reason, then, drone)
+
+    def _answered(self, record, ok, reason, then, drone) -> None:
+        with self._lock:
+            record["outcome"] = "accepted" if ok else f"refused: {reason}"
+            self._pending_calls -= 1
+        if not ok:
+            self.get_logger().error(f"{drone}: {record['service']} refused: {reason}")
+        if then is not None:
+            self._call(drone, then)
+
+    def shut_down_flight(self, why: str) -> None:
+        """Hand every streamed drone to its high-level commander, waiting for the answers.
+
+        Call after leaving the executor (SIGINT, SIGTERM, internal error);
+        spins this node in a fresh executor for at most ``_HANDOVER_WAIT_S``.
+        """
+        if not self.context.ok() or self.lifecycle in ("stopping", "landing", "landed"):
+            return
+        self._hand_over(self._now(), why, land=self.config.on_shutdown == "land")
+        executor = SingleThreadedExecutor(context=self.context)
+        executor.add_node(self)
+        deadline = time.monotonic() + _HANDOVER_WAIT_S
+        try:
+            while self._pending_calls > 0 and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.02)
+        finally:
+            executor.shutdown(timeout_sec=1.0)
+        calls = ", ".join(f"{c['drone']} {c['service']}: {c['outcome']}"
+                          for c in self.lifecycle_calls if c["t"] >= self._phase_t0 - 1e-9)
+        self.get_logger().info(f"hand-over on {why}: {calls or 'nothing was streamed'}")
+
     def _on_stream_timer(self) -> None:
+        if self.lifecycle not in _STREAMING:     # high-level commander's turn
+            return
         now = self._now()
         try:
             setpoints = self.planner.setpoint(now)
@@ -352,8 +618,11 @@ class PlannerNode(Node):
             self.get_logger().error(f"setpoint failed: {e!r}", throttle_duration_sec=5.0)
             return
         for name, sp in setpoints.items():
+            if self.lifecycle not in _STREAMING:  # a hand-over began meanwhile
+                return
             self._cmd_pubs[name].publish(self._command.convert(name, sp, now))
             self.setpoints_sent += 1
+            self._streamed.add(name)
 
     # ------------------------------------------------------------ output
     def _publish_cycle(self, now: float, drones, humans) -> None:
@@ -376,24 +645,34 @@ class PlannerNode(Node):
                        rejected_reasons=dict(self._rejected_reason),
                        goals_rejected=self.goals_rejected,
                        setpoints_sent=self.setpoints_sent,
-                       internal_errors=self.internal_errors)
+                       internal_errors=self.internal_errors,
+                       lifecycle=self.lifecycle, lifecycle_since=self._lifecycle_since,
+                       lifecycle_calls=[dict(c) for c in self.lifecycle_calls[-20:]])
         return out
 
 
 def main(args=None) -> int:
-    """Run the planner until Ctrl-C / shutdown.
+    """Run the planner until Ctrl-C / SIGTERM / shutdown.
+
+    Whatever ends the spin (SIGINT, SIGTERM, an internal error), the drones
+    are handed over first (:meth:`PlannerNode.shut_down_flight`).
 
     Returns
     -------
     int
-        0 after an external shutdown, 130 after SIGINT (one or more), 2 on a
-        bad configuration, 1 on any other failure to run.
+        0 after SIGTERM or an external shutdown, 130 after SIGINT (one or
+        more), 2 on a bad configuration, 1 on any other failure to run.
     """
+    # no shared-memory ports a kill -9 could leave behind (module docstring)
+    os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
     interrupt = InterruptOnce().install()
-    # rclpy keeps SIGTERM (shutdown -> the spin returns); SIGINT is InterruptOnce's
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGTERM)
+    signal.signal(signal.SIGTERM, _on_sigterm)
+    # no rclpy signal handlers: a SIGTERM must not shut the context down before the
+    # hand-over's service calls (SIGINT is InterruptOnce's, SIGTERM _on_sigterm's)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     code = EXIT_OK
+    stop_reason = None
     try:
         try:
             node = PlannerNode()
@@ -405,7 +684,12 @@ def main(args=None) -> int:
                 executor.shutdown(timeout_sec=5.0)
         finally:
             interrupt.disarm()          # from here on SIGINT cannot break the clean-up
-    except (KeyboardInterrupt, ExternalShutdownException):
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    except _Terminated:
+        stop_reason = "SIGTERM"
+    except KeyboardInterrupt:
+        stop_reason = "SIGINT"
+    except ExternalShutdownException:
         pass
     except (PlannerConfigError, ScenarioError, NotAPotentialGameError) as e:
         print(f"planner_node: bad configuration: {e}", file=sys.stderr)
@@ -413,13 +697,20 @@ def main(args=None) -> int:
     except Exception as e:      # e.g. the solver worker could not build the OCP
         print(f"planner_node: cannot run: {type(e).__name__}: {e}", file=sys.stderr)
         code = EXIT_CONFIG if node is None else 1
+        stop_reason = f"internal error {type(e).__name__}"
     finally:
         if node is not None:
+            if stop_reason is not None:
+                try:
+                    node.shut_down_flight(stop_reason)
+                except Exception as e:      # report, and still clean up
+                    print(f"planner_node: hand-over failed: {e!r}", file=sys.stderr)
             node.destroy_node()
         rclpy.try_shutdown()
     if interrupt.interrupted and code == EXIT_OK:
         code = EXIT_INTERRUPTED
     return code
+
 
 if __name__ == "__main__":
     sys.exit(main())
