@@ -14,10 +14,10 @@ with the steady wall time of its arrival) at the end.
   printed and must be below 2 s.
 - The same without the guardian: the watchdog stops the motors and the
   drones fall (so the first test can fail).
-- SIGINT to the planner (once, twice) after a take-off from the floor:
-  ``notify_setpoints_stop`` reaches the simulator while the stream is still
-  live (mode ``streaming``, no watchdog stage before or after), the drones
-  hold, the planner exits 130 without a traceback.
+- SIGINT to the planner (once, twice; and SIGTERM) after a take-off from the
+  floor: ``notify_setpoints_stop`` reaches the simulator while the stream is
+  still live (mode ``streaming``, no watchdog stage before or after), the
+  drones hold, the planner exits 130 (SIGTERM: 0) without a traceback.
 """
 import json
 import os
@@ -92,8 +92,8 @@ def _wait(pred, limit_s, what, procs):
 def _flight(out: Path, event: str, guardian: bool, on_ground: bool = False) -> dict:
     """Fly the default scenario, do ``event`` to the planner mid-flight, report.
 
-    ``event``: ``kill`` (SIGKILL), ``sigint`` or ``sigint2`` (two SIGINTs 20 ms
-    apart).  Returns the sim summary plus ``t_event`` (monotonic s),
+    ``event``: ``kill`` (SIGKILL), ``sigterm``, ``sigint`` or ``sigint2`` (two
+    SIGINTs 20 ms apart).  Returns the sim summary plus ``t_event`` (monotonic s),
     ``planner_code`` and the log texts.
     """
     prefix = find_install_prefix()
@@ -137,6 +137,8 @@ def _flight(out: Path, event: str, guardian: bool, on_ground: bool = False) -> d
         t_event = time.monotonic()
         if event == "kill":
             planner.send_signal(signal.SIGKILL)
+        elif event == "sigterm":
+            planner.send_signal(signal.SIGTERM)
         else:
             planner.send_signal(signal.SIGINT)
             if event == "sigint2":
@@ -208,17 +210,17 @@ def test_kill_9_without_the_guardian_the_drones_fall(tmp_path):
     assert any(s["watchdog_shutdowns"][n] for n in ROD), s["watchdog_shutdowns"]
 
 
-@pytest.mark.parametrize("event", ["sigint", "sigint2"])
-def test_sigint_hands_over_before_the_stream_stops(tmp_path, event):
+@pytest.mark.parametrize("event, code", [("sigint", 130), ("sigint2", 130), ("sigterm", 0)])
+def test_sigint_hands_over_before_the_stream_stops(tmp_path, event, code):
     s = _flight(tmp_path, event, guardian=False, on_ground=True)
     _report(s, event)
     text = s["logs"]["planner"]
-    assert s["planner_code"] == 130, text[-3000:]
+    assert s["planner_code"] == code, text[-3000:]
     assert "Traceback" not in text and "KeyboardInterrupt" not in text, text[-3000:]
     hand = _handovers(s, s["t_event"])
     assert set(hand) == set(ROD), s["commands"]
     for n, c in hand.items():
-        print(f"  {n}: SIGINT -> notify_setpoints_stop at the sim {c['after_event_s']:.3f} s "
+        print(f"  {n}: {event} -> notify_setpoints_stop at the sim {c['after_event_s']:.3f} s "
               f"(stream silent {c['stream_silence_s']} s sim, mode {c['mode']})")
         # the stream was still live when the hand-over arrived ...
         assert c["ok"] and c["mode"] == "streaming", c

@@ -134,7 +134,13 @@ def ros():
         th.start()
         started.append(True)
 
+    def add(node):
+        ex.add_node(node)
+        nodes.append(node)
+
     make.start = start
+    make.add = add
+    make.context = ctx
     yield make
     ex.shutdown(timeout_sec=5.0)
     for n in nodes:
@@ -293,6 +299,87 @@ def test_goal_topic_and_position_command(ros):
     assert m.header.frame_id == "world"
 
 
+START_FLOOR = 0.0125        # a Crazyflie's centre resting on the floor (m)
+
+
+class HighLevelServer(Node):
+    """Stand-in Crazyswarm2 server: records high-level calls; take-off lifts the world's drone."""
+
+    def __init__(self, context, world):
+        super().__init__("test_high_level", context=context)
+        from potgame_shared.ros import highlevel as hl
+        self.world = world
+        self.calls = []                         # (wall time, drone, HighLevelRequest)
+        self._services = [hl.serve(self, d, k, "standard", self._on)
+                          for d in ("cf1", "cf2") for k in hl.SERVICES]
+
+    def _on(self, drone, req):
+        with self.world.lock:
+            self.calls.append((time.monotonic(), drone, req))
+            if req.kind == "takeoff":
+                self.world.positions[drone][2] = req.height
+        return True, "ok"
+
+
+def test_lifecycle_takeoff_plan_arrive_land(ros):
+    """From the floor: take off, then plan and stream; on arrival hand over and land."""
+    planner, world = ros(takeoff_duration_s=1.0, on_arrival="land", arrival_dwell_s=0.3,
+                         land_duration_s=0.5)
+    server = HighLevelServer(ros.context, world)
+    ros.add(server)
+    with world.lock:
+        for cf in ("cf1", "cf2"):
+            world.positions[cf][2] = START_FLOOR
+    ros.start()
+    world.wait_status(lambda s: s["lifecycle"] == "taking_off", what="taking_off")
+    world.wait_status(lambda s: s["lifecycle"] == "flying", what="flying")
+    with world.lock:
+        takeoffs = [(d, r) for _, d, r in server.calls]
+    assert sorted(d for d, _ in takeoffs) == ["cf1", "cf2"]
+    assert all(r.kind == "takeoff" and r.height == 1.0 and r.duration_s == 1.0
+               for _, r in takeoffs)              # to the scenario's start height
+    world.wait_status(lambda s: s["mode"] == "plan", what="mode plan")
+    with world.lock:
+        last_taking_off = max(t for t, s in world.status if s["lifecycle"] == "taking_off")
+        first_setpoint = min(t for cf in ("cf1", "cf2") for t, _ in world.setpoints[cf])
+    assert first_setpoint > last_taking_off       # nothing streamed during the take-off
+    # at the goals: arrival -> stop streaming, notify_setpoints_stop, then land
+    with world.lock:
+        for cf in ("cf1", "cf2"):
+            world.positions[cf] = list(planner.planner.goals[cf][:3])
+    world.wait_status(lambda s: s["lifecycle"] == "landing", what="landing")
+    t_end = time.monotonic() + 10.0
+    while time.monotonic() < t_end:
+        with world.lock:
+            if sum(r.kind == "land" for _, _, r in server.calls) == 2:
+                break
+        time.sleep(0.05)
+    with world.lock:
+        for cf in ("cf1", "cf2"):
+            world.positions[cf][2] = START_FLOOR
+        calls = {cf: [(t, r.kind) for t, d, r in server.calls if d == cf]
+                 for cf in ("cf1", "cf2")}
+        last_setpoint = {cf: max(t for t, _ in world.setpoints[cf]) for cf in ("cf1", "cf2")}
+    for cf in ("cf1", "cf2"):
+        assert [k for _, k in calls[cf]] == ["takeoff", "notify_setpoints_stop", "land"], calls
+        notify_t = calls[cf][1][0]
+        assert last_setpoint[cf] < notify_t, (last_setpoint, calls)   # stream stopped first
+    s = world.wait_status(lambda s: s["lifecycle"] == "landed", what="landed")
+    assert [c["outcome"] for c in s["lifecycle_calls"]] == ["accepted"] * 6
+    with world.lock:
+        n_setpoints = sum(len(v) for v in world.setpoints.values())
+    time.sleep(0.5)
+    with world.lock:
+        assert sum(len(v) for v in world.setpoints.values()) == n_setpoints   # silent
+
+
+def test_human_pose_topics_are_per_person(ros):
+    planner, world = ros(human_pose_topics=["h1=/mocap/h1/pose"])
+    assert planner._topics["h1"] == "/mocap/h1/pose" and planner._topics["h2"] == "/h2/pose"
+    subs = {sub.topic_name for sub in planner._subs}
+    assert "/mocap/h1/pose" in subs and "/h1/pose" not in subs and "/cf1/pose" in subs
+
+
 def test_bad_parameter_is_a_clear_error():
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=DOMAIN_ID)
@@ -300,6 +387,13 @@ def test_bad_parameter_is_a_clear_error():
         for name, value, fragment in (("human_model", "polite", "human_model"),
                                       ("period_s", -1.0, "period_s"),
                                       ("drones", ["cf7"], "drones[0]"),
+                                      ("human_pose_topics", ["h9=/mocap/h9/pose"],
+                                       "human_pose_topics: unknown person(s) h9 "
+                                       "(people: h1, h2)"),
+                                      ("human_pose_topics", ["h1=/h2/pose"],
+                                       "human_pose_topics: h1 and h2 both on /h2/pose"),
+                                      ("on_arrival", "hover", "on_arrival: must be one "
+                                       "of hold, land"),
                                       # ROS 2 would drop a misspelt name silently
                                       ("backnd", "altro", "backnd: not a parameter of "
                                        "planner_node (did you mean 'backend'?)")):

@@ -34,3 +34,17 @@ def test_every_field_is_documented():
     for f in fields(PlannerConfig):
         assert f"    {f.name} :" in doc or f" {f.name}," in doc or f", {f.name} :" in doc, f.name
         assert f.metadata["doc"] and f.metadata["kind"]
+
+
+def test_human_pose_topics_form_is_checked():
+    import pytest
+    from potgame_planner.receding import PlannerConfigError
+    assert PlannerConfig(human_pose_topics=["h1=/mocap/h1/pose"]).validate()
+    for entries, message in (
+            (["h1"], "human_pose_topics[0]: expected \"<person>=/<topic>\""),
+            (["h1=mocap/h1"], "human_pose_topics[0]: expected"),
+            (["h1=/a", "h1=/b"], "human_pose_topics[1]: person 'h1' given twice"),
+            (["h1=/a", "h2=/a"], "human_pose_topics[1]: topic '/a' given twice")):
+        with pytest.raises(PlannerConfigError) as err:
+            PlannerConfig(human_pose_topics=entries).validate()
+        assert str(err.value).startswith(message), str(err.value)

@@ -208,6 +208,7 @@ _RELIABLE_10 = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
 
 
 _HANDOVER_WAIT_S = 2.0      # shutdown: longest wait for the hand-over's answers (wall s)
+_SIGNAL_POLL_S = 0.1        # longest executor wait: signals are handled this promptly
 _STREAMING = ("flying", "arrived")
 
 
@@ -563,7 +564,6 @@ class PlannerNode(Node):
             self.lifecycle_calls.append(record)
             self._pending_calls += 1
         if not self._hl[drone].ready(req.kind):
-            self.get_logger().error(f"{drone}: no {req.kind} service")
             self._answered(record, False, "no server", then=None, drone=drone)
             return
         fut = self._hl[drone].call(req)
@@ -679,7 +679,11 @@ def main(args=None) -> int:
             executor = SingleThreadedExecutor()
             executor.add_node(node)
             try:
-                executor.spin()
+                # Bounded waits: Python runs the SIGINT/SIGTERM handlers only between
+                # waits, and with use_sim_time a stopped /clock (the simulator gone)
+                # leaves nothing else to wake an unbounded one.
+                while node.context.ok():
+                    executor.spin_once(timeout_sec=_SIGNAL_POLL_S)
             finally:
                 executor.shutdown(timeout_sec=5.0)
         finally:
