@@ -14,10 +14,12 @@ with the steady wall time of its arrival) at the end.
   printed and must be below 2 s.
 - The same without the guardian: the watchdog stops the motors and the
   drones fall (so the first test can fail).
-- SIGINT to the planner (once, twice; and SIGTERM) after a take-off from the
-  floor: ``notify_setpoints_stop`` reaches the simulator while the stream is
-  still live (mode ``streaming``, no watchdog stage before or after), the
-  drones hold, the planner exits 130 (SIGTERM: 0) without a traceback.
+- SIGINT to the planner (once, twice -- with the guardian running; and
+  SIGTERM) after a take-off from the floor: ``notify_setpoints_stop``
+  reaches the simulator while the stream is still live (mode ``streaming``,
+  no watchdog stage before or after), the drones hold, the planner exits 130
+  (SIGTERM: 0) without a traceback, and the guardian, told by the planner's
+  status, does not hand the drones over a second time.
 """
 import json
 import os
@@ -210,9 +212,11 @@ def test_kill_9_without_the_guardian_the_drones_fall(tmp_path):
     assert any(s["watchdog_shutdowns"][n] for n in ROD), s["watchdog_shutdowns"]
 
 
-@pytest.mark.parametrize("event, code", [("sigint", 130), ("sigint2", 130), ("sigterm", 0)])
-def test_sigint_hands_over_before_the_stream_stops(tmp_path, event, code):
-    s = _flight(tmp_path, event, guardian=False, on_ground=True)
+@pytest.mark.parametrize("event, code, guardian", [("sigint", 130, False),
+                                                   ("sigint2", 130, True),
+                                                   ("sigterm", 0, False)])
+def test_sigint_hands_over_before_the_stream_stops(tmp_path, event, code, guardian):
+    s = _flight(tmp_path, event, guardian=guardian, on_ground=True)
     _report(s, event)
     text = s["logs"]["planner"]
     assert s["planner_code"] == code, text[-3000:]
@@ -232,3 +236,8 @@ def test_sigint_hands_over_before_the_stream_stops(tmp_path, event, code):
         assert phases == ["on_ground", "taking_off", "hold", "streaming", "hold"], phases
     assert s["watchdog_trips"] == {"cf1": 0, "cf2": 0}
     assert not s["crashed"] and not s["rod_broke"], s["crash_reason"]
+    # one hand-over per drone: a running guardian saw the planner's own in its
+    # status and did not add a second (refused) one
+    after = [c for c in s["commands"] if c["wall_t"] >= s["t_event"]]
+    assert sorted(c["drone"] for c in after) == list(ROD) and all(c["ok"] for c in after), \
+        after

@@ -127,6 +127,16 @@ class SilenceWatch:
         self.last_heartbeat = t
         self._heartbeat_acted = False
 
+    def handed_over(self, drone: str) -> None:
+        """The planner handed ``drone`` over itself (its status said so): nothing to guard.
+
+        Disarms the drone until its next setpoint, so an intended silence (the
+        planner's own hand-over on Ctrl-C or before a landing) is not acted on
+        a second time.
+        """
+        if drone in self.armed:
+            self.armed[drone] = False
+
     def due(self, t: float) -> Dict[str, str]:
         """Drones to hand over at time ``t``, each with the reason; disarms them."""
         out = {}

@@ -82,3 +82,14 @@ def test_parameter_file_lists_every_field_with_its_default():
     defaults = {f.name: (f.default if f.default is not dataclasses.MISSING
                          else f.default_factory()) for f in dataclasses.fields(GuardianConfig)}
     assert params == defaults
+
+
+def test_a_drone_the_planner_handed_over_itself_is_left_alone_until_it_streams():
+    w = SilenceWatch(["cf1", "cf2"], silence_timeout_s=0.3)
+    w.saw_setpoint("cf1", 0.0)
+    w.saw_setpoint("cf2", 0.0)
+    w.handed_over("cf1")                          # the planner's own notify_setpoints_stop
+    assert set(w.due(1.0)) == {"cf2"}
+    w.saw_setpoint("cf1", 2.0)                    # streamed again: guarded again
+    assert set(w.due(2.31)) == {"cf1"}
+    w.handed_over("cf9")                          # unknown names are ignored

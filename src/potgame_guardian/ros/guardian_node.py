@@ -5,7 +5,10 @@ Parameters: one per field of :class:`potgame_guardian.GuardianConfig`
 
 Subscribes, per guarded drone, its setpoint topics ``/<cf>/cmd_full_state``
 and ``/<cf>/cmd_position`` (the types of ``command_interface``; reliable,
-depth 1) and the planner's heartbeat ``/planner/status``.  On the steady
+depth 1) and the planner's heartbeat ``/planner/status``; a drone the status
+reports handed over by the planner itself (``lifecycle`` stopping / landing /
+landed with an accepted ``notify_setpoints_stop`` or ``land`` in
+``lifecycle_calls``) is left alone until it streams again.  On the steady
 wall clock (a dead simulator clock must not stop it), ``check_rate_hz``
 times a second, it asks :class:`~potgame_guardian.SilenceWatch` which drones
 went silent; for each it calls ``/<cf>/notify_setpoints_stop``
@@ -44,6 +47,8 @@ from potgame_shared.ros import highlevel as hl
 from ..watch import GuardianConfig, GuardianConfigError, SilenceWatch
 
 EXIT_OK, EXIT_CONFIG = 0, 2
+_OWN_HANDOVER = ("stopping", "landing", "landed")
+"""planner_node lifecycle phases in which it hands the drones over itself."""
 _RELIABLE_1 = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_LAST, depth=1)
 
@@ -78,8 +83,8 @@ class GuardianNode(Node):
         self._subs = [self.create_subscription(
             cls, f"/{d}/{suffix}", lambda _m, d=d: self.watch.saw_setpoint(d, self._t()),
             _RELIABLE_1) for d in drones for suffix, cls in types.items()]
-        self._subs.append(self.create_subscription(
-            String, "/planner/status", lambda _m: self.watch.saw_heartbeat(self._t()), 10))
+        self._subs.append(self.create_subscription(String, "/planner/status",
+                                                   self._on_status, 10))
         self._hl_clients = {d: hl.HighLevelClient(self, d, self.config.command_interface)
                            for d in drones}    # not _clients: rclpy Node keeps its own
         self._status_pub = self.create_publisher(String, "/guardian/status", 10)
@@ -111,6 +116,20 @@ class GuardianNode(Node):
         if not names:
             raise GuardianConfigError("scenario", f"{spec.source} has no drone to guard")
         return names
+
+    def _on_status(self, msg) -> None:
+        """The planner's heartbeat; drones it reports handed over itself are not guarded."""
+        self.watch.saw_heartbeat(self._t())
+        try:
+            status = json.loads(msg.data)
+            if status.get("lifecycle") not in _OWN_HANDOVER:
+                return
+            for call in status.get("lifecycle_calls", []):
+                if (call.get("service") in ("notify_setpoints_stop", "land")
+                        and call.get("outcome") == "accepted"):
+                    self.watch.handed_over(call.get("drone"))
+        except (ValueError, AttributeError, TypeError):
+            return                  # a heartbeat all the same
 
     def _t(self) -> float:
         return self._steady.now().nanoseconds * 1e-9

@@ -584,6 +584,8 @@ class PlannerNode(Node):
             self.get_logger().error(f"{drone}: {record['service']} refused: {reason}")
         if then is not None:
             self._call(drone, then)
+        # at once, not at the next cycle: guardian_node learns of the hand-over
+        self._status_pub.publish(String(data=json.dumps(self.status(self._now()))))
 
     def shut_down_flight(self, why: str) -> None:
         """Hand every streamed drone to its high-level commander, waiting for the answers.
