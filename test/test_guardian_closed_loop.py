@@ -33,12 +33,12 @@ from pathlib import Path
 import pytest
 
 from potgame_planner.ros.demo import _child_env, _commands, _stop, find_install_prefix
+from potgame_sim.commander import SHUTDOWN_TIMEOUT_S, STABILIZE_TIMEOUT_S
 
 DOMAIN_ID = 120 + os.getpid() % 20        # 120..139: no other test's range
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "config" / "scenarios" / "rod_two_humans.yaml"
 ROD = ("cf1", "cf2")
-FIRMWARE_CUT_S = 2.0
 STREAM_BEFORE_EVENT_S = 2.0     # sim s of planned flight before the kill / SIGINT
 WATCH_AFTER_EVENT_S = 3.5       # sim s watched after it: past the 2 s cut plus a fall
 
@@ -194,7 +194,7 @@ def test_kill_9_with_the_guardian_no_drone_falls(tmp_path):
     assert set(hand) == set(ROD), (s["commands"], s["logs"]["guardian"][-2000:])
     for n, c in hand.items():
         assert c["ok"] and c["service"] == f"/{n}/notify_setpoints_stop", c
-        assert c["after_event_s"] < FIRMWARE_CUT_S, c
+        assert c["after_event_s"] < SHUTDOWN_TIMEOUT_S, c
         assert c["mode"] in ("streaming", "watchdog_level"), c
     assert not s["crashed"], s["crash_reason"]
     assert all(s["watchdog_shutdowns"][n] == 0 for n in ROD), s["watchdog_shutdowns"]
@@ -228,7 +228,7 @@ def test_sigint_hands_over_before_the_stream_stops(tmp_path, event, code, guardi
               f"(stream silent {c['stream_silence_s']} s sim, mode {c['mode']})")
         # the stream was still live when the hand-over arrived ...
         assert c["ok"] and c["mode"] == "streaming", c
-        assert c["stream_silence_s"] < 0.5, c
+        assert c["stream_silence_s"] < STABILIZE_TIMEOUT_S, c
     for n in ROD:
         phases = [e["phase"] for e in s["phase_log"][n]]
         # ... taken off from the floor, streamed, then held: no watchdog stage, and
