@@ -5,7 +5,10 @@ Parameters: one per field of :class:`potgame_guardian.GuardianConfig`
 
 Subscribes, per guarded drone, its setpoint topics ``/<cf>/cmd_full_state``
 and ``/<cf>/cmd_position`` (the types of ``command_interface``; reliable,
-depth 1) and the planner's heartbeat ``/planner/status``.  On the steady
+depth 1) and the planner's heartbeat ``/planner/status``; a drone the status
+reports handed over by the planner itself (``lifecycle`` stopping / landing /
+landed with an accepted ``notify_setpoints_stop`` or ``land`` in
+``lifecycle_calls``) is left alone until it streams again.  On the steady
 wall clock (a dead simulator clock must not stop it), ``check_rate_hz``
 times a second, it asks :class:`~potgame_guardian.SilenceWatch` which drones
 went silent; for each it calls ``/<cf>/notify_setpoints_stop``
@@ -15,11 +18,18 @@ hand-over is logged with the silence that caused it and published on
 ``/guardian/status`` (``std_msgs/String`` JSON: ``handovers`` list with
 drone, reason, wall time ``t``, ``silence_s``, service outcomes).
 
+Transport: like ``planner_node``, the guardian uses Fast DDS's UDPv4 transport
+only (``FASTDDS_BUILTIN_TRANSPORTS=UDPv4`` unless set): a participant killed
+with ``kill -9`` leaves shared-memory ports behind that stall everyone who
+sends to them by shared memory (~1 s per send, measured), and the guardian
+must not freeze exactly when the planner died.
+
 Exit codes: 0 after Ctrl-C/shutdown, 2 on a bad parameter or scenario.
 """
 from __future__ import annotations
 
 import json
+import os
 import sys
 from dataclasses import MISSING, fields
 
@@ -37,6 +47,8 @@ from potgame_shared.ros import highlevel as hl
 from ..watch import GuardianConfig, GuardianConfigError, SilenceWatch
 
 EXIT_OK, EXIT_CONFIG = 0, 2
+_OWN_HANDOVER = ("stopping", "landing", "landed")
+"""planner_node lifecycle phases in which it hands the drones over itself."""
 _RELIABLE_1 = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_LAST, depth=1)
 
@@ -71,9 +83,10 @@ class GuardianNode(Node):
         self._subs = [self.create_subscription(
             cls, f"/{d}/{suffix}", lambda _m, d=d: self.watch.saw_setpoint(d, self._t()),
             _RELIABLE_1) for d in drones for suffix, cls in types.items()]
-        self._subs.append(self.create_subscription(
-            String, "/planner/status", lambda _m: self.watch.saw_heartbeat(self._t()), 10))
-        self._clients = {d: hl.HighLevelClient(self, d, self.config.command_interface) for d in drones}
+        self._subs.append(self.create_subscription(String, "/planner/status",
+                                                   self._on_status, 10))
+        self._hl_clients = {d: hl.HighLevelClient(self, d, self.config.command_interface)
+                           for d in drones}    # not _clients: rclpy Node keeps its own
         self._status_pub = self.create_publisher(String, "/guardian/status", 10)
         self._timer = self.create_timer(1.0 / self.config.check_rate_hz, self._check,
                                         clock=self._steady)
@@ -104,6 +117,20 @@ class GuardianNode(Node):
             raise GuardianConfigError("scenario", f"{spec.source} has no drone to guard")
         return names
 
+    def _on_status(self, msg) -> None:
+        """The planner's heartbeat; drones it reports handed over itself are not guarded."""
+        self.watch.saw_heartbeat(self._t())
+        try:
+            status = json.loads(msg.data)
+            if status.get("lifecycle") not in _OWN_HANDOVER:
+                return
+            for call in status.get("lifecycle_calls", []):
+                if (call.get("service") in ("notify_setpoints_stop", "land")
+                        and call.get("outcome") == "accepted"):
+                    self.watch.handed_over(call.get("drone"))
+        except (ValueError, AttributeError, TypeError):
+            return                  # a heartbeat all the same
+
     def _t(self) -> float:
         return self._steady.now().nanoseconds * 1e-9
 
@@ -118,7 +145,7 @@ class GuardianNode(Node):
                   "silence_s": None if last is None else round(t - last, 4),
                   "action": self.config.action, "calls": {}}
         self.handovers.append(record)
-        client = self._clients[drone]
+        client = self._hl_clients[drone]
         requests = [hl.HighLevelRequest("notify_setpoints_stop", remain_valid_ms=0)]
         if self.config.action == "land":
             requests.append(hl.HighLevelRequest("land", height=self.config.land_height_m,
@@ -148,6 +175,7 @@ class GuardianNode(Node):
 
 def main(args=None) -> int:
     """Run the guardian until Ctrl-C; 0, or 2 on bad configuration."""
+    os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")    # module docstring
     rclpy.init(args=args)
     node, code = None, EXIT_OK
     try:
