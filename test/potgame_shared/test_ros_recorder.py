@@ -63,3 +63,43 @@ def test_records_every_topic_with_a_compatible_qos(tmp_path):
     assert len(xs) >= 0.8 * sent and xs == sorted(xs)
     times = [t for t, _ in got["/planner/status"]]
     assert times == sorted(times) and 0.3e9 < times[-1] - times[0] < 5e9
+
+
+def test_topic_seen_only_through_a_subscriber_waits_for_its_publisher(tmp_path):
+    """The demo's recorder node subscribes the poses itself before the simulator starts:
+    the topic is in the graph then, without a publisher to take the QoS from.  The
+    recorder must wait for the best-effort publisher, not subscribe reliably (which
+    matches no sensor-data publisher and records nothing)."""
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=DOMAIN_ID)
+    try:
+        listener = rclpy.create_node("bag_recorder_early", context=ctx)
+        listener.create_subscription(PoseStamped, "/h1/pose", lambda m: None,
+                                     qos_profile_sensor_data)
+        rec = McapRecorder(tmp_path / "early.mcap")
+        recorder = TopicRecorder(listener, rec, discover_period_s=0.1)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(listener)
+        spin = threading.Thread(target=ex.spin, daemon=True)
+        spin.start()
+        time.sleep(0.5)                           # several discovery rounds, no publisher
+        assert "/h1/pose" not in recorder.topics
+        talker = rclpy.create_node("late_talker", context=ctx)
+        ex.add_node(talker)
+        pub = talker.create_publisher(PoseStamped, "/h1/pose", qos_profile_sensor_data)
+        deadline = time.monotonic() + 10.0
+        while "/h1/pose" not in recorder.topics and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.3)                           # let the subscription match
+        for k in range(30):
+            msg = PoseStamped()
+            msg.pose.position.x = float(k)
+            pub.publish(msg)
+            time.sleep(0.01)
+        time.sleep(0.5)
+        recorder.stop()
+        ex.shutdown(timeout_sec=2.0)
+        rec.close()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    assert rec.counts.get("/h1/pose", 0) >= 20, rec.counts

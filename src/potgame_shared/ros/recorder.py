@@ -5,7 +5,8 @@
 subscription (the CDR bytes are written as received, never decoded and
 re-encoded) and a QoS compatible with its publishers (best effort when any
 publisher is best effort, e.g. poses with sensor-data QoS; reliable
-otherwise), and hands each message to a
+otherwise; a topic is subscribed once it has a publisher), and hands each
+message to a
 :class:`~potgame_shared.recording.McapRecorder`.  Topics whose type the
 recorder does not know (e.g. ``crazyflie_interfaces`` from a user's
 workspace) are skipped and listed in :attr:`TopicRecorder.skipped`.
@@ -63,9 +64,15 @@ class TopicRecorder:
         self.discover()
 
     def discover(self) -> None:
-        """Subscribe topics that appeared since the last call."""
+        """Subscribe topics whose publishers appeared since the last call.
+
+        A topic known only from subscriptions (e.g. the caller's own, before
+        the publisher starts) waits: its QoS is chosen from its publishers.
+        """
         for topic, types in self.node.get_topic_names_and_types():
             if topic in self._subs or topic in self.exclude or topic in self.skipped:
+                continue
+            if not self.node.count_publishers(topic):
                 continue
             if len(types) != 1:
                 self.skipped[topic] = f"several types {types}"
