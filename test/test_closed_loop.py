@@ -6,7 +6,12 @@ what ``ros2 run`` executes) when a colcon install is found, else the source
 modules.  Own ROS domain, discovery limited to this machine.  Twice: in a
 calm world, and with wind gusts on the drones and noise on their measured
 poses (the simulator's ``disturbance.*`` parameters, fixed seed), where the
-same properties must hold.
+same properties must hold.  Each run also records every topic into
+``demo.mcap``; the read-back test opens it with an independent reader (the
+``mcap`` library with ``mcap_ros2``'s decoder, which decodes the CDR bytes
+from the definitions embedded in the file) and checks topics, counts, rates
+and that the recorded values tell the demo summary's story.  The guardian
+flies along and must never have had to hand a drone over.
 
 And, in-process and fast (the ``lockstep`` tests), the planner library and
 the simulator library stepped together: the rod is the planner's doing (the
@@ -100,6 +105,103 @@ def test_planner_healthy_and_on_time(demo):
     # the deadline is wall time: the simulator must really have run at real time
     assert demo["sim_speed_x_real_time"] >= 0.95
     assert demo["paths_png"].endswith("paths.png")
+
+
+def test_guardian_stood_by(demo):
+    """The guardian watched the whole flight and never had a reason to hand a drone over."""
+    _flew_the_whole_way(demo)
+    g = demo["guardian"]
+    assert g["alive_at_end"] and g["exit_code"] == 0, g
+    assert g["handovers"] == 0, g["details"]
+
+
+# ------------------------------------------------------ the recording (MCAP)
+def _read_mcap(path):
+    """``{topic: [(log_time_ns, decoded message)]}`` and ``{topic: schema name}``."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        types = {c.topic: summary.schemas[c.schema_id].name
+                 for c in summary.channels.values()}
+        messages = {t: [] for t in types}
+        for _, channel, message, decoded in reader.iter_decoded_messages():
+            messages[channel.topic].append((message.log_time, decoded))
+    return messages, types
+
+
+def _stamps(msgs):
+    """Distinct header stamps (s) after t = 0, sorted (poses repeat t = 0 while the
+    simulator waits for the planner)."""
+    return np.array(sorted({m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+                            for _, m in msgs} - {0.0}))
+
+
+def _rate_hz(t):
+    return (len(t) - 1) / (t[-1] - t[0])
+
+
+def test_recording_reads_back(demo, request):
+    """demo.mcap: every topic, at its rate, with the values the summary reports."""
+    import json
+
+    from PIL import Image
+
+    _flew_the_whole_way(demo)
+    messages, types = _read_mcap(demo["recording"]["mcap"])
+    drones, people = ("cf1", "cf2"), ("h1", "h2")
+    want = {f"/{b}/pose": "geometry_msgs/msg/PoseStamped" for b in drones + people}
+    want.update({f"/{d}/cmd_full_state": "trajectory_msgs/msg/MultiDOFJointTrajectory"
+                 for d in drones})
+    want.update({f"/{d}/plan": "nav_msgs/msg/Path" for d in drones})
+    want.update({"/clock": "rosgraph_msgs/msg/Clock", "/planner/status": "std_msgs/msg/String",
+                 "/planner/markers": "visualization_msgs/msg/MarkerArray",
+                 "/sim/monitor": "std_msgs/msg/String", "/rosout": "rcl_interfaces/msg/Log",
+                 "/guardian/status": "std_msgs/msg/String"})
+    assert {t: types.get(t) for t in want} == want
+    assert {t: len(m) for t, m in messages.items()} == demo["recording"]["counts"]
+    flight = demo["arrival_time_s"]
+    # poses at 100 Hz of sim time (best effort on loopback: allow a few losses)
+    for body in drones + people:
+        t = _stamps(messages[f"/{body}/pose"])
+        assert 80.0 <= _rate_hz(t) <= 120.0, (body, _rate_hz(t))
+        assert t[-1] >= flight and len(t) >= 0.8 * 100 * flight, (body, len(t), t[-1])
+    # setpoints at 20 Hz, one plan per 0.1 s cycle, status at 10 Hz of sim time
+    for d in drones:
+        t = _stamps(messages[f"/{d}/cmd_full_state"])
+        assert 15.0 <= _rate_hz(t) <= 25.0 and len(t) >= 0.8 * 20 * flight, (d, len(t))
+        assert len(messages[f"/{d}/plan"]) >= 0.8 * 10 * flight
+        assert all(len(m.poses) >= 2 for _, m in messages[f"/{d}/plan"])
+    status = [json.loads(m.data) for _, m in messages["/planner/status"]]
+    t = np.array([s["time"] for s in status])
+    assert np.all(np.diff(t) > 0) and 7.0 <= _rate_hz(t) <= 13.0, _rate_hz(t)
+    assert abs(len(status) - demo["status_messages"]) <= 2
+    assert status[-1]["cycles"] == demo["cycles"]
+    assert len(messages["/planner/markers"]) >= 0.8 * 10 * flight
+    clock = np.array([m.clock.sec + 1e-9 * m.clock.nanosec for _, m in messages["/clock"]])
+    assert np.all(np.diff(clock) >= 0) and clock[-1] >= flight
+    log_times = np.array([lt for lt, _ in messages["/clock"]])
+    assert np.all(np.diff(log_times) >= 0)
+    # the recorded poses give the monitor's clearance (it sees every physics step and
+    # the true positions; the poses are 100 Hz samples, with the world's pose noise)
+    noise = WORLDS[request.node.callspec.params["demo"]].get(
+        "disturbance.pose_noise_std_m", 0.0)
+    track = {b: {round(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, 4):
+                 (m.pose.position.x, m.pose.position.y) for _, m in messages[f"/{b}/pose"]}
+             for b in drones + people}
+    common = sorted(set.intersection(*(set(v) for v in track.values())))
+    assert len(common) >= 0.8 * 100 * flight
+    clearance = min(float(np.hypot(*(np.subtract(track[d][k], track[h][k]))))
+                    for d in drones for h in people for k in common)
+    assert abs(clearance - demo["min_clearance_m"]) <= 0.02 + 4 * noise, (
+        clearance, demo["min_clearance_m"])
+    monitor = [json.loads(m.data) for _, m in messages["/sim/monitor"]]
+    assert monitor and len(monitor) >= 0.8 * 5 * flight
+    # the GIF drawn from the recording: one frame per 0.1 s of sim time
+    with Image.open(demo["gif"]) as gif:
+        assert gif.n_frames >= 10 * flight, gif.n_frames
 
 
 # ------------------------------------------------------- in-process lockstep

@@ -1,24 +1,36 @@
-"""The closed-loop demo: ``sim_node`` + ``planner_node`` as two processes over DDS.
+"""The closed-loop demo: ``sim_node``, ``planner_node`` and ``guardian_node`` over DDS.
 
 ``python -m potgame_planner.ros.demo`` (or :func:`run_demo`, which the tests
-call) starts exactly what ``ros2 run potgame planner_node`` and ``ros2 run
-potgame sim_node`` execute -- the console scripts ``<install>/lib/potgame/
-planner_node`` and ``.../sim_node`` -- with the parameter files
-``<install>/share/potgame/config/planner.yaml`` and ``sim.yaml``, the
-planner on ``use_sim_time``, the simulator headless, on a fresh
-``ROS_DOMAIN_ID`` with discovery limited to this machine.  Without an
-install (a source checkout before ``colcon build``) it falls back to
-``python -m potgame_sim.ros.sim_node`` / ``python -m
-potgame_planner.ros.planner_node`` and ``config/*.yaml`` (development only).
+call) starts exactly what ``ros2 run potgame planner_node`` / ``sim_node`` /
+``guardian_node`` execute -- the console scripts ``<install>/lib/potgame/
+<exe>`` -- with the parameter files ``<install>/share/potgame/config/
+planner.yaml``, ``sim.yaml`` and ``guardian.yaml``, the planner on
+``use_sim_time``, the simulator headless, on a fresh ``ROS_DOMAIN_ID`` with
+discovery limited to this machine.  Without an install (a source checkout
+before ``colcon build``) it falls back to ``python -m <module>`` (see
+:data:`MODULES`) and ``config/*.yaml`` (development only).
 
 Sequence: start the planner; wait until it has built its OCP and advertises
-``/planner/status``; start the simulator, which holds its clock at t = 0
+``/planner/status``; start the guardian and wait until it advertises
+``/guardian/status`` (it watches the setpoint streams from their first
+message on); start the simulator, which holds its clock at t = 0
 (``start_when_connected``) until it has discovered the planner's setpoint
 publishers, so the humans start walking at t = 0 as the scenario says, with
-the planner connected; record ``/planner/status``, ``/sim/monitor`` and all
-poses with a private rclpy context; wait until the simulator exits (exit 0 =
-the drones arrived) or the time limit; stop the planner with SIGINT; write
-``<out>/summary.json`` and ``<out>/paths.png`` and print a summary.
+the planner connected.  Meanwhile the demo's recorder node (a private rclpy
+context) keeps ``/planner/status``, ``/sim/monitor``, ``/guardian/status``
+and all poses for the summary, and records every topic of the graph
+(``/clock``, poses, setpoints, plans, markers, status, monitor,
+``/guardian/status``, ``/rosout``; not ``/parameter_events``) into
+``<out>/demo.mcap`` (:class:`potgame_shared.ros.recorder.TopicRecorder`;
+rosbag2-compatible MCAP, CDR, definitions embedded).  Wait until the
+simulator exits (exit 0 = the drones arrived) or the time limit; stop the
+guardian, then the planner, with SIGINT; write ``<out>/summary.json``,
+``<out>/paths.png`` and ``<out>/demo.gif`` (top and side view drawn from the
+recording by :mod:`potgame_shared.animation`) and print a summary.
+
+Output folder: the files of :data:`OUTPUT_FILES` that a previous run left
+there are removed before the run starts, and the log names them ("replacing
+the previous run's ..."); nothing else in the folder is touched.
 
 ``summary.json`` keys: ``arrived`` (bool), ``arrival_time_s``,
 ``min_clearance_m`` (smallest horizontal drone-centre to human-axis
@@ -28,11 +40,19 @@ distance, from the simulator's monitor), ``keepout_radius_m``,
 attachment points), ``rod_broke``, ``crashed``, ``solve_time_s`` {``p50``,
 ``p95``, ``max``} (over the planning cycles' solver calls), ``cycles``,
 ``deadline_misses``, ``deadline_met_fraction``, ``fallbacks``, ``modes``
-(cycles per mode), ``planner_exit_code``, ``sim_exit_code``, plus
-diagnostics (``recorded``: the same measures recomputed from the recorded
-poses; ``sim_connect_wait_s``: wall time the simulator held t = 0 until the
-planner's setpoint publishers were discovered; log file paths; the ROS
-domain id).
+(cycles per mode), ``certified_fraction`` and ``certification``
+(:func:`~potgame_planner.ros.demo_report.certification_summary`: null and
+"certification not reported by the planner" when its status carries no
+certification counters), ``guardian``
+(:func:`~potgame_planner.ros.demo_report.guardian_summary`: ``handovers``
+while the simulator's clock ran -- 0 in a healthy run, else the demo exits
+1 --, ``handovers_after_sim_end``, ``alive_at_end``, ``exit_code``),
+``recording`` (``mcap`` path, ``topics``, ``messages``, per-topic
+``counts``, ``skipped`` topics), ``gif``, ``planner_exit_code``,
+``sim_exit_code``, plus diagnostics (``recorded``: the same measures
+recomputed from the recorded poses; ``sim_connect_wait_s``: wall time the
+simulator held t = 0 until the planner's setpoint publishers were
+discovered; log file paths; the ROS domain id).
 """
 from __future__ import annotations
 
@@ -53,8 +73,18 @@ import numpy as np
 from potgame_shared.ros.share import SOURCE_ROOT, default_scenario_path
 
 from ..scenario import load_scenario
+from .demo_report import certification_summary, guardian_summary, percentiles
 
-EXE = ("sim_node", "planner_node")
+EXE = ("sim_node", "planner_node", "guardian_node")
+MODULES = {"sim_node": "potgame_sim.ros.sim_node",
+           "planner_node": "potgame_planner.ros.planner_node",
+           "guardian_node": "potgame_guardian.ros.guardian_node"}
+"""Source-checkout fallback: the module each console script runs."""
+CONFIG_FILES = {"sim_node": "sim.yaml", "planner_node": "planner.yaml",
+                "guardian_node": "guardian.yaml"}
+OUTPUT_FILES = ("summary.json", "paths.png", "demo.mcap", "demo.gif", "status.jsonl",
+                "monitor.jsonl", "planner.log", "sim.log", "guardian.log", "sim_summary.json")
+"""Every file a run writes into its output folder (a new run replaces them, saying so)."""
 
 
 class DemoError(RuntimeError):
@@ -63,7 +93,7 @@ class DemoError(RuntimeError):
 
 # ----------------------------------------------------------------- locating
 def find_install_prefix() -> Optional[Path]:
-    """An install prefix holding ``lib/potgame/planner_node`` and ``sim_node``.
+    """An install prefix holding ``lib/potgame/{planner,sim,guardian}_node``.
 
     Looks at ``AMENT_PREFIX_PATH`` (what ``source install/setup.bash`` sets),
     then ``<checkout>/install/potgame`` and ``<checkout>/install``.
@@ -77,11 +107,15 @@ def find_install_prefix() -> Optional[Path]:
 
 
 def _commands(install_prefix: Optional[Path], source: bool):
-    """Executables, parameter files and extra environment for both nodes."""
+    """Executables, the parameter-file folder and extra environment of the nodes.
+
+    Returns ``(cmds, config, env, kind)``: ``cmds`` maps each of :data:`EXE`
+    to its command line (without ``--ros-args``), ``config`` is the folder
+    holding :data:`CONFIG_FILES`, ``kind`` is ``"install"`` or ``"source"``.
+    """
     py = f"python{sys.version_info.major}.{sys.version_info.minor}"
     if source:
-        cmds = {e: [sys.executable, "-m", f"potgame_{'sim' if e == 'sim_node' else 'planner'}"
-                    f".ros.{e}"] for e in EXE}
+        cmds = {e: [sys.executable, "-m", MODULES[e]] for e in EXE}
         config = SOURCE_ROOT / "config"
         env = {"PYTHONPATH": str(SOURCE_ROOT / "src")}
         return cmds, config, env, "source"
@@ -93,8 +127,7 @@ def _commands(install_prefix: Optional[Path], source: bool):
                         f"scripts/setup.sh first)")
     cmds = {e: [str(prefix / "lib" / "potgame" / e)] for e in EXE}
     config = prefix / "share" / "potgame" / "config"
-    missing = [str(config / f) for f in ("sim.yaml", "planner.yaml")
-               if not (config / f).is_file()]
+    missing = [str(config / f) for f in CONFIG_FILES.values() if not (config / f).is_file()]
     if missing:
         raise DemoError(f"the install at {prefix} lacks {', '.join(missing)}: rebuild it "
                         f"(colcon build / make build) so that config/ is installed")
@@ -127,15 +160,26 @@ def default_domain_id() -> int:
 
 # ----------------------------------------------------------------- recorder
 class _Recorder:
-    """Subscribes status, monitor and poses in a private rclpy context."""
+    """The demo's recorder node, in a private rclpy context.
 
-    def __init__(self, domain_id: int, bodies: List[str]):
+    Keeps what the summary needs (status, monitor, poses, the guardian's
+    hand-overs, when the last ``/clock`` arrived) and, with ``mcap_path``,
+    records every topic of the graph into that MCAP file
+    (:class:`~potgame_shared.ros.recorder.TopicRecorder` writing to a
+    :class:`~potgame_shared.recording.McapRecorder`).
+    """
+
+    def __init__(self, domain_id: int, bodies: List[str], mcap_path: Optional[Path] = None):
         import rclpy
         from geometry_msgs.msg import PoseStamped
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import (HistoryPolicy, QoSProfile, ReliabilityPolicy,
                                qos_profile_sensor_data)
+        from rosgraph_msgs.msg import Clock
         from std_msgs.msg import String
+
+        from potgame_shared.recording import McapRecorder
+        from potgame_shared.ros.recorder import TopicRecorder
 
         self._rclpy = rclpy
         self.ctx = rclpy.Context()
@@ -145,17 +189,32 @@ class _Recorder:
                               history=HistoryPolicy.KEEP_LAST, depth=200)
         self.status: List[dict] = []
         self.monitor: List[dict] = []
+        self.guardian: List[dict] = []
         self.poses: Dict[str, Dict[float, tuple]] = {b: {} for b in bodies}
+        self.clock_end_t: Optional[float] = None     # time.monotonic() of the last /clock
         self._lock = threading.Lock()
         self._subs = [
             self.node.create_subscription(String, "/planner/status",
                                           lambda m: self._append_json(self.status, m), reliable),
             self.node.create_subscription(String, "/sim/monitor",
-                                          lambda m: self._append_json(self.monitor, m), reliable)]
+                                          lambda m: self._append_json(self.monitor, m), reliable),
+            self.node.create_subscription(String, "/guardian/status",
+                                          lambda m: self._append_json(self.guardian, m),
+                                          reliable),
+            # raw: only its arrival time matters (240 Hz, no decoding)
+            self.node.create_subscription(Clock, "/clock", self._on_clock, 10, raw=True)]
         for b in bodies:
             self._subs.append(self.node.create_subscription(
                 PoseStamped, f"/{b}/pose", lambda m, n=b: self._on_pose(n, m),
                 qos_profile_sensor_data))
+        self.mcap = self.topics = None
+        if mcap_path is not None:
+            self.mcap = McapRecorder(mcap_path)
+            try:
+                self.topics = TopicRecorder(self.node, self.mcap)
+            except Exception:
+                self.mcap.abort()           # no half-written file
+                raise
         self.executor = SingleThreadedExecutor(context=self.ctx)
         self.executor.add_node(self.node)
         self._thread = threading.Thread(target=self._spin, daemon=True)
@@ -176,6 +235,9 @@ class _Recorder:
         with self._lock:
             target.append(d)
 
+    def _on_clock(self, _msg) -> None:
+        self.clock_end_t = time.monotonic()
+
     def _on_pose(self, name, msg):
         t = round(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, 4)
         p = msg.pose.position
@@ -185,7 +247,17 @@ class _Recorder:
     def publishers(self, topic: str) -> int:
         return self.node.count_publishers(topic)
 
-    def close(self):
+    @property
+    def handovers(self) -> List[dict]:
+        """The guardian's hand-over records (each of its messages holds them all)."""
+        with self._lock:
+            lists = [g.get("handovers", []) for g in self.guardian if isinstance(g, dict)]
+        return max(lists, key=len, default=[])
+
+    def close(self) -> Optional[dict]:
+        """Stop; finish the MCAP file.  Returns what was recorded (None without a file)."""
+        if self.topics is not None:
+            self.topics.stop()
         try:
             self.executor.shutdown(timeout_sec=2.0)
         except Exception:
@@ -193,6 +265,13 @@ class _Recorder:
         self.node.destroy_node()
         self._rclpy.try_shutdown(context=self.ctx)
         self._thread.join(timeout=2.0)
+        if self.mcap is None:
+            return None
+        path = self.mcap.close()
+        return {"mcap": str(path), "topics": self.topics.topics,
+                "messages": int(sum(self.mcap.counts.values())),
+                "counts": dict(sorted(self.mcap.counts.items())),
+                "skipped": dict(self.topics.skipped)}
 
 
 # ------------------------------------------------------------------ helpers
@@ -218,15 +297,6 @@ def _tail(path: Path, lines: int = 25) -> str:
         return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
     except OSError:
         return ""
-
-
-def _percentiles(values) -> dict:
-    v = np.asarray([x for x in values if x is not None], float)
-    if v.size == 0:
-        return {"p50": None, "p95": None, "max": None, "n": 0}
-    return {"p50": round(float(np.percentile(v, 50)), 5),
-            "p95": round(float(np.percentile(v, 95)), 5),
-            "max": round(float(v.max()), 5), "n": int(v.size)}
 
 
 def _recorded_measures(poses, drones, humans, rod, rod_length):
@@ -358,55 +428,86 @@ def _node_commands(cmds, config: Path, scenario: str, sim_summary_path: Path,
     return planner_cmd, sim_cmd
 
 
-def _wait_until_ready(planner: subprocess.Popen, recorder: "_Recorder", timeout_s: float,
-                      log_path: Path) -> None:
-    """Until the planner advertises ``/planner/status`` (it has built its OCP)."""
+def _guardian_command(cmds, config: Path, scenario: str, guardian_params=None):
+    """The guardian's command line: ``guardian.yaml`` and the flight's scenario."""
+    cmd = cmds["guardian_node"] + [
+        "--ros-args", "--params-file", str(config / CONFIG_FILES["guardian_node"]),
+        "-p", f"scenario:={scenario}"]
+    for k, v in (guardian_params or {}).items():
+        cmd += ["-p", f"{k}:={_param_text(v)}"]
+    return cmd
+
+
+def _wait_until_ready(proc: subprocess.Popen, recorder: "_Recorder", timeout_s: float,
+                      log_path: Path, name: str = "planner_node",
+                      topic: str = "/planner/status") -> None:
+    """Until ``proc`` advertises ``topic`` (the planner: it has built its OCP)."""
     deadline = time.monotonic() + timeout_s
-    while recorder.publishers("/planner/status") < 1:
-        if planner.poll() is not None:
-            raise DemoError(f"planner_node exited with {planner.returncode} before it was "
+    while recorder.publishers(topic) < 1:
+        if proc.poll() is not None:
+            raise DemoError(f"{name} exited with {proc.returncode} before it was "
                             f"ready:\n{_tail(log_path)}")
         if time.monotonic() > deadline:
-            raise DemoError(f"planner_node not ready after {timeout_s:.0f} s:\n"
+            raise DemoError(f"{name} not ready after {timeout_s:.0f} s:\n"
                             f"{_tail(log_path)}")
         time.sleep(0.1)
 
 
-def _fly(planner_cmd, sim_cmd, env, out: Path, recorder: "_Recorder", wall_limit_s: float,
-         ready_timeout_s: float, sim_nice: int, log) -> dict:
-    """Start the planner, then (once it is ready) the simulator; wait for the flight; stop.
+def _fly(planner_cmd, sim_cmd, guardian_cmd, env, out: Path, recorder: "_Recorder",
+         wall_limit_s: float, ready_timeout_s: float, sim_nice: int, log) -> dict:
+    """Start the planner, then the guardian, then the simulator; wait for the flight; stop.
 
-    Returns the exit codes (``sim``, ``planner``) and ``planner_alive`` (still
-    running when the simulator ended).
+    The guardian must be watching before the first setpoint (it arms a drone
+    on its first setpoint), so the simulator, whose clock starts the
+    planner's streaming, starts last.  After the flight the guardian is
+    stopped before the planner: a planner stopped on purpose is no fault.
+
+    Returns the exit codes (``sim``, ``planner``, ``guardian``) and
+    ``planner_alive`` / ``guardian_alive`` (still running when the
+    simulator ended).
     """
-    planner = sim = None
+    procs: Dict[str, subprocess.Popen] = {}
     t0 = time.monotonic()
-    with open(out / "planner.log", "w") as planner_log, open(out / "sim.log", "w") as sim_log:
+    logs = {n: open(out / f"{n.split('_')[0]}.log", "w") for n in EXE}
+    try:
+        log(f"[demo] starting planner: {' '.join(planner_cmd)}")
+        procs["planner"] = subprocess.Popen(planner_cmd, env=env, stdout=logs["planner_node"],
+                                            stderr=subprocess.STDOUT)
+        _wait_until_ready(procs["planner"], recorder, ready_timeout_s, out / "planner.log")
+        log(f"[demo] planner ready after {time.monotonic() - t0:.1f} s; starting guardian: "
+            f"{' '.join(guardian_cmd)}")
+        procs["guardian"] = subprocess.Popen(guardian_cmd, env=env,
+                                             stdout=logs["guardian_node"],
+                                             stderr=subprocess.STDOUT)
+        _wait_until_ready(procs["guardian"], recorder, ready_timeout_s, out / "guardian.log",
+                          "guardian_node", "/guardian/status")
+        log(f"[demo] guardian ready after {time.monotonic() - t0:.1f} s; starting sim: "
+            f"{' '.join(sim_cmd)}")
+        procs["sim"] = sim = subprocess.Popen(
+            sim_cmd, env=env, stdout=logs["sim_node"], stderr=subprocess.STDOUT,
+            preexec_fn=(lambda: os.nice(sim_nice)) if sim_nice else None)
         try:
-            log(f"[demo] starting planner: {' '.join(planner_cmd)}")
-            planner = subprocess.Popen(planner_cmd, env=env, stdout=planner_log,
-                                       stderr=subprocess.STDOUT)
-            _wait_until_ready(planner, recorder, ready_timeout_s, out / "planner.log")
-            log(f"[demo] planner ready after {time.monotonic() - t0:.1f} s; starting sim: "
-                f"{' '.join(sim_cmd)}")
-            sim = subprocess.Popen(sim_cmd, env=env, stdout=sim_log, stderr=subprocess.STDOUT,
-                                   preexec_fn=(lambda: os.nice(sim_nice)) if sim_nice else None)
-            try:
-                sim_code = sim.wait(timeout=wall_limit_s)
-            except subprocess.TimeoutExpired:
-                log(f"[demo] sim_node still running after {wall_limit_s:.0f} s wall; stopping it")
-                sim_code = _stop(sim)
-            time.sleep(0.3)          # the last status/monitor messages
-            planner_alive = planner.poll() is None
-            planner_code = _stop(planner)
-        finally:
-            for proc in (sim, planner):
-                if proc is not None and proc.poll() is None:
-                    _stop(proc)
-    return {"sim": sim_code, "planner": planner_code, "planner_alive": planner_alive}
+            sim_code = sim.wait(timeout=wall_limit_s)
+        except subprocess.TimeoutExpired:
+            log(f"[demo] sim_node still running after {wall_limit_s:.0f} s wall; stopping it")
+            sim_code = _stop(sim)
+        planner_alive = procs["planner"].poll() is None
+        guardian_alive = procs["guardian"].poll() is None
+        time.sleep(0.3)          # the last status/monitor messages
+        guardian_code = _stop(procs["guardian"])
+        planner_code = _stop(procs["planner"])
+    finally:
+        for proc in procs.values():
+            if proc.poll() is None:
+                _stop(proc)
+        for f in logs.values():
+            f.close()
+    return {"sim": sim_code, "planner": planner_code, "guardian": guardian_code,
+            "planner_alive": planner_alive, "guardian_alive": guardian_alive}
 
 
-def _summarise(world: _World, status: List[dict], poses, sim_summary: dict, codes: dict) -> dict:
+def _summarise(world: _World, status: List[dict], poses, sim_summary: dict, codes: dict,
+               handovers: List[dict], clock_end_t: Optional[float]) -> dict:
     """The summary's measures (see the module docstring) from what was recorded."""
     last = status[-1] if status else {}
     cycles = last.get("cycles", 0)
@@ -415,6 +516,7 @@ def _summarise(world: _World, status: List[dict], poses, sim_summary: dict, code
     for s in status:
         modes[s.get("mode", "?")] = modes.get(s.get("mode", "?"), 0) + 1
     keepout = world.keepout
+    certification = certification_summary(status)
     return {
         "arrived": bool(codes["sim"] == 0 and sim_summary.get("arrived", False)),
         "arrival_time_s": sim_summary.get("arrival_time_s"),
@@ -427,8 +529,8 @@ def _summarise(world: _World, status: List[dict], poses, sim_summary: dict, code
         "rod_broke": sim_summary.get("rod_broke"),
         "max_rod_force_n": sim_summary.get("max_rod_force_n"),
         "crashed": sim_summary.get("crashed"),
-        "solve_time_s": _percentiles(s.get("solve_time_s") for s in status),
-        "cycle_time_s": _percentiles(s.get("cycle_time_s") for s in status),
+        "solve_time_s": percentiles(s.get("solve_time_s") for s in status),
+        "cycle_time_s": percentiles(s.get("cycle_time_s") for s in status),
         "first_cycle_sim_time_s": status[0].get("time") if status else None,
         "sim_connect_wait_s": sim_summary.get("connect_wait_s"),
         "cycles": cycles,
@@ -440,6 +542,10 @@ def _summarise(world: _World, status: List[dict], poses, sim_summary: dict, code
         "rejected_messages": last.get("rejected", {}),
         "internal_errors": last.get("internal_errors"),
         "status_messages": len(status),
+        "certified_fraction": certification["certified_fraction"],
+        "certification": certification,
+        "guardian": guardian_summary(handovers, clock_end_t, codes["guardian_alive"],
+                                     codes["guardian"]),
         "planner_alive_at_end": codes["planner_alive"],
         "planner_exit_code": codes["planner"],
         "sim_exit_code": codes["sim"],
@@ -451,9 +557,14 @@ def _summarise(world: _World, status: List[dict], poses, sim_summary: dict, code
     }
 
 
+GIF_FPS = 10.0
+"""Frames per second of sim time in ``demo.gif``."""
+
+
 def _write_outputs(summary: dict, world: _World, recorder: "_Recorder", out: Path,
-                   plot: bool) -> None:
-    """``paths.png`` (if asked), ``status.jsonl``, ``monitor.jsonl``, ``summary.json``."""
+                   plot: bool, gif: bool, log) -> None:
+    """``paths.png`` (if asked), ``demo.gif`` (if asked and recorded), ``status.jsonl``,
+    ``monitor.jsonl``, ``summary.json``."""
     if plot:
         at = summary["arrival_time_s"]
         title = (f"{'arrived' if summary['arrived'] else 'NOT arrived'}"
@@ -463,6 +574,17 @@ def _write_outputs(summary: dict, world: _World, recorder: "_Recorder", out: Pat
         summary["paths_png"] = str(plot_paths(recorder.poses, world.drones, world.humans,
                                               world.rod, world.keepout, world.goals,
                                               out / "paths.png", title))
+    summary["gif"] = None
+    recording = summary.get("recording")
+    if gif and recording:
+        from potgame_shared.animation import AnimationError, animate, load_recording
+        t = time.monotonic()
+        try:
+            rec = load_recording(recording["mcap"])
+            summary["gif"] = str(animate(rec, out / "demo.gif", fps=GIF_FPS, side_view=True))
+            log(f"[demo] drew {summary['gif']} in {time.monotonic() - t:.1f} s")
+        except AnimationError as err:      # e.g. no pose was recorded: say so, no GIF
+            log(f"[demo] no GIF: {err}")
     for name, records in (("status", recorder.status), ("monitor", recorder.monitor)):
         with open(out / f"{name}.jsonl", "w") as f:
             for d in records:
@@ -473,11 +595,25 @@ def _write_outputs(summary: dict, world: _World, recorder: "_Recorder", out: Pat
     summary["summary_json"] = str(path)
 
 
+def _clear_previous(out: Path, log) -> List[str]:
+    """Remove the files of :data:`OUTPUT_FILES` a previous run left in ``out``, saying so.
+
+    Only those names: anything else in the folder is left alone.
+    """
+    old = [f for f in OUTPUT_FILES if (out / f).exists()]
+    if old:
+        log(f"[demo] replacing the previous run's {', '.join(old)} in {out}/")
+        for f in old:
+            (out / f).unlink()
+    return old
+
+
 def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
              real_time_factor: float = 1.0, domain_id: Optional[int] = None,
              source: Optional[bool] = None, sim_params: Optional[dict] = None,
              planner_params: Optional[dict] = None, scenario: Optional[str] = None,
-             sim_nice: int = 5, plot: bool = True,
+             sim_nice: int = 5, plot: bool = True, record: bool = True, gif: bool = True,
+             guardian_params: Optional[dict] = None,
              ready_timeout_s: float = 90.0, log=print) -> dict:
     """Run the closed loop once and summarise it.
 
@@ -486,7 +622,8 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
     install_prefix : path, optional
         The ``install/potgame`` prefix; default: :func:`find_install_prefix`.
     out_dir : path
-        Where ``summary.json``, ``paths.png`` and the node logs go.
+        Where the run's files (:data:`OUTPUT_FILES`) go.  Those a previous
+        run left there are removed first, and the log says which.
     timeout_s : float
         Sim-time limit of the run (the simulator's ``timeout_s``).
     real_time_factor : float
@@ -496,10 +633,10 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
     source : bool, optional
         Force (True) or forbid (False) the source-checkout fallback; default:
         use the install when one is found.
-    sim_params, planner_params : dict, optional
+    sim_params, planner_params, guardian_params : dict, optional
         Extra ``-p name:=value`` overrides per node.
     scenario : str, optional
-        Scenario file for both nodes (default: their default scenario).
+        Scenario file for the nodes (default: their default scenario).
     sim_nice : int
         Niceness increment of the simulator process (0 = none).  The
         simulator stands in for the physical world, which on hardware does
@@ -509,8 +646,12 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
         ``sim_speed_x_real_time``).
     plot : bool
         Write ``paths.png``.
+    record : bool
+        Record every topic into ``demo.mcap``.
+    gif : bool
+        Draw ``demo.gif`` from the recording (needs ``record``).
     ready_timeout_s : float
-        Wall time allowed for the planner to start (import, build the OCP).
+        Wall time allowed for the planner and the guardian to start.
     log : callable
         Progress printer.
 
@@ -539,35 +680,38 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
     env = _child_env(extra_env, domain)
     world = _World.load(scenario or str(default_scenario_path(config)))
 
+    _clear_previous(out, log)
     sim_summary_path = out / "sim_summary.json"
-    if sim_summary_path.exists():
-        sim_summary_path.unlink()
     planner_cmd, sim_cmd = _node_commands(cmds, config, world.path, sim_summary_path,
                                           timeout_s, real_time_factor, sim_params,
                                           planner_params)
+    guardian_cmd = _guardian_command(cmds, config, world.path, guardian_params)
 
     log(f"[demo] {kind} nodes, ROS_DOMAIN_ID={domain}, discovery LOCALHOST; logs in {out}/")
     t_wall0 = time.monotonic()
-    recorder = _Recorder(domain, world.drones + world.humans)
+    recorder = _Recorder(domain, world.drones + world.humans,
+                         out / "demo.mcap" if record else None)
     try:
-        codes = _fly(planner_cmd, sim_cmd, env, out, recorder,
+        codes = _fly(planner_cmd, sim_cmd, guardian_cmd, env, out, recorder,
                      timeout_s / max(real_time_factor, 1e-3) + 60.0, ready_timeout_s,
                      sim_nice, log)
     finally:
-        recorder.close()
+        recording = recorder.close()
     try:
         sim_summary = json.loads(sim_summary_path.read_text())
     except (OSError, ValueError):
         sim_summary = {}
-    summary = _summarise(world, recorder.status, recorder.poses, sim_summary, codes)
+    summary = _summarise(world, recorder.status, recorder.poses, sim_summary, codes,
+                         recorder.handovers, recorder.clock_end_t)
     summary.update({
         "wall_time_s": round(time.monotonic() - t_wall0, 2),
         "nodes": kind,
         "ros_domain_id": domain,
         "real_time_factor": real_time_factor,
-        "logs": {"planner": str(out / "planner.log"), "sim": str(out / "sim.log")},
+        "recording": recording,
+        "logs": {n.split("_")[0]: str(out / f"{n.split('_')[0]}.log") for n in EXE},
     })
-    _write_outputs(summary, world, recorder, out, plot)
+    _write_outputs(summary, world, recorder, out, plot, gif and record, log)
     return summary
 
 
@@ -583,9 +727,29 @@ def _fmt(v, digits=3) -> str:
     return "n/a" if v is None else f"{v:.{digits}f}"
 
 
+def _certification_lines(c: dict) -> List[str]:
+    if not c["reported"]:
+        return [f"certified:         n/a ({c['note']})"]
+    lat = c["latency_s"]
+    frac = c["certified_fraction"]
+    lines = [f"certified:         {'n/a' if frac is None else f'{100 * frac:.1f} %'} "
+             f"({c['plans_certified']} of {c['plans_adopted']} adopted plans; "
+             f"{c['plans_not_certified']} not certified, {c['certification_pending']} "
+             f"pending), latency p50 {_fmt(lat['p50'], 4)} s, p95 {_fmt(lat['p95'], 4)} s"]
+    for reason, n in c["not_certified_reasons"].items():
+        lines.append(f"  not certified:   {n} x {reason or '(no reason given)'}")
+    return lines
+
+
+def _handover_text(g: dict) -> str:
+    return "".join(f" ({h.get('drone')}: {h.get('reason')})" for h in g["details"])
+
+
 def format_summary(s: dict) -> str:
     """Human-readable lines of a summary."""
     st = s["solve_time_s"]
+    g = s["guardian"]
+    rec = s.get("recording")
     lines = [
         f"arrived:           {s['arrived']} (arrival time {_fmt(s['arrival_time_s'], 2)} s sim)",
         f"min clearance:     {_fmt(s['min_clearance_m'])} m (keep-out radius "
@@ -595,16 +759,29 @@ def format_summary(s: dict) -> str:
         f"max {_fmt(st['max'], 4)} s",
         f"planning cycles:   {s['cycles']}, deadline misses {s['deadline_misses']}, "
         f"fallbacks {s['fallbacks']}, modes {s['modes']}",
-        f"exit codes:        sim {s['sim_exit_code']}, planner {s['planner_exit_code']}",
+        *_certification_lines(s["certification"]),
+        f"guardian:          {g['handovers']} hand-overs in flight{_handover_text(g)}, "
+        f"{g['handovers_after_sim_end']} after the simulation ended; "
+        f"{'running' if g['alive_at_end'] else 'NOT running'} at the end",
+        "recording:         " + (f"{rec['messages']} messages on {len(rec['topics'])} topics"
+                                  if rec else "off"),
+        f"exit codes:        sim {s['sim_exit_code']}, planner {s['planner_exit_code']}, "
+        f"guardian {g['exit_code']}",
     ]
     return "\n".join(lines)
 
 
 def main(argv=None) -> int:
-    """Command line: run the demo, print the summary; exit 0 iff the drones arrived safely."""
+    """Command line: run the demo, print the summary; exit 0 iff the flight was safe.
+
+    Safe: the drones arrived, the rod held, nothing crashed, the clearance
+    kept the keep-out radius, and the guardian ran all along without handing
+    a drone over (in a healthy run it has no reason to).
+    """
     p = argparse.ArgumentParser(prog="python -m potgame_planner.ros.demo", description=(
-        "Closed-loop demo: sim_node and planner_node as two ROS 2 processes; writes "
-        "summary.json and paths.png."))
+        "Closed-loop demo: sim_node, planner_node and guardian_node as ROS 2 processes; "
+        "writes summary.json, paths.png, demo.mcap (every topic) and demo.gif, replacing "
+        "those of a previous run in the output folder."))
     p.add_argument("--install", metavar="PREFIX", help="install prefix (default: found "
                    "from AMENT_PREFIX_PATH or ./install/potgame)")
     p.add_argument("--source", action="store_true",
@@ -629,11 +806,19 @@ def main(argv=None) -> int:
         return 1
     print(format_summary(s))
     print(f"[demo] wrote {s['summary_json']}")
-    if s.get("paths_png"):
-        print(f"[demo] wrote {s['paths_png']}")
+    for key in ("paths_png", "gif"):
+        if s.get(key):
+            print(f"[demo] wrote {s[key]}")
+    if s.get("recording"):
+        print(f"[demo] wrote {s['recording']['mcap']}")
+    g = s["guardian"]
+    if g["handovers"]:
+        print(f"demo: the guardian handed {g['handovers']} drone(s) over during a flight "
+              f"that should not need it: see {s['logs']['guardian']}", file=sys.stderr)
     safe = (s["arrived"] and not s["rod_broke"] and not s["crashed"]
             and s["min_clearance_m"] is not None and s["keepout_radius_m"] is not None
-            and s["min_clearance_m"] >= s["keepout_radius_m"])
+            and s["min_clearance_m"] >= s["keepout_radius_m"]
+            and g["handovers"] == 0 and g["alive_at_end"])
     return 0 if safe else 1
 
 
