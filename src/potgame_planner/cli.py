@@ -1,12 +1,22 @@
-"""The ``potgame`` command line: ``potgame solve SCENARIO.yaml [...]``, ``potgame bench``.
+"""The ``potgame`` command line.
 
-Errors in the input (bad YAML, bad fields, a non-potential game) print one
-line to stderr and exit with status 2; a solve that fails or is not certified
-when ``--certify`` is given exits with status 1, after writing what it has.
+- ``potgame solve SCENARIO.yaml [...]``: solve (and certify) one game;
+- ``potgame bench``: time the methods on random initial conditions;
+- ``potgame animate RECORDING.mcap -o flight.gif [--fps F] [--speed S] [--side]``:
+  a GIF of a recorded flight (:func:`potgame_shared.animation.main`);
+- ``potgame campaign PRESET.yaml [...]`` / ``potgame campaign replay ...``:
+  the closed-loop safety campaign (:func:`potgame_campaign.cli.main`).
+
+``animate`` and ``campaign`` hand their arguments to those functions
+unchanged (``potgame animate --help`` is their help).  Errors in the input
+(bad YAML, bad fields, a non-potential game, bad options) print one line to
+stderr and exit with status 2; a solve that fails or is not certified when
+``--certify`` is given exits with status 1, after writing what it has.
 """
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import os
 import sys
@@ -19,9 +29,26 @@ from .backends import backend_names
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
+DELEGATED = {
+    "animate": ("potgame_shared.animation",
+                "draw a recorded flight (rosbag2 MCAP, e.g. out/demo/demo.mcap) as a GIF: top "
+                "view, optional side view (see potgame animate --help)"),
+    "campaign": ("potgame_campaign.cli",
+                 "run a randomized closed-loop safety campaign, or replay one of its "
+                 "episodes (see potgame campaign --help)"),
+}
+"""Subcommands whose arguments go unchanged to ``<module>.main(argv)``."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse whose usage errors are one line (``potgame solve: error: ...``, exit 2)."""
+
+    def error(self, message):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="potgame", description=(
+    p = _Parser(prog="potgame", description=(
         "Plan constrained multi-agent trajectories as a dynamic potential game: one OCP "
         "whose cost is the sum of the agents' costs (Bhatt, Jia, Mehr)."))
     p.add_argument("--version", action="version", version=f"potgame {__version__}")
@@ -52,6 +79,9 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--tol", type=float, help="relative Nash-gap tolerance (default 1e-4)")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     b.set_defaults(func=cmd_bench)
+    for name, (_, text) in DELEGATED.items():
+        # listed for `potgame --help`; main() hands their arguments over before parsing
+        sub.add_parser(name, help=text, add_help=False)
     return p
 
 
@@ -118,9 +148,13 @@ def cmd_bench(args) -> int:
 def main(argv=None) -> int:
     """Run one command; exit status 0 ok, 1 solve/certificate failed, 2 bad input,
     3 internal error (a bug: one line, or the traceback with ``POTGAME_DEBUG=1``),
-    130 interrupted."""
-    args = _parser().parse_args(argv)
+    130 interrupted.  ``animate`` and ``campaign`` return what their own
+    ``main`` returns."""
+    argv = list(sys.argv[1:] if argv is None else argv)
     try:
+        if argv and argv[0] in DELEGATED:
+            return importlib.import_module(DELEGATED[argv[0]][0]).main(argv[1:])
+        args = _parser().parse_args(argv)
         return args.func(args)
     except KeyboardInterrupt:
         print("potgame: interrupted", file=sys.stderr)

@@ -186,6 +186,8 @@ def animate(rec: Recording, out_path, fps: float = 10.0, speed: float = 1.0,
     max_frames : int
         Longer flights are drawn with fewer frames per second of sim time.
     """
+    out = Path(out_path)
+    out.parent.mkdir(parents=True, exist_ok=True)     # before the figure: fail early
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -260,22 +262,36 @@ def animate(rec: Recording, out_path, fps: float = 10.0, speed: float = 1.0,
              "keep-out, orange + planner margin, dotted: predicted path   grey: rod",
              fontsize=7, color="0.3")
     anim = FuncAnimation(fig, draw, frames=n, blit=False)
-    out = Path(out_path)
-    out.parent.mkdir(parents=True, exist_ok=True)
     playback_fps = max(1.0, speed / frame_dt) if frame_dt > 0 else fps
     anim.save(str(out), writer=PillowWriter(fps=playback_fps))
     plt.close(fig)
     return out
 
 
+class _Parser(argparse.ArgumentParser):
+    """Usage errors in one line (``potgame animate: error: ...``), exit 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def main(argv=None) -> int:
-    """``potgame animate RECORDING.mcap -o flight.gif``; exit 0, 2 on bad input."""
-    ap = argparse.ArgumentParser(prog="potgame animate",
-                                 description="Top-view GIF of a recorded flight (MCAP).")
+    """``potgame animate RECORDING.mcap -o flight.gif``; exit 0, 2 on bad input.
+
+    Bad input (options, a missing or unreadable recording, a recording
+    without poses, an output that cannot be written) is one line on stderr.
+    """
+    ap = _Parser(prog="potgame animate", description=(
+        "Draw a recorded flight (rosbag2 MCAP with /<name>/pose, e.g. out/demo/demo.mcap "
+        "from make demo) as a GIF: top view (x-y) of the drones with their trails and "
+        "planned horizons, the rod, the people with their keep-out cylinders and predicted "
+        "paths, and the sim time; --side adds a side view (x-z)."))
     ap.add_argument("recording", help="rosbag2 MCAP file, e.g. out/demo/demo.mcap")
-    ap.add_argument("-o", "--output", required=True, help="GIF to write")
-    ap.add_argument("--fps", type=float, default=10.0, help="frames per second of sim time")
-    ap.add_argument("--speed", type=float, default=1.0, help="playback speed (1 = real time)")
+    ap.add_argument("-o", "--output", required=True, help="GIF to write (replaced if it exists)")
+    ap.add_argument("--fps", type=float, default=10.0,
+                    help="frames per second of sim time (default 10)")
+    ap.add_argument("--speed", type=float, default=1.0,
+                    help="playback speed (default 1 = real time; 2 = twice as fast)")
     ap.add_argument("--side", action="store_true", help="add a side view (x-z)")
     args = ap.parse_args(argv)
     if not (args.fps > 0 and args.speed > 0):
@@ -290,7 +306,12 @@ def main(argv=None) -> int:
     except AnimationError as err:
         print(f"potgame animate: {err}", file=sys.stderr)
         return 2
-    out = animate(rec, args.output, fps=args.fps, speed=args.speed, side_view=args.side)
+    try:
+        out = animate(rec, args.output, fps=args.fps, speed=args.speed, side_view=args.side)
+    except OSError as err:
+        print(f"potgame animate: --output: cannot write {args.output}: {err.strerror or err}",
+              file=sys.stderr)
+        return 2
     print(f"wrote {out} ({len(rec.drones)} drones, {len(rec.people)} people, "
           f"{len(rec.markers)} planner frames)")
     return 0

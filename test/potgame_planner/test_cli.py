@@ -126,3 +126,89 @@ def _parser_with(cli, func):
             sp.set_defaults(func=func)
         return p
     return parser
+
+
+# ------------------------------------------------ animate / campaign dispatch
+def _tiny_flight(path, seconds=1.0):
+    """A recording with one drone (it has a plan topic) and one person, 100 Hz poses."""
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path as PathMsg
+    from rclpy.serialization import serialize_message
+
+    from potgame_shared.recording import McapRecorder
+
+    with McapRecorder(path) as rec:
+        rec.write("/cf1/plan", "nav_msgs/msg/Path", serialize_message(PathMsg()), 1)
+        for k in range(int(seconds * 100) + 1):
+            t = 0.01 * k
+            for name, xyz in (("cf1", (t, 0.0, 1.0)), ("h1", (1.0, 1.0 - t, 1.0))):
+                m = PoseStamped()
+                m.header.frame_id = "world"
+                m.header.stamp.sec, m.header.stamp.nanosec = 0, int(round(t * 1e9))
+                m.pose.position.x, m.pose.position.y, m.pose.position.z = map(float, xyz)
+                m.pose.orientation.w = 1.0
+                rec.write(f"/{name}/pose", "geometry_msgs/msg/PoseStamped",
+                          serialize_message(m), int(t * 1e9) + 10)
+    return path
+
+
+def test_animate_subcommand_writes_the_gif(tmp_path, capsys):
+    from PIL import Image
+
+    rec = _tiny_flight(tmp_path / "flight.mcap")
+    gif = tmp_path / "flight.gif"
+    assert cli.main(["animate", str(rec), "-o", str(gif), "--fps", "5", "--speed", "2",
+                     "--side"]) == 0
+    assert "1 drones, 1 people" in capsys.readouterr().out
+    with Image.open(gif) as im:
+        assert im.n_frames == 6                  # 0.0, 0.2, ..., 1.0 s of sim time
+        assert im.info["duration"] == pytest.approx(100, abs=10)   # --speed 2: 0.2 s / 2
+
+
+def test_campaign_subcommand_reaches_the_campaign_cli(monkeypatch):
+    import potgame_campaign.cli as campaign_cli
+
+    seen = []
+    monkeypatch.setattr(campaign_cli, "main", lambda argv=None: seen.append(argv) or 7)
+    argv = ["replay", "out/episodes.jsonl", "--episode", "3"]
+    assert cli.main(["campaign", *argv]) == 7
+    assert seen == [argv]                        # the arguments unchanged, the status back
+
+
+def test_help_lists_the_subcommands(capsys):
+    with pytest.raises(SystemExit) as e:
+        cli.main(["--help"])
+    assert e.value.code == 0
+    text = capsys.readouterr().out
+    assert "animate" in text and "campaign" in text and "MCAP" in text
+    with pytest.raises(SystemExit) as e:
+        cli.main(["animate", "--help"])
+    assert e.value.code == 0
+    text = capsys.readouterr().out
+    assert text.startswith("usage: potgame animate") and "--side" in text and "--speed" in text
+    with pytest.raises(SystemExit) as e:
+        cli.main(["campaign", "--help"])
+    assert e.value.code == 0 and "usage: potgame campaign" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["fly"], "invalid choice: 'fly'"),
+    (["solve"], "the following arguments are required: scenario"),
+    (["animate"], "the following arguments are required: recording, -o/--output"),
+    (["animate", "{rec}", "-o", "{tmp}/f.gif", "--fps", "0"], "--fps and --speed must be"),
+    (["animate", "{tmp}/missing.mcap", "-o", "{tmp}/f.gif"], "missing.mcap: no such file"),
+    (["animate", "{rec}", "-o", "{tmp}/f.png"], "expected a .gif file"),
+    (["animate", "{rec}", "-o", "{tmp}/no_dir_file/f.gif"], "--output: cannot write"),
+    (["campaign", "{tmp}/missing.yaml"], "missing.yaml"),
+])
+def test_subcommand_bad_input_is_one_line(tmp_path, args, fragment):
+    rec = _tiny_flight(tmp_path / "flight.mcap", seconds=0.1)
+    (tmp_path / "no_dir_file").write_text("a file where a folder should be")
+    args = [a.format(rec=rec, tmp=tmp_path) for a in args]
+    r = _run(args, tmp_path)
+    assert r.returncode == 2, r.stderr
+    # pybullet's C extension prints its build date on import (the campaign imports the sim)
+    lines = [x for x in r.stderr.strip().splitlines() if not x.startswith("pybullet build time")]
+    assert len(lines) == 1 and fragment in lines[0], r.stderr
+    assert lines[0].startswith("potgame"), lines
+    assert not list(tmp_path.glob("*.gif")) and not list(tmp_path.glob("*.png"))
