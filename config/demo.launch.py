@@ -1,13 +1,18 @@
-"""Closed-loop demo: ``sim_node`` (PyBullet Crazyflies + rod + walking humans) and
-``planner_node`` (receding-horizon potential-game planner) on one ROS graph.
+"""Closed-loop demo: ``sim_node`` (PyBullet Crazyflies + rod + walking humans),
+``planner_node`` (receding-horizon potential-game planner) and ``guardian_node``
+(hands every drone to its high-level commander if the planner goes silent) on
+one ROS graph.
 
     ros2 launch potgame demo.launch.py                 # headless, real time
     ros2 launch potgame demo.launch.py gui:=true       # PyBullet window
 
-Both nodes read their parameter files from the package's share directory
-(``share/potgame/config/sim.yaml`` and ``planner.yaml``) and the same
-scenario; the planner runs on the simulator's clock (``use_sim_time``).  The
-planner starts first; the simulator starts ``sim_start_delay`` seconds
+The nodes read their parameter files from the package's share directory
+(``share/potgame/config/sim.yaml``, ``planner.yaml``, ``guardian.yaml``) and the
+same scenario; the planner runs on the simulator's clock (``use_sim_time``),
+the guardian on the steady wall clock (a dead simulator clock must not stop
+it).  The planner and the guardian start first (the guardian watches each
+drone's setpoint stream from its first message on); the simulator starts
+``sim_start_delay`` seconds
 later (usually enough for the planner to build its OCP; the very first start
 on a machine also compiles the altro backend, ~12 s) and then holds its
 clock at 0 until every drone's setpoint topic has a publisher
@@ -17,9 +22,10 @@ lets the humans stand still for that many seconds of sim time (default 0:
 they walk from t = 0, as the scenario says).  When the simulator exits (the drones arrived, a crash, or its
 timeout) the whole launch shuts down.
 
-For headless runs with a summary (``summary.json``, ``paths.png``) use
-``python -m potgame_planner.ros.demo`` instead; it starts the same two
-executables.
+For headless runs with a summary (``summary.json``, ``paths.png``, the
+recording ``demo.mcap`` and ``demo.gif``) use ``python -m
+potgame_planner.ros.demo`` (``make demo``) instead; it starts the same three
+executables.  To record a launch yourself: ``ros2 bag record -a -s mcap``.
 """
 import os
 
@@ -69,6 +75,10 @@ def generate_launch_description():
                      'human_start_delay_s': ParameterValue(
                          LaunchConfiguration('human_start_delay'), value_type=float)}])
 
+    guardian = Node(
+        package=PACKAGE, executable='guardian_node', name='guardian_node', output='screen',
+        parameters=[os.path.join(config, 'guardian.yaml'), {'scenario': scenario}])
+
     start_sim_after_planner = RegisterEventHandler(OnProcessStart(
         target_action=planner,
         on_start=[TimerAction(period=LaunchConfiguration('sim_start_delay'), actions=[sim])]))
@@ -77,5 +87,5 @@ def generate_launch_description():
         on_exit=[LogInfo(msg='sim_node exited (arrival, crash or timeout); shutting down'),
                  EmitEvent(event=Shutdown(reason='sim_node exited'))]))
 
-    return LaunchDescription(args + [planner, start_sim_after_planner,
+    return LaunchDescription(args + [planner, guardian, start_sim_after_planner,
                                      shutdown_when_sim_exits])

@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # `make demo`: set up, then run the closed loop the product is for: the
-# PyBullet sim_node (two Crazyflies carrying a 0.5 m rod, two walking humans)
-# and the planner_node, started as two processes from the colcon install
-# (install/potgame/lib/potgame/{sim_node,planner_node}: what `ros2 run`
-# executes), headless, until the drones arrive.  Prints a summary and writes
-# out/demo/summary.json and out/demo/paths.png (out/ is git-ignored).
+# PyBullet sim_node (two Crazyflies carrying a 0.5 m rod, two walking humans),
+# the planner_node and the guardian_node, started as processes from the colcon
+# install (install/potgame/lib/potgame/<exe>: what `ros2 run` executes),
+# headless, until the drones arrive.  Prints a summary and writes
+# out/demo/summary.json, paths.png, demo.mcap (every topic, rosbag2 MCAP) and
+# demo.gif (out/ is git-ignored); the files of a previous run are replaced and
+# the output names them.  Stops with status 1 when the flight was not safe or
+# the guardian had to hand a drone over.
 # Then solves and certifies the paper's four-unicycle game with the CLI
 # (out/demo/four_unicycles.{json,png}).
 set -euo pipefail
@@ -25,10 +28,13 @@ set +u
 source "$ROOT/install/setup.bash"
 set -u
 
-echo "[demo] closed loop: sim_node + planner_node (ROS_DOMAIN_ID=$ROS_DOMAIN_ID) ..."
+echo "[demo] closed loop: sim_node + planner_node + guardian_node (ROS_DOMAIN_ID=$ROS_DOMAIN_ID) ..."
 "$ROOT/.venv/bin/python" -m potgame_planner.ros.demo --install "$ROOT/install/potgame" \
     --out out/demo --domain-id "$ROS_DOMAIN_ID" "$@"
 
+for f in four_unicycles.json four_unicycles.png; do
+    if [ -e "out/demo/$f" ]; then echo "[demo] replacing the previous run's out/demo/$f"; fi
+done
 echo "[demo] potgame solve config/scenarios/four_unicycles.yaml --certify ..."
 "$ROOT/.venv/bin/potgame" solve config/scenarios/four_unicycles.yaml --certify \
     --json out/demo/four_unicycles.json --plot out/demo/four_unicycles.png

@@ -1,5 +1,9 @@
 """config/demo.launch.py, executed with recording stubs: its logic (and that it is valid Python).
 
+What it must build: the planner and the guardian at once, the simulator
+after a delay once the planner has started, and a shutdown when the
+simulator exits.
+
 ROS ``launch``/``launch_ros`` are not part of the pip environment the tests run
 in, so the file is executed against small stand-ins that record what it builds
 (which node starts when, with which parameter files, what ends the launch).
@@ -57,9 +61,17 @@ def test_launch_logic_with_recording_stubs(monkeypatch):
     kinds = [type(a).__name__ for a in actions]
     assert kinds.count("DeclareLaunchArgument") == 5
     nodes = [a for a in actions if type(a).__name__ == "Node"]
-    assert len(nodes) == 1                    # the planner; the sim starts later
+    assert len(nodes) == 2                    # planner and guardian; the sim starts later
     planner = nodes[0].kwargs
     assert (planner["package"], planner["executable"]) == ("potgame", "planner_node")
+    # the guardian from the start (it must see the first setpoints), on the same scenario
+    guardian = nodes[1].kwargs
+    assert (guardian["package"], guardian["executable"]) == ("potgame", "guardian_node")
+    guardian_file, guardian_overrides = guardian["parameters"]
+    assert Path(guardian_file) == REPO / "config" / "guardian.yaml"
+    assert Path(guardian_file).is_file()
+    assert guardian_overrides["scenario"] is planner["parameters"][1]["scenario"]
+    assert "use_sim_time" not in guardian_overrides      # steady wall clock
     params_file, overrides = planner["parameters"]
     assert Path(params_file) == REPO / "config" / "planner.yaml" and Path(params_file).is_file()
     assert overrides["use_sim_time"] is True
