@@ -14,8 +14,13 @@ type support (the class's metaclass must carry ``_TYPE_SUPPORT`` capsules
 from a compiled rosidl package) and raises ``AttributeError`` otherwise.
 So the node test stops at publisher creation: it checks the node asks rclpy
 for a ``FullState`` publisher on ``/cf1/cmd_full_state`` (and that rclpy's
-refusal does not leave the solver worker behind).  Nothing here was run
-against a real ``crazyflie_interfaces`` build.
+refusal does not leave the solver worker behind).  These tests run against
+the stand-in only; the reporter of issue 11 checked the same path outside
+this repository with a real ``crazyflie_interfaces`` build (Crazyswarm2 main,
+1.0.5; upstream ``ros2`` CLI and ``ros2 launch``): real ``FullState`` /
+``Position`` messages at 20.0 Hz with finite, plausible values, yaw in
+degrees, and this stand-in matching the real definitions field by field
+(the real ``Position`` fields are float32).
 """
 import importlib.util
 import math

@@ -25,6 +25,16 @@ Message definitions (``crazyflie_interfaces``, world frame):
 - ``Position``: ``std_msgs/Header header``, ``float32 x, y, z, yaw``; the
   firmware reads this ``yaw`` in DEGREES.
 
+Checked against the real package outside this repository, by the reporter
+of issue 11 (not by this repository's tests, which use a stand-in): with the
+upstream ``ros2`` CLI, ``ros2 launch`` and a ``crazyflie_interfaces`` build
+of Crazyswarm2 main (1.0.5), ``command_interface:=crazyswarm2`` published
+real ``FullState`` / ``Position`` messages at 20.0 Hz with finite, plausible
+values and yaw in degrees, and the stand-in of
+``test/potgame_planner/test_crazyswarm.py`` matches the real definitions
+field by field (the real ``Position`` fields are float32).  Not yet flown
+on hardware.
+
 Every float field is assigned through ``float()``: with the PyPI rclpy
 wheels used here, a Python ``int`` stored in a float64 field has been
 published as NaN.
