@@ -71,17 +71,35 @@ def test_nothing_adopted_is_no_fraction():
     assert c["latency_s"]["n"] == 0 and c["not_certified"] == []
 
 
-def test_guardian_hand_overs_split_at_the_end_of_the_clock():
-    records = [{"drone": "cf1", "reason": "no setpoint for 0.31 s", "t": 100.0},
-               {"drone": "cf1", "reason": "no setpoint for 0.32 s", "t": 105.3},
-               {"drone": "cf2", "reason": "no setpoint for 0.32 s", "t": 105.3}]
-    g = guardian_summary(records, clock_end_t=105.0, alive_at_end=True, exit_code=0)
-    assert g["handovers"] == 1 and g["details"] == records[:1]
+def _clock(t0, t1, sim0, rate=1.0, dt=1 / 240):
+    """/clock arrivals ``(monotonic, sim time)`` from ``t0`` to ``t1`` (s), sim advancing at
+    ``rate`` sim s per wall s."""
+    n = int(round((t1 - t0) / dt))
+    return [(t0 + k * dt, sim0 + rate * k * dt) for k in range(n + 1)]
+
+
+def test_guardian_hand_overs_in_flight_paused_and_after_the_end():
+    # wall 100..104 s: the clock runs; 104..104.5: the simulator stalls (sim time stands);
+    # 104.5..106: runs again; the last /clock arrives at 106.0
+    clock = _clock(100.0, 104.0, 0.0) + _clock(104.5, 106.0, 4.0)
+    rec = lambda drone, t: {"drone": drone, "reason": "no setpoint", "t": t, "silence_s": 0.32}
+    records = [rec("cf1", 102.0),      # the planner went silent with the clock running
+               rec("cf1", 104.4),      # silence 104.08..104.4 inside the stall
+               rec("cf2", 106.3),      # after the clock's end: the wind-down
+               rec("cf1", 106.32)]
+    g = guardian_summary(records, clock, alive_at_end=True, exit_code=0)
+    assert g["handovers"] == 1 and g["details"][0]["t"] == 102.0
+    assert g["details"][0]["sim_advance_s"] == pytest.approx(0.32, abs=0.01)
+    assert g["handovers_sim_paused"] == 1 and g["paused_details"][0]["t"] == 104.4
+    assert g["paused_details"][0]["sim_advance_s"] < 0.01
     assert g["handovers_after_sim_end"] == 2 and g["alive_at_end"] and g["exit_code"] == 0
+    # a silence that saw sim time pass, even slowly, is the planner's: counted in flight
+    slow = _clock(100.0, 103.0, 0.0, rate=0.5)
+    assert guardian_summary([rec("cf1", 102.0)], slow, True, 0)["handovers"] == 1
     # no clock ever received, or a record without a time: counted as in flight
-    assert guardian_summary(records, None, True, 0)["handovers"] == 3
-    assert guardian_summary([{"drone": "cf1", "reason": "x"}], 1.0, True, 0)["handovers"] == 1
-    assert guardian_summary([], 105.0, False, 1)["alive_at_end"] is False
+    assert guardian_summary(records, [], True, 0)["handovers"] == 4
+    assert guardian_summary([{"drone": "cf1", "reason": "x"}], clock, True, 0)["handovers"] == 1
+    assert guardian_summary([], clock, False, 1)["alive_at_end"] is False
 
 
 def _summary(certification, handovers=0):
@@ -91,7 +109,7 @@ def _summary(certification, handovers=0):
             "deadline_misses": 0, "fallbacks": 0, "modes": {"plan": 60},
             "certification": certification,
             "guardian": guardian_summary([{"drone": "cf2", "reason": "no setpoint", "t": 1.0}]
-                                         * handovers, 2.0, True, 0),
+                                         * handovers, [], True, 0),
             "recording": {"messages": 10, "topics": ["/clock"]},
             "sim_exit_code": 0, "planner_exit_code": 130}
 

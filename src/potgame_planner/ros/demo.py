@@ -45,8 +45,10 @@ attachment points), ``rod_broke``, ``crashed``, ``solve_time_s`` {``p50``,
 "certification not reported by the planner" when its status carries no
 certification counters), ``guardian``
 (:func:`~potgame_planner.ros.demo_report.guardian_summary`: ``handovers``
-while the simulator's clock ran -- 0 in a healthy run, else the demo exits
-1 --, ``handovers_after_sim_end``, ``alive_at_end``, ``exit_code``),
+in flight with the simulator's clock running -- 0 in a healthy run, else
+the demo exits 1 --, ``handovers_sim_paused`` (the simulator stalled, and
+the planner's sim-time stream with it), ``handovers_after_sim_end``,
+``alive_at_end``, ``exit_code``),
 ``recording`` (``mcap`` path, ``topics``, ``messages``, per-topic
 ``counts``, ``skipped`` topics), ``gif``, ``planner_exit_code``,
 ``sim_exit_code``, plus diagnostics (``recorded``: the same measures
@@ -191,7 +193,7 @@ class _Recorder:
         self.monitor: List[dict] = []
         self.guardian: List[dict] = []
         self.poses: Dict[str, Dict[float, tuple]] = {b: {} for b in bodies}
-        self.clock_end_t: Optional[float] = None     # time.monotonic() of the last /clock
+        self.clock: List[tuple] = []      # (time.monotonic(), sim time) of every /clock
         self._lock = threading.Lock()
         self._subs = [
             self.node.create_subscription(String, "/planner/status",
@@ -201,8 +203,7 @@ class _Recorder:
             self.node.create_subscription(String, "/guardian/status",
                                           lambda m: self._append_json(self.guardian, m),
                                           reliable),
-            # raw: only its arrival time matters (240 Hz, no decoding)
-            self.node.create_subscription(Clock, "/clock", self._on_clock, 10, raw=True)]
+            self.node.create_subscription(Clock, "/clock", self._on_clock, 10)]
         for b in bodies:
             self._subs.append(self.node.create_subscription(
                 PoseStamped, f"/{b}/pose", lambda m, n=b: self._on_pose(n, m),
@@ -235,8 +236,8 @@ class _Recorder:
         with self._lock:
             target.append(d)
 
-    def _on_clock(self, _msg) -> None:
-        self.clock_end_t = time.monotonic()
+    def _on_clock(self, msg) -> None:
+        self.clock.append((time.monotonic(), msg.clock.sec + 1e-9 * msg.clock.nanosec))
 
     def _on_pose(self, name, msg):
         t = round(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, 4)
@@ -507,7 +508,7 @@ def _fly(planner_cmd, sim_cmd, guardian_cmd, env, out: Path, recorder: "_Recorde
 
 
 def _summarise(world: _World, status: List[dict], poses, sim_summary: dict, codes: dict,
-               handovers: List[dict], clock_end_t: Optional[float]) -> dict:
+               handovers: List[dict], clock: List[tuple]) -> dict:
     """The summary's measures (see the module docstring) from what was recorded."""
     last = status[-1] if status else {}
     cycles = last.get("cycles", 0)
@@ -544,7 +545,7 @@ def _summarise(world: _World, status: List[dict], poses, sim_summary: dict, code
         "status_messages": len(status),
         "certified_fraction": certification["certified_fraction"],
         "certification": certification,
-        "guardian": guardian_summary(handovers, clock_end_t, codes["guardian_alive"],
+        "guardian": guardian_summary(handovers, clock, codes["guardian_alive"],
                                      codes["guardian"]),
         "planner_alive_at_end": codes["planner_alive"],
         "planner_exit_code": codes["planner"],
@@ -702,7 +703,7 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
     except (OSError, ValueError):
         sim_summary = {}
     summary = _summarise(world, recorder.status, recorder.poses, sim_summary, codes,
-                         recorder.handovers, recorder.clock_end_t)
+                         recorder.handovers, recorder.clock)
     summary.update({
         "wall_time_s": round(time.monotonic() - t_wall0, 2),
         "nodes": kind,
@@ -761,6 +762,7 @@ def format_summary(s: dict) -> str:
         f"fallbacks {s['fallbacks']}, modes {s['modes']}",
         *_certification_lines(s["certification"]),
         f"guardian:          {g['handovers']} hand-overs in flight{_handover_text(g)}, "
+        f"{g['handovers_sim_paused']} while the simulator paused, "
         f"{g['handovers_after_sim_end']} after the simulation ended; "
         f"{'running' if g['alive_at_end'] else 'NOT running'} at the end",
         "recording:         " + (f"{rec['messages']} messages on {len(rec['topics'])} topics"
@@ -815,6 +817,10 @@ def main(argv=None) -> int:
     if g["handovers"]:
         print(f"demo: the guardian handed {g['handovers']} drone(s) over during a flight "
               f"that should not need it: see {s['logs']['guardian']}", file=sys.stderr)
+    if g["handovers_sim_paused"]:
+        print(f"demo: warning: the guardian handed {g['handovers_sim_paused']} drone(s) over "
+              f"while the simulator paused (its clock, and the planner's setpoints with it, "
+              f"stood still: the machine is too loaded for real time)", file=sys.stderr)
     safe = (s["arrived"] and not s["rod_broke"] and not s["crashed"]
             and s["min_clearance_m"] is not None and s["keepout_radius_m"] is not None
             and s["min_clearance_m"] >= s["keepout_radius_m"]

@@ -7,7 +7,8 @@ functions so that they can be tested on synthetic message lists.
 """
 from __future__ import annotations
 
-from typing import Dict, Iterable, List, Optional
+from bisect import bisect_right
+from typing import Dict, Iterable, List, Optional, Tuple
 
 import numpy as np
 
@@ -83,37 +84,75 @@ def certification_summary(status: List[dict]) -> dict:
     }
 
 
-def guardian_summary(handovers: List[dict], clock_end_t: Optional[float],
-                     alive_at_end: bool, exit_code: Optional[int]) -> dict:
-    """The guardian's hand-overs, split into those during the flight and after it.
+PAUSE_BELOW_S = 0.1
+"""Sim time (s) below which a hand-over's silence counts as the simulator's pause:
+two setpoint periods at the planner's 20 Hz."""
+
+
+def _sim_time_at(clock, t: float) -> Optional[float]:
+    """Sim time of the newest ``/clock`` that arrived at or before monotonic time ``t``."""
+    i = bisect_right([c[0] for c in clock], t) - 1
+    return clock[i][1] if i >= 0 else None
+
+
+def guardian_summary(handovers: List[dict], clock: List[Tuple[float, float]],
+                     alive_at_end: bool, exit_code: Optional[int],
+                     pause_below_s: float = PAUSE_BELOW_S) -> dict:
+    """The guardian's hand-overs: in flight, while the simulator paused, after its end.
+
+    The guardian counts silence on the steady wall clock; the planner streams
+    on the simulator's clock.  On hardware the two run together.  Here the
+    simulator can stall (a loaded machine) or stop (the end of the run), and
+    the planner's setpoints stop with it: the guardian then hands over
+    although the planner did nothing wrong.  Each hand-over is therefore
+    placed by what the simulator's clock did during its silence.
 
     Parameters
     ----------
     handovers : list of dict
         The guardian's records (its latest ``/guardian/status`` list): each
         with ``drone``, ``reason``, ``t`` (the guardian's steady clock, s:
-        CLOCK_MONOTONIC, the clock of Python's ``time.monotonic``) and the
-        service outcomes.
-    clock_end_t : float or None
-        ``time.monotonic()`` when the demo received the simulator's last
-        ``/clock`` (None: never; then every hand-over counts as in flight).  When the simulator stops, its clock stops
-        and with it the planner's sim-time setpoint timer, so the guardian
-        sees silence and hands over ``silence_timeout_s`` later: a hand-over
-        after the clock's end is the run's wind-down, not a fault in flight.
+        CLOCK_MONOTONIC, the clock of Python's ``time.monotonic``),
+        ``silence_s`` and the service outcomes.
+    clock : list of (float, float)
+        Every ``/clock`` the demo received: ``(time.monotonic(), sim time)``
+        in s, in arrival order.
     alive_at_end : bool
         The guardian was still running when the simulator exited.
     exit_code : int or None
+    pause_below_s : float
+        A hand-over whose silence saw less sim time pass than this (s) was
+        caused by the simulator's pause.
 
     Returns
     -------
     dict
-        ``handovers`` (count while the simulator's clock ran), ``details``
-        (those records), ``handovers_after_sim_end`` (count),
-        ``alive_at_end``, ``exit_code``.
+        ``handovers``: the count in flight with the simulator's clock
+        running (the planner really went silent: 0 in a healthy run);
+        ``details``: those records, each with ``sim_advance_s`` (sim time
+        passed during its silence); ``handovers_sim_paused`` (count) and
+        ``paused_details``; ``handovers_after_sim_end`` (after the last
+        ``/clock``: the run's wind-down); ``alive_at_end``, ``exit_code``.
+        A record without a time, or any record when no ``/clock`` arrived,
+        counts as in flight (nothing is hidden).
     """
-    # without a clock end or a time, a hand-over counts as in flight (nothing hidden)
-    during = [h for h in handovers
-              if clock_end_t is None or h.get("t") is None or h["t"] <= clock_end_t]
-    return {"handovers": len(during), "details": during,
-            "handovers_after_sim_end": len(handovers) - len(during),
+    clock = list(clock)
+    end = clock[-1][0] if clock else None
+    flight, paused, after = [], [], []
+    for h in handovers:
+        t, silence = h.get("t"), h.get("silence_s")
+        if end is None or t is None:
+            flight.append(dict(h, sim_advance_s=None))
+            continue
+        if t > end:
+            after.append(h)
+            continue
+        now = _sim_time_at(clock, t)
+        before = _sim_time_at(clock, t - (silence or 0.0))
+        advance = None if now is None or before is None else round(now - before, 4)
+        record = dict(h, sim_advance_s=advance)
+        (paused if advance is not None and advance < pause_below_s else flight).append(record)
+    return {"handovers": len(flight), "details": flight,
+            "handovers_sim_paused": len(paused), "paused_details": paused,
+            "handovers_after_sim_end": len(after),
             "alive_at_end": bool(alive_at_end), "exit_code": exit_code}
