@@ -73,7 +73,8 @@ class GuardianNode(Node):
             _RELIABLE_1) for d in drones for suffix, cls in types.items()]
         self._subs.append(self.create_subscription(
             String, "/planner/status", lambda _m: self.watch.saw_heartbeat(self._t()), 10))
-        self._hl_clients = {d: hl.HighLevelClient(self, d, self.config.command_interface) for d in drones}
+        self._hl_clients = {d: hl.HighLevelClient(self, d, self.config.command_interface)
+                            for d in drones}
         self._status_pub = self.create_publisher(String, "/guardian/status", 10)
         self._timer = self.create_timer(1.0 / self.config.check_rate_hz, self._check,
                                         clock=self._steady)
