@@ -103,3 +103,44 @@ def test_topic_seen_only_through_a_subscriber_waits_for_its_publisher(tmp_path):
     finally:
         rclpy.try_shutdown(context=ctx)
     assert rec.counts.get("/h1/pose", 0) >= 20, rec.counts
+
+
+def test_expected_topic_is_recorded_from_its_first_message(tmp_path):
+    """expect(): subscribed before the publisher exists, so the first message is kept
+    (discovery here would take 100 s: only expect() can have subscribed)."""
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=DOMAIN_ID)
+    try:
+        listener = rclpy.create_node("bag_recorder_expect", context=ctx)
+        rec = McapRecorder(tmp_path / "expect.mcap")
+        recorder = TopicRecorder(listener, rec, discover_period_s=100.0)
+        recorder.expect("/planner/status", "std_msgs/msg/String", reliable=True, depth=10)
+        recorder.expect("/h2/pose", "geometry_msgs/msg/PoseStamped", reliable=False, depth=5)
+        assert {"/planner/status", "/h2/pose"} <= set(recorder.topics)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(listener)
+        spin = threading.Thread(target=ex.spin, daemon=True)
+        spin.start()
+        talker = rclpy.create_node("late_status", context=ctx)
+        pub = talker.create_publisher(String, "/planner/status", 10)
+        pose_pub = talker.create_publisher(PoseStamped, "/h2/pose", qos_profile_sensor_data)
+        deadline = time.monotonic() + 10.0
+        while (pub.get_subscription_count() < 1 or pose_pub.get_subscription_count() < 1) \
+                and time.monotonic() < deadline:
+            time.sleep(0.02)
+        pub.publish(String(data="first"))          # at once: no discovery round in between
+        pose_pub.publish(PoseStamped())
+        time.sleep(0.5)
+        recorder.stop()
+        ex.shutdown(timeout_sec=2.0)
+        rec.close()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    with open(tmp_path / "expect.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        qos = {c.topic: c.metadata["offered_qos_profiles"] for c in summary.channels.values()}
+        got = [m.data for _, c, _, m in reader.iter_decoded_messages()
+               if c.topic == "/planner/status"]
+    assert got == ["first"]
+    assert "best_effort" in qos["/h2/pose"] and "reliable" in qos["/planner/status"]

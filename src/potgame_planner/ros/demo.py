@@ -10,19 +10,22 @@ discovery limited to this machine.  Without an install (a source checkout
 before ``colcon build``) it falls back to ``python -m <module>`` (see
 :data:`MODULES`) and ``config/*.yaml`` (development only).
 
-Sequence: start the planner; wait until it has built its OCP and advertises
-``/planner/status``; start the guardian and wait until it advertises
-``/guardian/status`` (it watches the setpoint streams from their first
-message on); start the simulator, which holds its clock at t = 0
-(``start_when_connected``) until it has discovered the planner's setpoint
-publishers, so the humans start walking at t = 0 as the scenario says, with
-the planner connected.  Meanwhile the demo's recorder node (a private rclpy
-context) keeps ``/planner/status``, ``/sim/monitor``, ``/guardian/status``
-and all poses for the summary, and records every topic of the graph
-(``/clock``, poses, setpoints, plans, markers, status, monitor,
+Sequence: the demo's recorder node (a private rclpy context) starts first:
+it keeps ``/planner/status``, ``/sim/monitor``, ``/guardian/status``,
+``/clock`` and all poses for the summary, and records every topic of the
+graph (``/clock``, poses, setpoints, plans, markers, status, monitor,
 ``/guardian/status``, ``/rosout``; not ``/parameter_events``) into
 ``<out>/demo.mcap`` (:class:`potgame_shared.ros.recorder.TopicRecorder`;
-rosbag2-compatible MCAP, CDR, definitions embedded).  Wait until the
+rosbag2-compatible MCAP, CDR, definitions embedded), the nodes' known topics
+subscribed in advance so that each is recorded from its first message.
+Start the guardian and wait until it advertises ``/guardian/status`` (it
+watches the setpoint streams from their first message on); start the
+simulator, which holds its clock at t = 0 (``start_when_connected``) until
+it has discovered the planner's setpoint publishers, and wait until the
+recorder hears its ``/clock`` and every pose; start the planner and wait
+until it has built its OCP and advertises ``/planner/status`` (its setpoint
+publishers appear then, the simulator's clock starts, the humans start
+walking at t = 0 as the scenario says, with the planner connected).  Wait until the
 simulator exits (exit 0 = the drones arrived) or the time limit; stop the
 guardian, then the planner, with SIGINT; write ``<out>/summary.json``,
 ``<out>/paths.png`` and ``<out>/demo.gif`` (top and side view drawn from the
@@ -54,7 +57,8 @@ the planner's sim-time stream with it), ``handovers_after_sim_end``,
 ``sim_exit_code``, plus diagnostics (``recorded``: the same measures
 recomputed from the recorded poses; ``sim_connect_wait_s``: wall time the
 simulator held t = 0 until the planner's setpoint publishers were
-discovered; log file paths; the ROS domain id).
+discovered, which includes the planner's start and OCP build; log file
+paths; the ROS domain id).
 """
 from __future__ import annotations
 
@@ -161,6 +165,28 @@ def default_domain_id() -> int:
 
 
 # ----------------------------------------------------------------- recorder
+def _expected_topics(bodies: List[str], drones: List[str]):
+    """``(topic, type, reliable, depth)`` the nodes will publish, as they publish them.
+
+    Recorded from their first message (:meth:`TopicRecorder.expect`): the
+    simulator's ``/clock``, poses (sensor-data QoS) and monitor, the
+    planner's setpoints (either command), plans, markers and status, the
+    guardian's status.  Anything else is found by discovery.
+    """
+    out = [("/clock", "rosgraph_msgs/msg/Clock", True, 10),
+           ("/sim/monitor", "std_msgs/msg/String", True, 10),
+           ("/planner/status", "std_msgs/msg/String", True, 10),
+           ("/planner/markers", "visualization_msgs/msg/MarkerArray", True, 1),
+           ("/guardian/status", "std_msgs/msg/String", True, 10)]
+    out += [(f"/{b}/pose", "geometry_msgs/msg/PoseStamped", False, 5) for b in bodies]
+    for d in drones:
+        out += [(f"/{d}/cmd_full_state", "trajectory_msgs/msg/MultiDOFJointTrajectory",
+                 True, 1),
+                (f"/{d}/cmd_position", "geometry_msgs/msg/PoseStamped", True, 1),
+                (f"/{d}/plan", "nav_msgs/msg/Path", True, 1)]
+    return out
+
+
 class _Recorder:
     """The demo's recorder node, in a private rclpy context.
 
@@ -171,7 +197,8 @@ class _Recorder:
     :class:`~potgame_shared.recording.McapRecorder`).
     """
 
-    def __init__(self, domain_id: int, bodies: List[str], mcap_path: Optional[Path] = None):
+    def __init__(self, domain_id: int, bodies: List[str], mcap_path: Optional[Path] = None,
+                 drones: List[str] = ()):
         import rclpy
         from geometry_msgs.msg import PoseStamped
         from rclpy.executors import SingleThreadedExecutor
@@ -213,6 +240,8 @@ class _Recorder:
             self.mcap = McapRecorder(mcap_path)
             try:
                 self.topics = TopicRecorder(self.node, self.mcap)
+                for topic, type_name, reliable, depth in _expected_topics(bodies, drones):
+                    self.topics.expect(topic, type_name, reliable, depth)
             except Exception:
                 self.mcap.abort()           # no half-written file
                 raise
@@ -412,8 +441,13 @@ class _World:
 
 
 def _node_commands(cmds, config: Path, scenario: str, sim_summary_path: Path,
-                   timeout_s: float, real_time_factor: float, sim_params, planner_params):
-    """The planner's and the simulator's command lines (``--ros-args`` included)."""
+                   timeout_s: float, real_time_factor: float, sim_params, planner_params,
+                   connect_timeout_s: float = 30.0):
+    """The planner's and the simulator's command lines (``--ros-args`` included).
+
+    ``connect_timeout_s``: wall time the simulator holds t = 0 waiting for the
+    planner's setpoint publishers (the planner starts after it).
+    """
     planner_cmd = cmds["planner_node"] + [
         "--ros-args", "--params-file", str(config / "planner.yaml"),
         "-p", "use_sim_time:=true", "-p", f"scenario:={scenario}"]
@@ -423,7 +457,8 @@ def _node_commands(cmds, config: Path, scenario: str, sim_summary_path: Path,
         "--ros-args", "--params-file", str(config / "sim.yaml"),
         "-p", "gui:=false", "-p", f"real_time_factor:={float(real_time_factor)}",
         "-p", f"timeout_s:={float(timeout_s)}", "-p", f"summary_path:={sim_summary_path}",
-        "-p", f"scenario:={scenario}", "-p", "start_when_connected:=true"]
+        "-p", f"scenario:={scenario}", "-p", "start_when_connected:=true",
+        "-p", f"connect_timeout_s:={float(connect_timeout_s)}"]
     for k, v in (sim_params or {}).items():
         sim_cmd += ["-p", f"{k}:={_param_text(v)}"]
     return planner_cmd, sim_cmd
@@ -454,14 +489,32 @@ def _wait_until_ready(proc: subprocess.Popen, recorder: "_Recorder", timeout_s: 
         time.sleep(0.1)
 
 
+def _wait_for_world(sim: subprocess.Popen, recorder: "_Recorder", timeout_s: float,
+                    log_path: Path) -> None:
+    """Until the recorder hears the simulator: a ``/clock`` and every body's pose."""
+    deadline = time.monotonic() + timeout_s
+    while not (recorder.clock and all(recorder.poses.values())):
+        if sim.poll() is not None:
+            raise DemoError(f"sim_node exited with {sim.returncode} before the recorder "
+                            f"heard it:\n{_tail(log_path)}")
+        if time.monotonic() > deadline:
+            raise DemoError(f"the recorder heard no /clock and poses from sim_node after "
+                            f"{timeout_s:.0f} s:\n{_tail(log_path)}")
+        time.sleep(0.1)
+
+
 def _fly(planner_cmd, sim_cmd, guardian_cmd, env, out: Path, recorder: "_Recorder",
          wall_limit_s: float, ready_timeout_s: float, sim_nice: int, log) -> dict:
-    """Start the planner, then the guardian, then the simulator; wait for the flight; stop.
+    """Start the guardian, the simulator, then the planner; wait for the flight; stop.
 
-    The guardian must be watching before the first setpoint (it arms a drone
-    on its first setpoint), so the simulator, whose clock starts the
-    planner's streaming, starts last.  After the flight the guardian is
-    stopped before the planner: a planner stopped on purpose is no fault.
+    The order makes the recording whole and the guardian watchful from the
+    first setpoint on: the guardian arms a drone at its first setpoint, so it
+    starts first; the simulator holds its clock at 0 until the planner's
+    setpoint publishers appear (after the planner built its OCP), so it
+    starts before the planner and the recorder hears it before the flight
+    starts; the recorder has subscribed the planner's topics in advance.
+    After the flight the guardian is stopped before the planner: a planner
+    stopped on purpose is no fault.
 
     Returns the exit codes (``sim``, ``planner``, ``guardian``) and
     ``planner_alive`` / ``guardian_alive`` (still running when the
@@ -471,12 +524,7 @@ def _fly(planner_cmd, sim_cmd, guardian_cmd, env, out: Path, recorder: "_Recorde
     t0 = time.monotonic()
     logs = {n: open(out / f"{n.split('_')[0]}.log", "w") for n in EXE}
     try:
-        log(f"[demo] starting planner: {' '.join(planner_cmd)}")
-        procs["planner"] = subprocess.Popen(planner_cmd, env=env, stdout=logs["planner_node"],
-                                            stderr=subprocess.STDOUT)
-        _wait_until_ready(procs["planner"], recorder, ready_timeout_s, out / "planner.log")
-        log(f"[demo] planner ready after {time.monotonic() - t0:.1f} s; starting guardian: "
-            f"{' '.join(guardian_cmd)}")
+        log(f"[demo] starting guardian: {' '.join(guardian_cmd)}")
         procs["guardian"] = subprocess.Popen(guardian_cmd, env=env,
                                              stdout=logs["guardian_node"],
                                              stderr=subprocess.STDOUT)
@@ -487,6 +535,13 @@ def _fly(planner_cmd, sim_cmd, guardian_cmd, env, out: Path, recorder: "_Recorde
         procs["sim"] = sim = subprocess.Popen(
             sim_cmd, env=env, stdout=logs["sim_node"], stderr=subprocess.STDOUT,
             preexec_fn=(lambda: os.nice(sim_nice)) if sim_nice else None)
+        _wait_for_world(sim, recorder, ready_timeout_s, out / "sim.log")
+        log(f"[demo] sim holding t = 0, recorded after {time.monotonic() - t0:.1f} s; "
+            f"starting planner: {' '.join(planner_cmd)}")
+        procs["planner"] = subprocess.Popen(planner_cmd, env=env, stdout=logs["planner_node"],
+                                            stderr=subprocess.STDOUT)
+        _wait_until_ready(procs["planner"], recorder, ready_timeout_s, out / "planner.log")
+        log(f"[demo] planner ready after {time.monotonic() - t0:.1f} s; flying")
         try:
             sim_code = sim.wait(timeout=wall_limit_s)
         except subprocess.TimeoutExpired:
@@ -683,15 +738,16 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
 
     _clear_previous(out, log)
     sim_summary_path = out / "sim_summary.json"
+    # the simulator waits while the recorder hears it and the planner builds its OCP
     planner_cmd, sim_cmd = _node_commands(cmds, config, world.path, sim_summary_path,
                                           timeout_s, real_time_factor, sim_params,
-                                          planner_params)
+                                          planner_params, 2.0 * ready_timeout_s + 10.0)
     guardian_cmd = _guardian_command(cmds, config, world.path, guardian_params)
 
     log(f"[demo] {kind} nodes, ROS_DOMAIN_ID={domain}, discovery LOCALHOST; logs in {out}/")
     t_wall0 = time.monotonic()
     recorder = _Recorder(domain, world.drones + world.humans,
-                         out / "demo.mcap" if record else None)
+                         out / "demo.mcap" if record else None, world.drones)
     try:
         codes = _fly(planner_cmd, sim_cmd, guardian_cmd, env, out, recorder,
                      timeout_s / max(real_time_factor, 1e-3) + 60.0, ready_timeout_s,

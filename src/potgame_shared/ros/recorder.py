@@ -10,6 +10,8 @@ message to a
 :class:`~potgame_shared.recording.McapRecorder`.  Topics whose type the
 recorder does not know (e.g. ``crazyflie_interfaces`` from a user's
 workspace) are skipped and listed in :attr:`TopicRecorder.skipped`.
+Topics that must be recorded from their very first message can be
+subscribed in advance with :meth:`TopicRecorder.expect`.
 """
 from __future__ import annotations
 
@@ -79,35 +81,48 @@ class TopicRecorder:
                 continue
             self._subscribe(topic, types[0])
 
-    def _subscribe(self, topic: str, type_name: str) -> None:
+    def expect(self, topic: str, type_name: str, reliable: bool, depth: int = 10) -> None:
+        """Record ``topic`` from now on, before its publisher exists.
+
+        For topics whose publishers start later and must be recorded from
+        their first message: discovery alone subscribes only once the
+        publisher is seen (up to ``discover_period_s`` plus a discovery
+        round later).  ``reliable`` and ``depth`` are the QoS the publisher
+        will offer (they are stored as its ``offered_qos_profiles``); a
+        subscription for a reliable topic is reliable, else best effort.
+        """
+        if topic not in self._subs and topic not in self.exclude:
+            self._subscribe(topic, type_name, (reliable, depth, False))
+
+    def _subscribe(self, topic: str, type_name: str, offered=None) -> None:
+        """Subscribe ``topic``; ``offered`` = (reliable, depth, transient_local) or
+        None: the QoS its publishers offer now."""
+        if offered is None:
+            infos = self.node.get_publishers_info_by_topic(topic)
+            # best effort if any publisher is (a reliable request would not match it);
+            # transient local only if all are
+            offered = (
+                not any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
+                        for i in infos),
+                max(1, infos[0].qos_profile.depth) if infos else 10,
+                bool(infos) and all(i.qos_profile.durability ==
+                                    DurabilityPolicy.TRANSIENT_LOCAL for i in infos))
+        reliable, depth, latched = offered
         try:
             cls = message_class(type_name)
-            self.recorder.add_topic(topic, type_name, self._offered_qos(topic))
+            self.recorder.add_topic(topic, type_name, qos_metadata(reliable, depth, latched))
         except (ImportError, AttributeError, ValueError, RecordingError) as err:
             self.skipped[topic] = str(err)
             return
-        infos = self.node.get_publishers_info_by_topic(topic)
-        best_effort = any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
-                          for i in infos)
-        latched = bool(infos) and all(
-            i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
         qos = QoSProfile(
             history=HistoryPolicy.KEEP_LAST, depth=100,
-            reliability=ReliabilityPolicy.BEST_EFFORT if best_effort
-            else ReliabilityPolicy.RELIABLE,
+            reliability=ReliabilityPolicy.RELIABLE if reliable
+            else ReliabilityPolicy.BEST_EFFORT,
             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
             else DurabilityPolicy.VOLATILE)
         self._subs[topic] = self.node.create_subscription(
             cls, topic, lambda data, t=topic, n=type_name: self._on_message(t, n, data),
             qos, raw=True)
-
-    def _offered_qos(self, topic: str) -> str:
-        infos = self.node.get_publishers_info_by_topic(topic)
-        if not infos:
-            return qos_metadata(True)
-        q = infos[0].qos_profile
-        return qos_metadata(q.reliability != ReliabilityPolicy.BEST_EFFORT, max(1, q.depth),
-                            q.durability == DurabilityPolicy.TRANSIENT_LOCAL)
 
     def _on_message(self, topic: str, type_name: str, data: bytes) -> None:
         with self._lock:
