@@ -191,10 +191,11 @@ class _Recorder:
     """The demo's recorder node, in a private rclpy context.
 
     Keeps what the summary needs (status, monitor, poses, the guardian's
-    hand-overs, when the last ``/clock`` arrived) and, with ``mcap_path``,
-    records every topic of the graph into that MCAP file
+    hand-overs, each ``/clock`` with its arrival time) and, with
+    ``mcap_path``, records every topic of the graph into that MCAP file
     (:class:`~potgame_shared.ros.recorder.TopicRecorder` writing to a
-    :class:`~potgame_shared.recording.McapRecorder`).
+    :class:`~potgame_shared.recording.McapRecorder`; the topics of
+    :func:`_expected_topics` subscribed in advance).
     """
 
     def __init__(self, domain_id: int, bodies: List[str], mcap_path: Optional[Path] = None,
