@@ -172,8 +172,9 @@ def test_recording_reads_back(demo, request):
     for d in drones:
         t = _stamps(messages[f"/{d}/cmd_full_state"])
         assert 15.0 <= _rate_hz(t) <= 25.0 and len(t) >= 0.8 * 20 * flight, (d, len(t))
-        assert len(messages[f"/{d}/plan"]) >= 0.8 * 10 * flight
-        assert all(len(m.poses) >= 2 for _, m in messages[f"/{d}/plan"])
+        # a cycle without a plan yet publishes an empty path; the others the horizon
+        horizons = [len(m.poses) for _, m in messages[f"/{d}/plan"] if m.poses]
+        assert len(horizons) >= 0.8 * 10 * flight and min(horizons) >= 2, horizons
     status = [json.loads(m.data) for _, m in messages["/planner/status"]]
     t = np.array([s["time"] for s in status])
     assert np.all(np.diff(t) > 0) and 7.0 <= _rate_hz(t) <= 13.0, _rate_hz(t)
