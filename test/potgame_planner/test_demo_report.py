@@ -137,3 +137,18 @@ def test_demo_fails_when_the_guardian_had_to_act_or_was_gone(monkeypatch, capsys
     assert demo.main(["--out", "unused"]) == code
     err = capsys.readouterr().err
     assert ("handed 1 drone(s) over" in err) == bool(handovers)
+
+
+def test_lifecycle_is_confirmed_only_in_order_and_complete():
+    from potgame_planner.ros.demo_report import lifecycle_summary
+    good = [{"phase": p, "t": t} for p, t in (("on_ground", 0.0), ("taking_off", 0.1),
+                                              ("streaming", 2.8), ("landing", 7.4),
+                                              ("landed", 10.4))]
+    s = lifecycle_summary({"cf1": good, "cf2": good}, from_floor=True)
+    assert s["confirmed"] and s["drones"]["cf1"]["phases"]["landed"] == 10.4
+    never_landed = good[:-1]
+    assert lifecycle_summary({"cf1": good, "cf2": never_landed}, True)["confirmed"] is False
+    swapped = [good[0], {"phase": "streaming", "t": 0.05}, *good[1:]]   # streamed first
+    assert lifecycle_summary({"cf1": swapped}, True)["confirmed"] is False
+    assert lifecycle_summary({"cf1": good[2:3]}, from_floor=False)["confirmed"] is True
+    assert lifecycle_summary({}, True)["confirmed"] is None

@@ -79,7 +79,8 @@ import numpy as np
 from potgame_shared.ros.share import SOURCE_ROOT, default_scenario_path
 
 from ..scenario import load_scenario
-from .demo_report import certification_summary, guardian_summary, percentiles
+from .demo_report import (certification_summary, guardian_summary, lifecycle_summary,
+                          percentiles)
 
 EXE = ("sim_node", "planner_node", "guardian_node")
 MODULES = {"sim_node": "potgame_sim.ros.sim_node",
@@ -670,7 +671,7 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
              source: Optional[bool] = None, sim_params: Optional[dict] = None,
              planner_params: Optional[dict] = None, scenario: Optional[str] = None,
              sim_nice: int = 5, plot: bool = True, record: bool = True, gif: bool = True,
-             guardian_params: Optional[dict] = None,
+             guardian_params: Optional[dict] = None, from_floor: bool = True,
              ready_timeout_s: float = 90.0, log=print) -> dict:
     """Run the closed loop once and summarise it.
 
@@ -707,6 +708,13 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
         Record every topic into ``demo.mcap``.
     gif : bool
         Draw ``demo.gif`` from the recording (needs ``record``).
+    from_floor : bool
+        Fly floor to floor (default): the drones start on the floor
+        (``start_on_ground``), the planner takes off through the high-level
+        commander, plans, and lands on arrival (``on_arrival: land``); the
+        run ends when they have landed (``exit_when_landed``).  ``False``:
+        they start hovering and the run ends on arrival.  ``sim_params`` /
+        ``planner_params`` override these.
     ready_timeout_s : float
         Wall time allowed for the planner and the guardian to start.
     log : callable
@@ -738,6 +746,9 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
     world = _World.load(scenario or str(default_scenario_path(config)))
 
     _clear_previous(out, log)
+    if from_floor:
+        sim_params = {"start_on_ground": True, "exit_when_landed": True, **(sim_params or {})}
+        planner_params = {"on_arrival": "land", **(planner_params or {})}
     sim_summary_path = out / "sim_summary.json"
     # the simulator waits while the recorder hears it and the planner builds its OCP
     planner_cmd, sim_cmd = _node_commands(cmds, config, world.path, sim_summary_path,
@@ -761,6 +772,7 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
         sim_summary = {}
     summary = _summarise(world, recorder.status, recorder.poses, sim_summary, codes,
                          recorder.handovers, recorder.clock)
+    summary["lifecycle"] = lifecycle_summary(sim_summary.get("phase_log"), from_floor)
     summary.update({
         "wall_time_s": round(time.monotonic() - t_wall0, 2),
         "nodes": kind,
@@ -803,6 +815,15 @@ def _handover_text(g: dict) -> str:
     return "".join(f" ({h.get('drone')}: {h.get('reason')})" for h in g["details"])
 
 
+def _lifecycle_line(life: Optional[dict]) -> str:
+    if not life or life["confirmed"] is None:
+        return "lifecycle:         n/a (no phase log from the simulator)"
+    first = next(iter(life["drones"].values()))["phases"]
+    steps = " -> ".join(f"{p} {_fmt(first[p], 2)} s" for p in life["expected"])
+    return (f"lifecycle:         {'confirmed' if life['confirmed'] else 'NOT confirmed'} "
+            f"by the sim monitor for {len(life['drones'])} drones ({steps})")
+
+
 def format_summary(s: dict) -> str:
     """Human-readable lines of a summary."""
     st = s["solve_time_s"]
@@ -818,6 +839,7 @@ def format_summary(s: dict) -> str:
         f"planning cycles:   {s['cycles']}, deadline misses {s['deadline_misses']}, "
         f"fallbacks {s['fallbacks']}, modes {s['modes']}",
         *_certification_lines(s["certification"]),
+        _lifecycle_line(s.get("lifecycle")),
         f"guardian:          {g['handovers']} hand-overs in flight{_handover_text(g)}, "
         f"{g['handovers_sim_paused']} while the simulator paused, "
         f"{g['handovers_after_sim_end']} after the simulation ended; "
@@ -849,6 +871,9 @@ def main(argv=None) -> int:
     p.add_argument("--timeout", type=float, default=60.0, help="sim-time limit (s)")
     p.add_argument("--rtf", type=float, default=1.0, help="sim real-time factor (default 1)")
     p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default 60 + pid %% 40)")
+    p.add_argument("--hover-start", action="store_true",
+                   help="start hovering and end on arrival (default: take off from the "
+                        "floor, fly, land)")
     args = p.parse_args(argv)
     if not args.timeout > 0 or not args.rtf > 0:
         print("demo: error: --timeout and --rtf must be positive", file=sys.stderr)
@@ -859,7 +884,7 @@ def main(argv=None) -> int:
     try:
         s = run_demo(args.install, args.out, timeout_s=args.timeout,
                      real_time_factor=args.rtf, domain_id=args.domain_id,
-                     source=True if args.source else None)
+                     source=True if args.source else None, from_floor=not args.hover_start)
     except DemoError as e:
         print(f"demo: error: {e}", file=sys.stderr)
         return 1
@@ -881,7 +906,8 @@ def main(argv=None) -> int:
     safe = (s["arrived"] and not s["rod_broke"] and not s["crashed"]
             and s["min_clearance_m"] is not None and s["keepout_radius_m"] is not None
             and s["min_clearance_m"] >= s["keepout_radius_m"]
-            and g["handovers"] == 0 and g["alive_at_end"])
+            and g["handovers"] == 0 and g["alive_at_end"]
+            and s["lifecycle"]["confirmed"] is not False)
     return 0 if safe else 1
 
 

@@ -156,3 +156,39 @@ def guardian_summary(handovers: List[dict], clock: List[Tuple[float, float]],
             "handovers_sim_paused": len(paused), "paused_details": paused,
             "handovers_after_sim_end": len(after),
             "alive_at_end": bool(alive_at_end), "exit_code": exit_code}
+
+
+LIFECYCLE = ("on_ground", "taking_off", "streaming", "landing", "landed")
+"""The phases a floor-to-floor flight passes through, in order (the simulator's names)."""
+
+
+def lifecycle_summary(phase_log: Dict[str, List[dict]] | None, from_floor: bool) -> dict:
+    """Did every drone go on the floor -> take-off -> planned flight -> landing -> landed?
+
+    Parameters
+    ----------
+    phase_log : dict drone -> list of {"phase": str, "t": float}
+        The simulator monitor's phase log (sim time, s), in time order.
+    from_floor : bool
+        The run started on the floor (else only the flight is expected).
+
+    Returns
+    -------
+    dict
+        ``confirmed`` (bool, or None without a log), ``expected`` (the phase
+        sequence), and per drone the sim time each expected phase first began
+        (``None`` if it never did) and ``order_ok``.
+    """
+    expected = LIFECYCLE if from_floor else ("streaming",)
+    if not phase_log:
+        return {"confirmed": None, "expected": list(expected), "drones": {}}
+    drones = {}
+    for name, log in phase_log.items():
+        first = {}
+        for entry in log:
+            first.setdefault(entry.get("phase"), entry.get("t"))
+        times = [first.get(p) for p in expected]
+        order_ok = all(t is not None for t in times) and times == sorted(times)
+        drones[name] = {"phases": dict(zip(expected, times)), "order_ok": order_ok}
+    return {"confirmed": all(d["order_ok"] for d in drones.values()),
+            "expected": list(expected), "drones": drones}
