@@ -34,8 +34,12 @@ planner_node:
     max_solve_time_s: 0.25        # wall-time cap of a cycle's solve, half per attempt with a fallback (s, 0 = none)
     warm_start: true              # previous plan, shifted by the elapsed steps
     solver_process: true          # solve in a worker process (CasADi re-acquires the GIL)
-    certify: false                # best-response Nash gap of every solve (costly)
+    # Certify every adopted plan in flight: its best-response Nash gap, computed
+    # in the solver process between solves (never delaying a cycle); reported
+    # in /planner/status as "certificate" and the plans_* counters.
+    certify: true
     certify_tol: 0.001
+    certify_fresh_start: false    # best responses also from a fresh start (slower)
     # Human model: "bounded" = players whose predicted speed stays in
     # [estimate, estimate + human_speed_tol_mps] and turn rate within
     # human_turn_rate_max (they keep walking, as people do); "game" = the
@@ -56,3 +60,4 @@ planner_node:
     max_setpoint_speed_mps: 1.2
     max_setpoint_accel_mps2: 3.0
     solve_delay_s: 0.0            # TEST HOOK: sleep in every solve (s); keep 0
+    certify_delay_s: 0.0          # TEST HOOK: sleep before each best response (s); keep 0

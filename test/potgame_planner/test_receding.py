@@ -342,14 +342,24 @@ def test_drone_yaw_is_unwrapped_toward_the_goal_yaw(rod_two_humans):
 def test_certify_reports_the_nash_gap(rod_two_humans, real_planner_factory):
     pl = real_planner_factory(certify=True)
     r = pl.update(0.0, *_poses(rod_two_humans, 0.0))
-    assert r.solved and r.certified is True
-    assert r.nash_gap is not None and abs(r.nash_gap) <= 1e-3
-    assert pl.status()["nash_gap"] == pytest.approx(r.nash_gap, rel=1e-3, abs=1e-12)
+    assert r.solved
+    # in flight: the plan's certificate comes back after the cycle that adopted it
+    for _ in range(200):
+        pl.collect_certificates()
+        if pl.certificate is not None:
+            break
+        import time
+        time.sleep(0.01)
+    cert = pl.status()["certificate"]
+    assert cert["plan_stamp"] == 0.0 and cert["certified"] is True, cert
+    assert cert["nash_gap"] is not None and abs(cert["nash_gap"]) <= 1e-3
     # bounded humans: only the drones' best responses are meaningful (and computed)
     assert set(pl.solver.certifier.best_response) == {"cf1", "cf2"}
-    plain = real_planner_factory()
+    pl.close()
+    plain = real_planner_factory(certify=False)
     r = plain.update(0.0, *_poses(rod_two_humans, 0.0))
-    assert r.nash_gap is None and r.certified is None
+    assert r.certificate is None and plain.status()["certificate"] is None
+    assert plain.status()["plans_adopted"] == 1 and plain.status()["certification_pending"] == 0
 
 
 class _Always:

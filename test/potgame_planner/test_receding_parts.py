@@ -16,7 +16,8 @@ from potgame_planner.setpoints import Plan, sample
 # ------------------------------------------------------------------ config
 def test_config_defaults_validate():
     cfg = PlannerConfig().validate()
-    assert cfg.period_s == 0.1 and cfg.setpoint_rate_hz >= 10 and not cfg.certify
+    assert cfg.period_s == 0.1 and cfg.setpoint_rate_hz >= 10
+    assert cfg.certify and not cfg.certify_fresh_start      # in flight, from the plan
 
 
 @pytest.mark.parametrize("key, value, fragment", [
@@ -29,6 +30,7 @@ def test_config_defaults_validate():
     ("human_R", [1.0], "human_R"),
     ("drones", ["cf1", "cf1"], "drones"),
     ("certify", "yes", "certify: expected true or false"),
+    ("certify_fresh_start", 1.5, "certify_fresh_start: expected true or false"),
     ("command", "velocity", "command"),
     ("command_interface", "crazyswarm", "command_interface: must be one of"),
     ("no_such_field", 1, "no_such_field: unknown parameter"),

@@ -89,12 +89,35 @@ succeeds.  The reason of the current fallback is reported with the mode.
 
 Deadlines
 ---------
-A cycle whose computation (input checks, solve, certificate, test delay)
-takes longer than ``period_s`` of wall time is a *deadline miss* and is
+A cycle whose computation (input checks, solve, test delay) takes longer than ``period_s`` of wall time is a *deadline miss* and is
 counted.  A late but successful result is still used: it is newer than the
 active plan, and because plans are time-indexed from the time of their
 measurements, the part of it that has already elapsed is skipped.  A result
 later than the whole horizon is discarded (a failure, ``too_late``).
+
+Certificates in flight (``certify``, default on)
+------------------------------------------------
+Every adopted plan is certified after the cycle that adopted it, never
+delaying it: the cycle only asks (``solver.certify(token)``, a pipe message
+to the worker process), and the best responses of the plan's agents (the
+drones only with the bounded human model: the humans' per-solve boxes are not
+their scenario problems) run in the solver's process while it waits for the
+next request, one agent at a time, never during a solve
+(:class:`~potgame_planner.receding.solver.Certification`).  A solve that
+arrives meanwhile waits for the one best response running, so it is delayed
+by at most that; a plan superseded by a newer adopted plan before its
+certificate finished is skipped (the newest plan is certified) and counted.
+Outcomes come back with or before the next solve's outcome and are taken at
+the start and the end of each cycle.
+
+:meth:`RecedingPlanner.status` carries ``certificate`` (the newest plan whose
+certificate came back: ``plan_stamp`` (s, the plan's cycle time),
+``certified`` (``None``: no verdict), ``nash_gap``, ``latency_s`` (adoption
+to certificate, wall time) and ``reason``), the counters ``plans_adopted``,
+``plans_certified``, ``plans_not_certified`` (a verdict "no", or no verdict:
+the certifier raised, the worker died), ``certification_skipped``,
+``certification_pending`` (they add up to ``plans_adopted``) and the latency
+p50/p95.
 """
 from __future__ import annotations
 
@@ -104,7 +127,7 @@ from .lookahead import LookaheadClearance
 from .planner import RecedingPlanner
 from .problem import PlanningProblem, build_problem
 from .result import MODES, PlanResult
-from .solver import LocalSolver, SolveOutcome, SolveRequest
+from .solver import CertificateOutcome, Certification, LocalSolver, SolveOutcome, SolveRequest
 from .worker import WorkerSolver
 
 __all__ = [
@@ -112,6 +135,7 @@ __all__ = [
     "PlannerConfig", "PlannerConfigError",
     "LookaheadClearance",
     "PlanningProblem", "build_problem",
+    "CertificateOutcome", "Certification",
     "LocalSolver", "SolveOutcome", "SolveRequest", "WorkerSolver",
     "PlanResult", "RecedingPlanner",
 ]

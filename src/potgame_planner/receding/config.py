@@ -108,10 +108,15 @@ class PlannerConfig:
         Warm-start each solve from the previous plan shifted by the elapsed
         steps (else from a standing-still guess).
     certify : bool
-        Compute the equilibrium certificate (best-response Nash gap) of every
-        solve; costly.
+        Certify every adopted plan in flight: its best-response Nash gap is
+        computed after the plan is adopted, in the solver's process, between
+        solves (never during one); the status reports it per plan (see
+        :mod:`potgame_planner.receding`, "Certificates in flight").
     certify_tol : float
         Relative Nash-gap tolerance of the certificate.
+    certify_fresh_start : bool
+        Also start every best response from the default initial guess, not
+        only from the plan (catches improving deviations far from it).
     human_model : str
         ``bounded`` (humans keep roughly their observed speed and heading) or
         ``game`` (the paper's yielding humans); see :mod:`potgame_planner.receding`.
@@ -162,6 +167,9 @@ class PlannerConfig:
     solve_delay_s : float
         TEST HOOK: sleep this long (s) inside every solve, to test streaming
         and deadline handling while solves are slow.  Keep 0 in real use.
+    certify_delay_s : float
+        TEST HOOK: sleep this long (s) before every agent's best responses
+        (a slow certifier).  Keep 0 in real use.
     """
 
     scenario: str = field(default="", metadata=_doc(
@@ -194,10 +202,14 @@ class PlannerConfig:
         "wall-time cap of one cycle's solve, both attempts (s, 0 = none)", "double"))
     warm_start: bool = field(default=True, metadata=_doc(
         "warm-start from the previous plan shifted by the elapsed steps", "bool"))
-    certify: bool = field(default=False, metadata=_doc(
-        "compute the best-response Nash gap of every solve (costly)", "bool"))
+    certify: bool = field(default=True, metadata=_doc(
+        "certify every adopted plan in flight (best-response Nash gap, between solves)",
+        "bool"))
     certify_tol: float = field(default=1e-3, metadata=_doc(
         "relative Nash-gap tolerance of the certificate", "double"))
+    certify_fresh_start: bool = field(default=False, metadata=_doc(
+        "certificate: best responses also from a fresh start, not only from the plan",
+        "bool"))
     human_model: str = field(default="bounded", metadata=_doc(
         "bounded (humans keep their observed speed/heading) | game (paper)", "string"))
     human_speed_tol_mps: float = field(default=0.1, metadata=_doc(
@@ -236,6 +248,8 @@ class PlannerConfig:
         "simulator) | crazyswarm2 (crazyflie_interfaces FullState/Position)", "string"))
     solve_delay_s: float = field(default=0.0, metadata=_doc(
         "TEST HOOK: extra sleep in every solve (s); keep 0", "double"))
+    certify_delay_s: float = field(default=0.0, metadata=_doc(
+        "TEST HOOK: extra sleep before every agent's best responses (s); keep 0", "double"))
 
     # ------------------------------------------------------------ loading
     @classmethod
@@ -343,7 +357,8 @@ _RULES = {
         "max_setpoint_speed_mps", "max_setpoint_accel_mps2")},
     **{name: _nonneg for name in (
         "tol", "keepout_margin_m", "max_solve_time_s", "human_speed_tol_mps",
-        "human_turn_rate_max", "human_min_speed_mps", "solve_delay_s", "human_lookahead_s",
+        "human_turn_rate_max", "human_min_speed_mps", "solve_delay_s", "certify_delay_s",
+        "human_lookahead_s",
         "human_lookahead_min_speed_mps")},
     "setpoint_rate_hz": _streaming_rate,
     "human_lookahead_points": lambda n, v: check.integer(n, v, minimum=1, error=_E),

@@ -5,6 +5,7 @@ the deadlines.
 """
 from __future__ import annotations
 
+import itertools
 import math
 import threading
 import time
@@ -19,7 +20,11 @@ from ..setpoints import Plan, Setpoint, sample
 from .config import PlannerConfig, PlannerConfigError
 from .problem import build_problem
 from .result import PlanResult
-from .solver import LocalSolver, SolveRequest
+from .solver import CertificateOutcome, LocalSolver, SolveRequest
+
+# Solve tokens, unique in this process: one LocalSolver may serve several
+# planners one after another (the campaign), and certificates name the token.
+_TOKENS = itertools.count(1)
 
 
 def _fmt(x: float) -> float:
@@ -37,8 +42,10 @@ class RecedingPlanner:
     config : PlannerConfig, optional
     solver : object, optional
         Anything with ``solve(SolveRequest) -> SolveOutcome``,
-        ``build_time_s`` and ``close()``; default a :class:`LocalSolver`
-        (in this process).
+        ``build_time_s`` and ``close()``, and for in-flight certificates
+        ``certify(token)`` and ``certificates()`` (without them, every
+        adopted plan is reported not certified, saying why); default a
+        :class:`LocalSolver` (in this process).
     solver_factory : callable, optional
         Called without arguments, after the configuration has been checked,
         to make the solver (``planner_node`` starts a worker process so).
@@ -106,11 +113,16 @@ class RecedingPlanner:
         self.counters = {"cycles": 0, "solves": 0, "solved": 0, "failed_solves": 0,
                          "fallbacks": 0, "deadline_misses": 0, "stale_cycles": 0,
                          "invalid_cycles": 0, "infeasible_starts": 0, "too_late": 0,
-                         "second_attempts": 0}
+                         "second_attempts": 0, "plans_adopted": 0, "plans_certified": 0,
+                         "plans_not_certified": 0, "certification_skipped": 0}
         self.failures_by_status: Dict[str, int] = {}
         # why the primary backend failed in the cycles the fallback backend re-solved
         self.first_attempt_failures: Dict[str, int] = {}
         self.solve_times: List[float] = []
+        # token -> (plan stamp, time.monotonic() at adoption), certificate not back yet
+        self._certifying: Dict[int, tuple] = {}
+        self.certificate: Optional[dict] = None   # the newest plan's certificate that came back
+        self.certification_latencies: List[float] = []
 
     def close(self) -> None:
         """Release the solver (stops a worker process)."""
@@ -214,6 +226,7 @@ class RecedingPlanner:
         """
         t_start = time.perf_counter()
         cfg = self.config
+        self.collect_certificates()
         rejected = dict(rejected) if isinstance(rejected, Mapping) else \
             {n: "latest message rejected" for n in rejected}
         stale, invalid = self._check_inputs(now, drone_poses, human_poses, rejected)
@@ -226,8 +239,7 @@ class RecedingPlanner:
             if s is not None and h not in invalid and h not in stale:
                 self.estimators[h].update(s)
         self.counters["cycles"] += 1
-        status, sol, reason = "skipped", None, ""
-        nash_gap = certified = None
+        status, sol, reason, token = "skipped", None, "", 0
         if stale or invalid:
             parts = []
             if stale:
@@ -249,8 +261,7 @@ class RecedingPlanner:
                 self.counters["infeasible_starts"] += 1
                 status = "infeasible_start"
             else:
-                sol, status, reason = self._solve(now, x0, goals, t_start)
-                nash_gap, certified = sol.nash_gap, sol.certified
+                sol, status, reason, token = self._solve(now, x0, goals, t_start)
         cycle_time = time.perf_counter() - t_start
         miss = cycle_time > cfg.period_s
         if miss:
@@ -260,6 +271,9 @@ class RecedingPlanner:
                 self._active = Plan(now, self.dt, sol.states, sol.inputs)
                 self._hover = None
                 self._mode, self._reason = "plan", ""
+                self.counters["plans_adopted"] += 1
+                if cfg.certify:
+                    self._request_certificate(token, now)
             else:
                 self.counters["fallbacks"] += 1
                 self._fallback(now, reason)
@@ -268,10 +282,53 @@ class RecedingPlanner:
                 solved=sol is not None and status == "solved",
                 solve_time_s=None if sol is None else sol.solve_time_s,
                 cycle_time_s=cycle_time, iterations=None if sol is None else sol.iterations,
-                deadline_miss=miss, stale=stale, invalid=invalid, plan=self._active,
-                nash_gap=nash_gap, certified=certified)
+                deadline_miss=miss, stale=stale, invalid=invalid, plan=self._active)
             self.last_result = result
+        self.collect_certificates()     # those that came back during the solve
+        result.certificate = None if self.certificate is None else dict(self.certificate)
         return result
+
+    # ------------------------------------------------------------ certificates
+    def _request_certificate(self, token: int, stamp: float) -> None:
+        """Ask the solver to certify the plan just adopted (returns at once)."""
+        adopted_at = time.monotonic()
+        certify = getattr(self.solver, "certify", None)
+        if certify is None:
+            self._record(stamp, adopted_at, CertificateOutcome(
+                token, None, None, f"the solver ({type(self.solver).__name__}) cannot certify"))
+            return
+        self._certifying[token] = (stamp, adopted_at)
+        certify(token)
+
+    def collect_certificates(self) -> None:
+        """Take the certificates that came back (non-blocking).
+
+        :meth:`update` calls it at its start and end; call it from the same
+        thread (the worker's pipe is not shared).
+        """
+        get = getattr(self.solver, "certificates", None)
+        for out in get() if get is not None else ():
+            entry = self._certifying.pop(out.token, None)
+            if entry is not None:        # else another planner's (a shared solver)
+                self._record(*entry, out)
+
+    def _record(self, stamp: float, adopted_at: float, out: CertificateOutcome) -> None:
+        if out.skipped:
+            self.counters["certification_skipped"] += 1
+        elif out.certified:
+            self.counters["plans_certified"] += 1
+        else:
+            self.counters["plans_not_certified"] += 1
+        latency = None if out.skipped else max(0.0, out.finished_at - adopted_at)
+        if latency is not None and out.certified is not None:
+            self.certification_latencies.append(latency)
+            del self.certification_latencies[:-5000]
+        if self.certificate is None or stamp >= self.certificate["plan_stamp"]:
+            self.certificate = {
+                "plan_stamp": float(stamp), "certified": out.certified,
+                "nash_gap": None if out.nash_gap is None else _fmt(out.nash_gap),
+                "latency_s": None if latency is None else _fmt(latency),
+                "reason": out.reason}
 
     def _solve(self, now, x0, goals, t_start):
         cfg = self.config
@@ -284,7 +341,8 @@ class RecedingPlanner:
             initial = hold_guess(self.game, x0)
         bounds = self._human_input_bounds() if cfg.human_model == "bounded" else None
         self.counters["solves"] += 1
-        out = self.solver.solve(SolveRequest(x0, goals, initial, bounds))
+        token = next(_TOKENS)
+        out = self.solver.solve(SolveRequest(x0, goals, initial, bounds, token))
         if out.attempts > 1:
             self.counters["second_attempts"] += 1
             key = out.first_status or "unknown"
@@ -303,7 +361,7 @@ class RecedingPlanner:
                       f"max violation {out.max_violation:.2e})")
         else:
             self.counters["solved"] += 1
-        return out, status, reason
+        return out, status, reason, token
 
     def _fallback(self, now: float, reason: str) -> None:
         """Keep the last good plan's tail, or hover (call with the lock held)."""
@@ -378,10 +436,16 @@ class RecedingPlanner:
     def status(self) -> dict:
         """JSON-ready status of the last cycle and the counters (``/planner/status``).
 
-        Solve-time statistics cover the last 5000 solver calls.
+        Solve-time statistics cover the last 5000 solver calls, certification
+        latencies the last 5000 certificates with a verdict.  ``certificate``
+        is the newest plan's certificate that came back (``None`` before the
+        first); with ``certify``, ``plans_adopted`` = ``plans_certified`` +
+        ``plans_not_certified`` + ``certification_skipped`` +
+        ``certification_pending``.
         """
         r = self.last_result
         ts = np.asarray(self.solve_times, float)
+        lat = np.asarray(self.certification_latencies, float)
         out = {
             "mode": self._mode,
             "reason": self._reason,
@@ -392,6 +456,13 @@ class RecedingPlanner:
             "solve_time_p50_s": _fmt(float(np.percentile(ts, 50))) if ts.size else None,
             "solve_time_p95_s": _fmt(float(np.percentile(ts, 95))) if ts.size else None,
             "solve_time_max_s": _fmt(float(ts.max())) if ts.size else None,
+            "certify": self.config.certify,
+            "certification_pending": len(self._certifying),
+            "certificate": None if self.certificate is None else dict(self.certificate),
+            "certification_latency_p50_s": _fmt(float(np.percentile(lat, 50))) if lat.size
+            else None,
+            "certification_latency_p95_s": _fmt(float(np.percentile(lat, 95))) if lat.size
+            else None,
             "human_model": self.config.human_model,
             "keepout_margin_m": self.config.keepout_margin_m,
         }
@@ -407,8 +478,6 @@ class RecedingPlanner:
                 "deadline_miss": r.deadline_miss,
                 "stale": list(r.stale),
                 "invalid": dict(r.invalid),
-                "nash_gap": None if r.nash_gap is None else _fmt(r.nash_gap),
-                "certified": r.certified,
             })
         out["human_estimates"] = {
             h: {"speed_mps": _fmt(e.speed),

@@ -39,9 +39,10 @@ class PlanResult:
         Bodies whose latest pose was rejected, and why.
     plan : Plan or None
         The active plan after the cycle (possibly an older one in ``tail``).
-    nash_gap : float or None
-        Certificate's relative Nash gap (``certify`` only).
-    certified : bool or None
+    certificate : dict or None
+        The newest plan's certificate known at the end of the cycle (the
+        status's ``certificate``; an adopted plan's own comes back in a later
+        cycle), ``None`` before the first.
     """
 
     stamp: float
@@ -56,5 +57,4 @@ class PlanResult:
     stale: List[str] = field(default_factory=list)
     invalid: Dict[str, str] = field(default_factory=dict)
     plan: Optional[Plan] = None
-    nash_gap: Optional[float] = None
-    certified: Optional[bool] = None
+    certificate: Optional[dict] = None

@@ -17,45 +17,67 @@ process that runs DDS threads) builds its own
 :class:`potgame_planner.receding.LocalSolver` from the pickled scenario and
 config, reports ``("ready", build_time_s)``, then answers each pickled
 :class:`~potgame_planner.receding.SolveRequest` with a
-:class:`~potgame_planner.receding.SolveOutcome`.  It ignores SIGINT (the
+:class:`~potgame_planner.receding.SolveOutcome`.  A message
+``("certify", token)`` (sent by the parent after the planner adopted that
+solve's plan; never answered directly) queues the plan's certificate: the
+child's certification thread computes it while the child waits for the next
+request (:class:`~potgame_planner.receding.solver.Certification`: never
+during a solve) and sends a
+:class:`~potgame_planner.receding.solver.CertificateOutcome` whenever it is
+done, so it arrives before or with the next solve's outcome.  It ignores SIGINT (the
 parent decides when to stop) and exits when the parent sends ``None`` or
 the pipe closes.  A request not answered within ``timeout_s`` (or a child
 that died) yields a failed outcome (``worker_timeout`` / ``worker_died``)
-and the child is restarted.
+and the child is restarted; every certificate still owed by the old child
+comes back without a verdict, saying why.
 """
 from __future__ import annotations
 
 import multiprocessing as mp
 import signal
+import threading
 import time
+from typing import List
 
 from .config import PlannerConfig
-from .solver import LocalSolver, SolveOutcome, SolveRequest
+from .solver import CertificateOutcome, LocalSolver, SolveOutcome, SolveRequest
 
 
 def _worker_main(conn, spec, config) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    lock = threading.Lock()          # the certification thread sends too
+
+    def send(msg) -> None:
+        with lock:
+            try:
+                conn.send(msg)
+            except (BrokenPipeError, OSError):
+                pass                   # the parent is gone; recv() ends the loop
+
     try:
-        solver = LocalSolver.from_spec(spec, config)
+        solver = LocalSolver.from_spec(spec, config, on_certificate=send)
     except Exception as e:          # reported to the parent, which raises it
         conn.send(("error", f"{type(e).__name__}: {e}"))
         return
-    conn.send(("ready", solver.build_time_s))
-    while True:
-        try:
-            req = conn.recv()
-        except (EOFError, OSError):
-            return
-        if req is None:
-            return
-        try:
-            out = solver.solve(req)
-        except Exception as e:       # a bug must not kill the worker silently
-            out = SolveOutcome("error", solver_status=f"{type(e).__name__}: {e}")
-        try:
-            conn.send(out)
-        except (BrokenPipeError, OSError):
-            return
+    send(("ready", solver.build_time_s))
+    try:
+        while True:
+            try:
+                req = conn.recv()
+            except (EOFError, OSError):
+                return
+            if req is None:
+                return
+            if isinstance(req, tuple):           # ("certify", token)
+                solver.certify(req[1])
+                continue
+            try:
+                out = solver.solve(req)
+            except Exception as e:       # a bug must not kill the worker silently
+                out = SolveOutcome("error", solver_status=f"{type(e).__name__}: {e}")
+            send(out)
+    finally:
+        solver.close()
 
 
 class WorkerSolver:
@@ -87,6 +109,8 @@ class WorkerSolver:
         self.build_time_s = 0.0
         self._proc = None
         self._conn = None
+        self._owed = set()           # tokens sent to certify, outcome not yet received
+        self._results: List[CertificateOutcome] = []
         self._start()
 
     def _start(self) -> None:
@@ -109,10 +133,19 @@ class WorkerSolver:
         self.build_time_s = float(value)
         self._proc, self._conn = proc, parent
 
-    def _restart(self) -> None:
+    def _restart(self, why: str) -> None:
         self.restarts += 1
         self._kill()
+        # the old child's certificates are lost with it: say so for each
+        for token in sorted(self._owed):
+            self._results.append(CertificateOutcome(
+                token, None, None, f"solver worker {why} before the certificate came back"))
+        self._owed.clear()
         self._start()
+
+    def _received(self, msg: CertificateOutcome) -> None:
+        self._owed.discard(msg.token)
+        self._results.append(msg)
 
     def _kill(self) -> None:
         if self._conn is not None:
@@ -122,23 +155,54 @@ class WorkerSolver:
             self._proc.join(2.0)
 
     def solve(self, req: SolveRequest) -> SolveOutcome:
-        """Send one request and wait for its answer (the GIL is free meanwhile)."""
+        """Send one request and wait for its answer (the GIL is free meanwhile).
+
+        Certificate outcomes arriving meanwhile are kept for :meth:`certificates`.
+        """
         t0 = time.perf_counter()
+        status = "worker_timeout"
         try:
             self._conn.send(req)
-            if self._conn.poll(self.timeout_s):
-                return self._conn.recv()
-            status = "worker_timeout"
+            while self._conn.poll(max(0.0, t0 + self.timeout_s - time.perf_counter())):
+                msg = self._conn.recv()
+                if isinstance(msg, CertificateOutcome):
+                    self._received(msg)
+                    continue
+                return msg
         except (EOFError, BrokenPipeError, OSError):
             status = "worker_died"
         elapsed = time.perf_counter() - t0
         try:
-            self._restart()
+            self._restart("died" if status == "worker_died" else "timed out and was restarted")
         except RuntimeError as e:
             return SolveOutcome(status, solver_status=f"restart failed: {e}",
                                 solve_time_s=elapsed)
         return SolveOutcome(status, solver_status=f"worker restarted ({self.restarts})",
                             solve_time_s=elapsed)
+
+    def certify(self, token: int) -> None:
+        """Ask the child to certify solve ``token``'s plan (returns at once)."""
+        try:
+            self._conn.send(("certify", token))
+            self._owed.add(token)
+        except (BrokenPipeError, OSError):
+            self._results.append(CertificateOutcome(
+                token, None, None, "solver worker died before the certificate was asked for"))
+
+    def certificates(self) -> List[CertificateOutcome]:
+        """Certificate outcomes received since the last call (never blocks).
+
+        Call from the thread that calls :meth:`solve` (one pipe).
+        """
+        try:
+            while self._conn.poll(0):
+                msg = self._conn.recv()
+                if isinstance(msg, CertificateOutcome):
+                    self._received(msg)
+        except (EOFError, OSError):
+            pass            # a dead child: the next solve restarts it and reports what it owed
+        out, self._results = self._results, []
+        return out
 
     @property
     def pid(self) -> int | None:
