@@ -115,10 +115,12 @@ def test_slow_certifier_does_not_delay_the_adopting_cycle(rod_two_humans):
     delay = 1.0                     # per drone: 2 s for the plan's certificate
     pl = _planner(rod_two_humans, certify_delay_s=delay)
     try:
+        t0 = time.perf_counter()
         r = pl.update(0.0, *_poses(rod_two_humans, 0.0))
+        wall = time.perf_counter() - t0          # the whole call, adoption included
         assert r.solved
         # generous bound: far below one slow best response
-        assert r.cycle_time_s < 0.5 * delay, r.cycle_time_s
+        assert r.cycle_time_s <= wall < 0.5 * delay, wall
         status = pl.status()
         assert status["certification_pending"] == 1 and status["certificate"] is None
         status = _wait_until(pl, lambda s: s["certification_pending"] == 0)
@@ -211,13 +213,18 @@ def test_a_gap_above_the_tolerance_is_not_certified_with_a_reason(rod_two_humans
 
 # ------------------------------------------------------------- bookkeeping
 class _ScriptedCertifyingSolver:
-    """Solves always; certificates come back as scripted, one per ``certificates()`` call."""
+    """Solves always; certificates come back as scripted, late.
+
+    Each outcome comes back with the third ``certificates()`` call after
+    ``certify``: at the end of the next cycle, when a newer plan is active
+    (as from the worker, during the next solve).
+    """
 
     build_time_s = 0.0
 
     def __init__(self, script):
         self.script = list(script)       # per adopted plan: verdict or "skip"/"hold"
-        self.asked, self.ready = [], []
+        self.queue = []                  # [outcome, calls until it comes back]
 
     def solve(self, req):
         T = req.initial[1][next(iter(req.initial[1]))].shape[0]
@@ -227,18 +234,22 @@ class _ScriptedCertifyingSolver:
 
     def certify(self, token):
         what = self.script.pop(0)
-        self.asked.append(token)
         if what == "skip":
-            self.ready.append(CertificateOutcome(token, None, None, "superseded", skipped=True))
+            out = CertificateOutcome(token, None, None, "superseded", skipped=True)
         elif what in (True, False):
-            self.ready.append(CertificateOutcome(token, what, 0.0 if what else 0.5,
-                                                 "" if what else "cf1 improves"))
+            out = CertificateOutcome(token, what, 0.0 if what else 0.5,
+                                     "" if what else "cf1 improves")
         elif what == "error":
-            self.ready.append(CertificateOutcome(token, None, None, "worker died"))
-        # "hold": never comes back (pending)
+            out = CertificateOutcome(token, None, None, "worker died")
+        else:                            # "hold": never comes back (pending)
+            return
+        self.queue.append([out, 3])
 
     def certificates(self):
-        out, self.ready = self.ready, []
+        for item in self.queue:
+            item[1] -= 1
+        out = [o for o, n in self.queue if n <= 0]
+        self.queue = [item for item in self.queue if item[1] > 0]
         return out
 
     def close(self):
@@ -255,12 +266,13 @@ def test_counters_add_up_and_stay_with_their_plans(rod_two_humans):
         assert r.solved
         _add_up(pl.status())
     # a certificate of a token this planner never adopted (a shared solver) is ignored
-    solver.ready.append(CertificateOutcome(10 ** 9, True, 0.0, ""))
+    solver.queue.append([CertificateOutcome(10 ** 9, True, 0.0, ""), 1])
     pl.collect_certificates()
     st = pl.status()
     assert (st["plans_adopted"], st["plans_certified"], st["plans_not_certified"],
             st["certification_skipped"], st["certification_pending"]) == (6, 2, 2, 1, 1)
-    # the newest plan that came back is the one at 0.4 s (certified); 0.5 s is pending
+    # the newest plan that came back is the one at 0.4 s (certified, back during the
+    # cycle that adopted 0.5 s); 0.5 s is pending
     assert st["certificate"]["plan_stamp"] == pytest.approx(0.4)
     assert st["certificate"]["certified"] is True
     assert st["certification_latency_p50_s"] is not None
@@ -285,8 +297,10 @@ def test_worker_certifies_after_adoption_without_delaying_the_cycle(rod_two_huma
     delay = 1.0
     pl = _planner(rod_two_humans, worker=True, certify_delay_s=delay)
     try:
+        t0 = time.perf_counter()
         r = pl.update(0.0, *_poses(rod_two_humans, 0.0))
-        assert r.solved and r.cycle_time_s < 0.5 * delay, r.cycle_time_s
+        wall = time.perf_counter() - t0          # the whole call, adoption included
+        assert r.solved and wall < 0.5 * delay, wall
         assert pl.status()["certification_pending"] == 1
         status = _wait_until(pl, lambda s: s["certification_pending"] == 0)
         cert = status["certificate"]
