@@ -161,6 +161,29 @@ def test_best_responses_never_run_during_a_solve(rod_two_humans):
             assert s1 <= b0 or b1 <= s0, "a best response overlapped a solve"
 
 
+def test_no_best_response_starts_that_would_delay_a_solve_on_schedule(rod_two_humans):
+    delay = 0.4                   # a best response 4 periods long
+    pl = _planner(rod_two_humans, certify_delay_s=delay)
+    walls = []
+    try:
+        for k in range(8):        # cycles on the planner's schedule (period 0.1 s)
+            t0 = time.perf_counter()
+            assert pl.update(0.1 * k, *_poses(rod_two_humans, 0.1 * k)).solved
+            walls.append(time.perf_counter() - t0)
+            time.sleep(max(0.0, pl.config.period_s - walls[-1]))
+        status = _wait_until(pl, lambda s: s["certification_pending"] == 0)
+    finally:
+        pl.close()
+    # the first best response (no duration known yet) delays the second solve;
+    # after that none starts while solves come on schedule ...
+    assert max(walls[2:]) < 0.6 * delay, walls
+    # ... and once they stop, the newest plan is certified, the others skipped
+    assert status["certificate"]["plan_stamp"] == pytest.approx(0.7)
+    assert status["certificate"]["certified"] is not None
+    assert status["certification_skipped"] == 7
+    _add_up(status)
+
+
 def test_superseded_plan_is_skipped_counted_and_the_newest_certified(rod_two_humans):
     # each next solve waits for the one slow best response running (0.15 s <
     # the 0.5 s horizon: still adopted), then supersedes the unfinished plan

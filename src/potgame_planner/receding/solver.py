@@ -17,6 +17,7 @@ import dataclasses
 import math
 import threading
 import time
+from collections import deque
 from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
 from typing import Callable, Dict, List, Optional
@@ -149,9 +150,15 @@ class Certification:
     The best responses run one agent at a time; a solve (:meth:`exclusive`)
     waits for the one running, and no next one starts until the solve is
     over.  So a solve is delayed by at most one agent's best response, and
-    solves and best responses never compete for the CPU or the GIL.  Only
-    the newest submitted plan is worked on: submitting a plan supersedes an
-    unfinished older one, which is reported as skipped.
+    solves and best responses never compete for the CPU or the GIL.  With
+    ``period_s``, a best response starts only if it is expected to end
+    before the next solve is due (one period after the last one began, or
+    at once after one that overran; expected duration: the longest of the
+    last 10 best responses), or once that solve is a period overdue (the
+    planner is not solving): a solve then waits only for a best response
+    that overran its expectation.  Only the newest submitted plan is worked
+    on: submitting a plan supersedes an unfinished older one, which is
+    reported as skipped.
 
     Parameters
     ----------
@@ -160,12 +167,14 @@ class Certification:
         a shallow copy restricted to that agent).
     emit : callable
         Called with every :class:`CertificateOutcome` (from the thread).
+    period_s : float, optional
+        The planning period (s): solves are expected this often.
     delay_s : float
         TEST HOOK: sleep before every agent's best responses (s).
     """
 
     def __init__(self, certifier, emit: Callable[[CertificateOutcome], None],
-                 delay_s: float = 0.0):
+                 period_s: Optional[float] = None, delay_s: float = 0.0):
         if not certifier.best_response:
             raise ValueError("certification: no agent's best response to check")
         self._parts = {}
@@ -174,7 +183,10 @@ class Certification:
             part.best_response = {name: br}
             self._parts[name] = part
         self._emit = emit
+        self.period_s = period_s
         self.delay_s = float(delay_s)
+        self._next_solve_at: Optional[float] = None     # time.monotonic()
+        self._durations = deque(maxlen=10)              # of the last best responses (s)
         self._cv = threading.Condition()
         self._job: Optional[_Job] = None
         self._solving = 0        # solves running or waiting to run
@@ -188,6 +200,8 @@ class Certification:
         """Hold while solving: waits for the running best response; none starts meanwhile."""
         with self._cv:
             self._solving += 1
+            if self.period_s:
+                self._next_solve_at = time.monotonic() + self.period_s
             while self._busy:
                 self._cv.wait()
         try:
@@ -195,6 +209,9 @@ class Certification:
         finally:
             with self._cv:
                 self._solving -= 1
+                now = time.monotonic()
+                if self._next_solve_at is not None and now > self._next_solve_at:
+                    self._next_solve_at = now    # it overran: the next one follows at once
                 self._cv.notify_all()
 
     def submit(self, token: int, solution, x0, goals) -> None:
@@ -213,8 +230,11 @@ class Certification:
     def _run(self) -> None:
         while True:
             with self._cv:
-                while not self._closed and (self._job is None or self._solving):
-                    self._cv.wait()
+                while not self._closed:
+                    wait_s = None if self._job is None or self._solving else self._hold_off()
+                    if wait_s is not None and wait_s <= 0:
+                        break
+                    self._cv.wait(wait_s)
                 if self._closed:
                     return
                 job = self._job
@@ -230,6 +250,7 @@ class Certification:
                 cert, error = None, f"{type(e).__name__}: {e}"
             elapsed = time.perf_counter() - t0
             with self._cv:
+                self._durations.append(elapsed)
                 self._busy = False
                 self._cv.notify_all()
                 if self._job is not job:       # superseded meanwhile: already reported
@@ -248,6 +269,15 @@ class Certification:
             else:
                 out = _combine(job)
             self._emit(out)
+
+    def _hold_off(self) -> float:
+        """How long to wait before the next best response (s; <= 0: start now)."""
+        if self._next_solve_at is None or not self._durations:
+            return 0.0
+        now = time.monotonic()
+        if now + max(self._durations) <= self._next_solve_at:
+            return 0.0                    # it fits before the next solve is due
+        return self._next_solve_at + self.period_s - now   # unless that solve is overdue
 
     def close(self) -> None:
         """Stop the thread (after the best response running, if any)."""
@@ -310,7 +340,7 @@ class LocalSolver:
                                                 self.certifier.best_response.items()
                                                 if n in problem.drones}
             self.certification = Certification(self.certifier, self._emit,
-                                               config.certify_delay_s)
+                                               config.period_s, config.certify_delay_s)
         self.build_time_s = time.perf_counter() - t0
 
     @classmethod
