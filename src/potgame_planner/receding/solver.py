@@ -133,6 +133,10 @@ def _reason(cert) -> str:
         f"nash gap {cert.nash_gap:.3g} above the tolerance {cert.tol:g} or a best response failed"
 
 
+#: Best-response durations older than this (s) no longer predict the next one.
+ESTIMATE_WINDOW_S = 2.0
+
+
 @dataclass
 class _Job:
     token: int
@@ -154,9 +158,11 @@ class Certification:
     ``period_s``, a best response starts only if it is expected to end
     before the next solve is due (one period after the last one began, or
     at once after one that overran; expected duration: the longest of the
-    last 10 best responses), or once that solve is a period overdue (the
-    planner is not solving): a solve then waits only for a best response
-    that overran its expectation.  Only the newest submitted plan is worked
+    last 10 best responses, of those from the last :data:`ESTIMATE_WINDOW_S`
+    seconds), or once that solve is a period overdue (the planner is not
+    solving): a solve then waits only for a best response that overran its
+    expectation.  Without a recent duration a best response starts anyway
+    (a fresh sample: one slow outlier cannot stop certification for good).  Only the newest submitted plan is worked
     on: submitting a plan supersedes an unfinished older one, which is
     reported as skipped.
 
@@ -186,7 +192,7 @@ class Certification:
         self.period_s = period_s
         self.delay_s = float(delay_s)
         self._next_solve_at: Optional[float] = None     # time.monotonic()
-        self._durations = deque(maxlen=10)              # of the last best responses (s)
+        self._durations = deque(maxlen=10)   # (time.monotonic() at end, duration s)
         self._cv = threading.Condition()
         self._job: Optional[_Job] = None
         self._solving = 0        # solves running or waiting to run
@@ -250,7 +256,7 @@ class Certification:
                 cert, error = None, f"{type(e).__name__}: {e}"
             elapsed = time.perf_counter() - t0
             with self._cv:
-                self._durations.append(elapsed)
+                self._durations.append((time.monotonic(), elapsed))
                 self._busy = False
                 self._cv.notify_all()
                 if self._job is not job:       # superseded meanwhile: already reported
@@ -272,10 +278,12 @@ class Certification:
 
     def _hold_off(self) -> float:
         """How long to wait before the next best response (s; <= 0: start now)."""
+        now = time.monotonic()
+        while self._durations and self._durations[0][0] < now - ESTIMATE_WINDOW_S:
+            self._durations.popleft()
         if self._next_solve_at is None or not self._durations:
             return 0.0
-        now = time.monotonic()
-        if now + max(self._durations) <= self._next_solve_at:
+        if now + max(d for _, d in self._durations) <= self._next_solve_at:
             return 0.0                    # it fits before the next solve is due
         return self._next_solve_at + self.period_s - now   # unless that solve is overdue
 
