@@ -103,12 +103,31 @@ to the worker process), and the best responses of the plan's agents (the
 drones only with the bounded human model: the humans' per-solve boxes are not
 their scenario problems) run in the solver's process while it waits for the
 next request, one agent at a time, never during a solve
-(:class:`~potgame_planner.receding.solver.Certification`).  A solve that
-arrives meanwhile waits for the one best response running, so it is delayed
-by at most that; a plan superseded by a newer adopted plan before its
+(:class:`~potgame_planner.receding.solver.Certification`).  A best response
+starts only if it is expected to end before the next solve is due; a solve
+that arrives meanwhile waits for the one running, so it is delayed by at
+most one that overran.  A plan superseded by a newer adopted plan before its
 certificate finished is skipped (the newest plan is certified) and counted.
 Outcomes come back with or before the next solve's outcome and are taken at
-the start and the end of each cycle.
+the start and the end of each cycle.  The best responses start from the
+plan only (``certify_fresh_start`` adds the fresh start: ~10x the time).
+
+Measured on the 2-core development machine at load 9-16 (other jobs), the
+default scenario, poses of a lockstep episode replayed at the node's pace
+through :class:`WorkerSolver` (what ``planner_node`` runs), with and
+without certification interleaved, four runs of 126-189 cycles each way:
+deadline misses 11 of 630 with, 23 of 630 without (load spikes either way);
+cycle time p50 17-22 vs 18-20 ms, p95 38-78 vs 36-89 ms.  Certified 40-80 %
+of the adopted plans per run (the rest skipped: superseded while the
+machine was loaded; 2 of 630 not certified: a best response that failed),
+certification latency p50 36-42 ms, p95 62-148 ms.  (Before a best
+response waited for the time left to the next solve: 4 of 126 misses with,
+0 without.)  With the fresh start as well, each certificate took
+170-360 ms (more than a period) and almost every plan was skipped.  In one
+process (``solver_process: false``, the campaign's lockstep runner) the
+certification thread shares the GIL with the caller's other threads: 6 of
+625 lockstep cycles over the period with it, 0 of 630 without, and 14-34 %
+of the plans certified; set ``certify: false`` there.
 
 :meth:`RecedingPlanner.status` carries ``certificate`` (the newest plan whose
 certificate came back: ``plan_stamp`` (s, the plan's cycle time),

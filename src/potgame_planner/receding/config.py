@@ -111,12 +111,15 @@ class PlannerConfig:
         Certify every adopted plan in flight: its best-response Nash gap is
         computed after the plan is adopted, in the solver's process, between
         solves (never during one); the status reports it per plan (see
-        :mod:`potgame_planner.receding`, "Certificates in flight").
+        :mod:`potgame_planner.receding`, "Certificates in flight", for what
+        it costs: through the worker process no deadline misses measured).
     certify_tol : float
         Relative Nash-gap tolerance of the certificate.
     certify_fresh_start : bool
         Also start every best response from the default initial guess, not
-        only from the plan (catches improving deviations far from it).
+        only from the plan (catches improving deviations far from it); about
+        ten times slower (90-113 IPOPT iterations instead of 12): longer
+        than a period at T = 5, so most plans are then skipped.
     human_model : str
         ``bounded`` (humans keep roughly their observed speed and heading) or
         ``game`` (the paper's yielding humans); see :mod:`potgame_planner.receding`.
