@@ -89,12 +89,54 @@ succeeds.  The reason of the current fallback is reported with the mode.
 
 Deadlines
 ---------
-A cycle whose computation (input checks, solve, certificate, test delay)
-takes longer than ``period_s`` of wall time is a *deadline miss* and is
+A cycle whose computation (input checks, solve, test delay) takes longer than ``period_s`` of wall time is a *deadline miss* and is
 counted.  A late but successful result is still used: it is newer than the
 active plan, and because plans are time-indexed from the time of their
 measurements, the part of it that has already elapsed is skipped.  A result
 later than the whole horizon is discarded (a failure, ``too_late``).
+
+Certificates in flight (``certify``, default on)
+------------------------------------------------
+Every adopted plan is certified after the cycle that adopted it, never
+delaying it: the cycle only asks (``solver.certify(token)``, a pipe message
+to the worker process), and the best responses of the plan's agents (the
+drones only with the bounded human model: the humans' per-solve boxes are not
+their scenario problems) run in the solver's process while it waits for the
+next request, one agent at a time, never during a solve
+(:class:`~potgame_planner.receding.solver.Certification`).  A best response
+starts only if it is expected to end before the next solve is due; a solve
+that arrives meanwhile waits for the one running, so it is delayed by at
+most one that overran.  A plan superseded by a newer adopted plan before its
+certificate finished is skipped (the newest plan is certified) and counted.
+Outcomes come back with or before the next solve's outcome and are taken at
+the start and the end of each cycle.  The best responses start from the
+plan only (``certify_fresh_start`` adds the fresh start: ~10x the time).
+
+Measured on the 2-core development machine at load 9-16 (other jobs), the
+default scenario, poses of a lockstep episode replayed at the node's pace
+through :class:`WorkerSolver` (what ``planner_node`` runs), with and
+without certification interleaved, four runs of 126-189 cycles each way:
+deadline misses 11 of 630 with, 23 of 630 without (load spikes either way);
+cycle time p50 17-22 vs 18-20 ms, p95 38-78 vs 36-89 ms.  Certified 40-80 %
+of the adopted plans per run (the rest skipped: superseded while the
+machine was loaded; 2 of 630 not certified: a best response that failed),
+certification latency p50 36-42 ms, p95 62-148 ms.  (Before a best
+response waited for the time left to the next solve: 4 of 126 misses with,
+0 without.)  With the fresh start as well, each certificate took
+170-360 ms (more than a period) and almost every plan was skipped.  In one
+process (``solver_process: false``, the campaign's lockstep runner) the
+certification thread shares the GIL with the caller's other threads: 6 of
+625 lockstep cycles over the period with it, 0 of 630 without, and 14-34 %
+of the plans certified; set ``certify: false`` there.
+
+:meth:`RecedingPlanner.status` carries ``certificate`` (the newest plan whose
+certificate came back: ``plan_stamp`` (s, the plan's cycle time),
+``certified`` (``None``: no verdict), ``nash_gap``, ``latency_s`` (adoption
+to certificate, wall time) and ``reason``), the counters ``plans_adopted``,
+``plans_certified``, ``plans_not_certified`` (a verdict "no", or no verdict:
+the certifier raised, the worker died), ``certification_skipped``,
+``certification_pending`` (they add up to ``plans_adopted``) and the latency
+p50/p95.
 """
 from __future__ import annotations
 
@@ -104,7 +146,7 @@ from .lookahead import LookaheadClearance
 from .planner import RecedingPlanner
 from .problem import PlanningProblem, build_problem
 from .result import MODES, PlanResult
-from .solver import LocalSolver, SolveOutcome, SolveRequest
+from .solver import CertificateOutcome, Certification, LocalSolver, SolveOutcome, SolveRequest
 from .worker import WorkerSolver
 
 __all__ = [
@@ -112,6 +154,7 @@ __all__ = [
     "PlannerConfig", "PlannerConfigError",
     "LookaheadClearance",
     "PlanningProblem", "build_problem",
+    "CertificateOutcome", "Certification",
     "LocalSolver", "SolveOutcome", "SolveRequest", "WorkerSolver",
     "PlanResult", "RecedingPlanner",
 ]
