@@ -42,8 +42,8 @@ from .baselines.ibr import IBRSettings, IterativeBestResponse
 from .certificate import EquilibriumCertifier, solve_certified
 from .constraints import CylinderClearance, FixedDistance, MinDistance
 from .ocp import PotentialOCP
-from .sampling import draw_initial_states, parse_bench
-from .scenario import ScenarioSpec, load_scenario
+from .sampling import draw_initial_states
+from .scenario import ScenarioSpec, load_scenario, parse_bench
 from .settings import BACKENDS, SolverSettings
 
 DEFAULT_METHODS = ("potential:ipopt", "potential:fatrop", "algames", "ibr")

@@ -27,7 +27,8 @@ Schema (``config/scenarios/*.yaml``)::
       - {type: cylinder_obstacle, agents: all, center: [1, 1], radius: 0.2, height: 2.0}
       - {type: max_speed, agents: [cf1], speed: 1.2, dims: [0, 1, 2]}   # on inputs
     solver: {backend: ipopt, tol: 1.0e-6, max_iter: 500}
-    bench: {...}             # benchmark settings, read by ``potgame bench``
+    bench: {...}             # benchmark starts (:class:`BenchSpec`, schema in
+                             # :mod:`potgame_planner.sampling`), read by ``potgame bench``
 
 ``agents: all`` means every agent (for ``min_distance``: every pair).  Every
 error names the file and the field, e.g. ``agents[1].x0: expected 3 numbers,
@@ -58,6 +59,8 @@ from typing import Any, Dict, List
 import numpy as np
 import yaml
 
+from potgame_shared import fields as F
+
 from . import constraints as C
 from .costs import QuadraticCost
 from .dynamics import DYNAMICS_KINDS, make_dynamics
@@ -77,6 +80,8 @@ _CONSTRAINT_KEYS = {
     "cylinder_obstacle": {"agents", "center", "radius", "height"},
     "max_speed": {"agents", "speed", "dims"},
 }
+_BENCH_KEYS = {"samples", "perturb"}
+_PERTURB_KEYS = {"position", "heading", "heading_towards_goal", "together"}
 
 
 DRONE_STATE_DIM = 6
@@ -199,67 +204,55 @@ class ScenarioSpec:
 
 # ---------------------------------------------------------------- helpers
 class _Ctx:
+    """Errors of one file: ``error`` is the :mod:`potgame_shared.fields` factory."""
+
     def __init__(self, source):
         self.source = source
 
+    def error(self, where: str, msg: str) -> ScenarioError:
+        # one line whatever the message quotes (a YAML problem spans several)
+        lines = f"{self.source}: {where}: {msg}".splitlines()
+        return ScenarioError(" ".join(line.strip() for line in lines if line.strip()))
+
     def fail(self, where: str, msg: str):
-        raise ScenarioError(f"{self.source}: {where}: {msg}")
+        raise self.error(where, msg)
 
 
 def _number(ctx, where, v, positive=False, nonneg=False, allow_inf=False):
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        hint = ""
-        if isinstance(v, str):
-            try:
-                float(v)
-                hint = " (YAML 1.1 reads '1e-3' as text: write 1.0e-3)"
-            except ValueError:
-                pass
-        ctx.fail(where, f"expected a number, got {v!r}{hint}")
-    try:
-        v = float(v)
-    except OverflowError:
-        ctx.fail(where, "is too large")
-    if math.isnan(v):
-        ctx.fail(where, "is NaN")
-    if math.isinf(v) and not allow_inf:
-        ctx.fail(where, "must be finite")
-    if positive and not v > 0:
-        ctx.fail(where, f"must be positive, got {v:g}")
-    if nonneg and v < 0:
-        ctx.fail(where, f"must be non-negative, got {v:g}")
-    return v
+    return F.number(where, v, above=0.0 if positive else None,
+                    minimum=0.0 if nonneg else None, allow_inf=allow_inf, error=ctx.error)
 
 
 def _vector(ctx, where, v, size=None, allow_inf=False, nonneg=False):
+    # YAML lists only: fields.vector would also take a set (!!set), in no fixed order
     if not isinstance(v, (list, tuple)):
         ctx.fail(where, f"expected a list of numbers, got {v!r}")
-    out = [_number(ctx, f"{where}[{i}]", e, allow_inf=allow_inf, nonneg=nonneg)
-           for i, e in enumerate(v)]
-    if size is not None and len(out) != size:
-        ctx.fail(where, f"expected {size} numbers, got {len(out)}")
-    return out
+    return F.vector(where, v, size, minimum=0.0 if nonneg else None, allow_inf=allow_inf,
+                    error=ctx.error)
 
 
 def _int(ctx, where, v, minimum=None):
-    if isinstance(v, bool) or not isinstance(v, int):
-        ctx.fail(where, f"expected an integer, got {v!r}")
-    if minimum is not None and v < minimum:
-        ctx.fail(where, f"must be >= {minimum}, got {v}")
-    return v
+    return F.integer(where, v, minimum=minimum, error=ctx.error)
 
 
 def _unknown(ctx, where, mapping, allowed):
-    extra = sorted(map(str, set(mapping) - set(allowed)))
-    if extra:
-        ctx.fail(where, f"unknown field(s) {', '.join(map(str, extra))} "
-                        f"(allowed: {', '.join(sorted(allowed))})")
+    F.unknown_keys(where, mapping, allowed, error=ctx.error)
 
 
 def _required(ctx, where, mapping, key):
     if key not in mapping or mapping[key] is None:
         ctx.fail(f"{where}.{key}" if where else key, "is missing")
     return mapping[key]
+
+
+def _section(ctx, where, data, key, kind, default):
+    """An optional section: absent or empty (``key:``) gives ``default``; else ``kind``."""
+    value = data.get(key)
+    if value is None:
+        return default
+    if not isinstance(value, kind):
+        ctx.fail(where, f"expected a {'list' if kind is list else 'mapping'}, got {value!r}")
+    return value
 
 
 # ------------------------------------------------------------------ parse
@@ -272,17 +265,21 @@ def load_scenario(path) -> ScenarioSpec:
         With a one-line message naming the file and the offending field.
     """
     path = Path(path)
+    ctx = _Ctx(path)
     try:
         text = path.read_text()
     except OSError as e:
-        raise ScenarioError(f"{path}: cannot read: {e.strerror or e}") from None
+        ctx.fail("cannot read", str(e.strerror or e))
+    except UnicodeDecodeError as e:
+        ctx.fail("cannot read", f"not UTF-8 text ({e.reason} at byte {e.start})")
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise ScenarioError(f"{path}: not valid YAML{where}: "
-                            f"{getattr(e, 'problem', None) or e}") from None
+        ctx.fail(f"not valid YAML{where}", str(getattr(e, "problem", None) or e))
+    except RecursionError:
+        ctx.fail("not valid YAML", "nested too deeply")
     return parse_scenario(data, source=str(path))
 
 
@@ -292,9 +289,9 @@ def parse_scenario(data: Any, source: str = "<dict>") -> ScenarioSpec:
     if not isinstance(data, dict):
         ctx.fail("top level", "expected a mapping with name, agents, constraints, ...")
     _unknown(ctx, "top level", data, _TOP_KEYS)
-    name = _required(ctx, "", data, "name")
-    if not isinstance(name, str) or not name:
-        ctx.fail("name", "expected a non-empty string")
+    name = F.text("name", _required(ctx, "", data, "name"), nonempty=True, error=ctx.error)
+    if "description" in data:
+        F.text("description", data["description"], error=ctx.error)
     dt = _number(ctx, "dt", data.get("dt", 0.1), positive=True)
     horizon = _int(ctx, "horizon", data.get("horizon", 50), minimum=1)
 
@@ -307,30 +304,22 @@ def parse_scenario(data: Any, source: str = "<dict>") -> ScenarioSpec:
         if n in names[:i]:
             ctx.fail(f"agents[{i}].name", f"{n!r} is used twice")
 
-    raw_cons = data.get("constraints", []) or []
-    if not isinstance(raw_cons, list):
-        ctx.fail("constraints", "expected a list")
+    raw_cons = _section(ctx, "constraints", data, "constraints", list, [])
     agent_map = {a.name: a for a in agents}
     cons = [_constraint(ctx, f"constraints[{i}]", c, agent_map)
             for i, c in enumerate(raw_cons)]
 
-    raw_solver = data.get("solver", {}) or {}
-    if not isinstance(raw_solver, dict):
-        ctx.fail("solver", "expected a mapping")
+    raw_solver = _section(ctx, "solver", data, "solver", dict, {})
     _unknown(ctx, "solver", raw_solver, SolverSettings.field_names())
     try:
         solver = SolverSettings(**raw_solver)
-    except (TypeError, ValueError) as e:
+    except (TypeError, ValueError, OverflowError) as e:
+        # OverflowError: math.isfinite of an integer beyond float range
         ctx.fail("solver", str(e))
-    bench = data.get("bench", {}) or {}
-    if not isinstance(bench, dict):
-        ctx.fail("bench", "expected a mapping")
+    bench = _section(ctx, "bench", data, "bench", dict, {})
     spec = ScenarioSpec(name, dt, horizon, agents, cons, solver, bench, source)
     if bench:
-        # checked on load like every other section; sampling imports this
-        # module, hence the import here
-        from .sampling import parse_bench
-        parse_bench(spec)
+        parse_bench(spec)        # checked on load like every other section
     return spec
 
 
@@ -338,14 +327,13 @@ def _agent(ctx, where, raw) -> AgentSpec:
     if not isinstance(raw, dict):
         ctx.fail(where, "expected a mapping")
     name = _required(ctx, where, raw, "name")
-    if not isinstance(name, str) or not name or "/" in name or " " in name:
+    if (not isinstance(name, str) or not name or "/" in name or not name.isprintable()
+            or any(c.isspace() for c in name)):
         ctx.fail(f"{where}.name", f"expected a name without spaces or '/', got {name!r}")
     where = f"{where} ({name})"
     _unknown(ctx, where, raw, _AGENT_KEYS)
-    kind = _required(ctx, where, raw, "dynamics")
-    if kind not in DYNAMICS_KINDS:
-        ctx.fail(f"{where}.dynamics", f"unknown dynamics {kind!r} "
-                                      f"(expected one of {', '.join(DYNAMICS_KINDS)})")
+    kind = F.choice(f"{where}.dynamics", _required(ctx, where, raw, "dynamics"),
+                    DYNAMICS_KINDS, error=ctx.error)
     dim = height = None
     if kind == "integrator":
         dim = _int(ctx, f"{where}.dim", _required(ctx, where, raw, "dim"), minimum=1)
@@ -355,8 +343,8 @@ def _agent(ctx, where, raw) -> AgentSpec:
         height = _number(ctx, f"{where}.height", raw.get("height", 1.0), positive=True)
     elif "height" in raw:
         ctx.fail(f"{where}.height", "only human dynamics take 'height'")
-    dyn = make_dynamics(kind, dim)
-    n, m = dyn.state_dim, dyn.input_dim
+    # an integrator's size is its dim: the model is built once x0 has that many numbers
+    n = dim if kind == "integrator" else make_dynamics(kind).state_dim
 
     def state_vec(key):
         v = _required(ctx, where, raw, key)
@@ -368,6 +356,8 @@ def _agent(ctx, where, raw) -> AgentSpec:
         return v
 
     x0, goal = state_vec("x0"), state_vec("goal")
+    dyn = make_dynamics(kind, dim)
+    m = dyn.input_dim
     if kind == "human":
         if abs(goal[2] - x0[2]) > 1e-12:
             ctx.fail(f"{where}.goal[2]", f"r = {goal[2]:g} differs from x0's r = {x0[2]:g} "
@@ -386,6 +376,11 @@ def _agent(ctx, where, raw) -> AgentSpec:
         bounds[key] = (_vector(ctx, f"{where}.{key}", raw[key], size, allow_inf=True)
                        if raw.get(key) is not None else None)
     for lo, hi in (("u_min", "u_max"), ("x_min", "x_max")):
+        # an infinite bound may only be the open side: x_min = .inf admits no state
+        for key, wrong in ((lo, math.inf), (hi, -math.inf)):
+            for i, v in enumerate(bounds[key] or ()):
+                if v == wrong:
+                    ctx.fail(f"{where}.{key}[{i}]", f"{v:g} admits no value")
         if bounds[lo] is not None and bounds[hi] is not None:
             for i, (a, b) in enumerate(zip(bounds[lo], bounds[hi])):
                 if a > b:
@@ -399,7 +394,7 @@ def _agent(ctx, where, raw) -> AgentSpec:
 
 
 def _names(ctx, where, raw, agent_map, min_count=1):
-    if raw == "all":
+    if isinstance(raw, str) and raw == "all":
         return list(agent_map)
     if isinstance(raw, str):
         raw = [raw]
@@ -433,10 +428,8 @@ def _dims(ctx, where, raw, default, agents, agent_map, stage="state"):
 def _constraint(ctx, where, raw, agent_map) -> ConstraintSpec:
     if not isinstance(raw, dict):
         ctx.fail(where, "expected a mapping with a 'type'")
-    kind = _required(ctx, where, raw, "type")
-    if kind not in CONSTRAINT_TYPES:
-        ctx.fail(f"{where}.type", f"unknown constraint type {kind!r} "
-                                  f"(expected one of {', '.join(CONSTRAINT_TYPES)})")
+    kind = F.choice(f"{where}.type", _required(ctx, where, raw, "type"), CONSTRAINT_TYPES,
+                    error=ctx.error)
     where = f"{where} ({kind})"
     _unknown(ctx, where, {k: v for k, v in raw.items() if k != "type"}, _CONSTRAINT_KEYS[kind])
     pairwise = kind in ("min_distance", "fixed_distance")
@@ -494,6 +487,81 @@ def _constraint(ctx, where, raw, agent_map) -> ConstraintSpec:
         spec.dims = _dims(ctx, f"{where}.dims", raw.get("dims"), default, agents, agent_map,
                           stage="input")
     return spec
+
+
+# ------------------------------------------------------------------ bench
+@dataclass(frozen=True)
+class BenchSpec:
+    """A validated ``bench:`` section (how :mod:`.sampling` draws benchmark starts).
+
+    Attributes
+    ----------
+    samples : int
+        Default sample count (>= 1).
+    position : float
+        Half-width (m) of the uniform perturbation of each position component.
+    heading : float
+        Half-width (rad) of the uniform heading perturbation.
+    heading_towards_goal : bool
+        Point each agent's heading at its goal before perturbing it.
+    together : tuple of tuple of str
+        Groups of agents (same position size) whose positions get one shared
+        offset, drawn for the group's first agent.
+    """
+
+    samples: int = 200
+    position: float = 0.0
+    heading: float = 0.0
+    heading_towards_goal: bool = False
+    together: tuple = ()
+
+
+def parse_bench(spec: ScenarioSpec) -> BenchSpec:
+    """Validate ``spec.bench``; errors name the file and the field (``bench.perturb.x``).
+
+    The section's schema is in :mod:`potgame_planner.sampling`.
+    """
+    ctx, raw = _Ctx(spec.source), spec.bench
+    if not isinstance(raw, dict):
+        ctx.fail("bench", "expected a mapping")
+    if not raw:
+        ctx.fail("bench", "missing; add e.g. 'bench: {samples: 200, perturb: "
+                          "{position: 0.3, heading: 0.3}}' to benchmark this scenario")
+    _unknown(ctx, "bench", raw, _BENCH_KEYS)
+    samples = _int(ctx, "bench.samples", raw.get("samples", BenchSpec.samples), minimum=1)
+    perturb = _section(ctx, "bench.perturb", raw, "perturb", dict, {})
+    _unknown(ctx, "bench.perturb", perturb, _PERTURB_KEYS)
+    towards = F.boolean("bench.perturb.heading_towards_goal",
+                        perturb.get("heading_towards_goal", False), error=ctx.error)
+    position = _number(ctx, "bench.perturb.position", perturb.get("position", 0.0), nonneg=True)
+    heading = _number(ctx, "bench.perturb.heading", perturb.get("heading", 0.0), nonneg=True)
+    if (heading > 0 or towards) and not any(
+            make_dynamics(a.dynamics, a.dim).heading_index is not None for a in spec.agents):
+        ctx.fail("bench.perturb.heading", "no agent has a heading state")
+    together = _groups(ctx, spec, perturb.get("together"))
+    return BenchSpec(samples, position, heading, towards, together)
+
+
+def _groups(ctx, spec: ScenarioSpec, raw: Any) -> tuple:
+    where = "bench.perturb.together"
+    agents = {a.name: a for a in spec.agents}
+    raw = [] if raw is None else raw
+    if not isinstance(raw, list) or not all(isinstance(g, list) for g in raw):
+        ctx.fail(where, f"expected a list of agent-name lists, e.g. [[cf1, cf2]], got {raw!r}")
+    seen = set()
+    for i, group in enumerate(raw):
+        for name in group:
+            if not isinstance(name, str) or name not in agents:
+                ctx.fail(f"{where}[{i}]", f"unknown agent {name!r} (agents: {', '.join(agents)})")
+            if name in seen:
+                ctx.fail(f"{where}[{i}]", f"{name!r} is in two groups")
+            seen.add(name)
+        sizes = {len(make_dynamics(agents[n].dynamics, agents[n].dim).position_indices)
+                 for n in group}
+        if len(sizes) > 1:
+            ctx.fail(f"{where}[{i}]", f"the agents' positions differ in size ({sorted(sizes)}); "
+                                      f"one offset cannot move them together")
+    return tuple(tuple(g) for g in raw)
 
 
 # ------------------------------------------------------------------ build

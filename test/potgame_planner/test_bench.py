@@ -13,8 +13,8 @@ from potgame_planner.bench import (BenchError, Tolerances, build_method, evaluat
                                    load_preset, parse_methods)
 from potgame_planner.certificate import EquilibriumCertifier
 from potgame_planner.initial_guess import straight_bowed_guess
-from potgame_planner.sampling import BenchSpec, draw_initial_states, parse_bench
-from potgame_planner.scenario import ScenarioError, load_scenario
+from potgame_planner.sampling import draw_initial_states
+from potgame_planner.scenario import BenchSpec, ScenarioError, load_scenario, parse_bench
 from potgame_planner.solution import Solution, evaluate_costs, min_distances
 
 REPO = Path(__file__).resolve().parents[2]

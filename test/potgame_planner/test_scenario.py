@@ -54,9 +54,9 @@ def _mutate(fn):
 
 BAD = [
     ("unknown dynamics", lambda d: d["agents"][0].update(dynamics="rocket"),
-     r"agents\[0\] \(a\)\.dynamics: unknown dynamics 'rocket'"),
+     r"agents\[0\] \(a\)\.dynamics: must be one of unicycle, integrator, human, got 'rocket'"),
     ("unknown constraint type", lambda d: d["constraints"].append({"type": "tether", "agents": "all"}),
-     r"constraints\[1\]\.type: unknown constraint type 'tether'"),
+     r"constraints\[1\]\.type: must be one of min_distance, .*, got 'tether'"),
     ("unknown agent in constraint",
      lambda d: d["constraints"].append({"type": "min_distance", "agents": ["a", "zz"], "distance": 1}),
      r"constraints\[1\] \(min_distance\)\.agents\[1\]: unknown agent 'zz'"),
@@ -65,14 +65,14 @@ BAD = [
     ("wrong weight length", lambda d: d["agents"][0].update(R=[1, 1, 1]),
      r"agents\[0\] \(a\)\.R: expected 2 numbers, got 3"),
     ("negative distance", lambda d: d["constraints"][0].update(distance=-0.3),
-     r"constraints\[0\] \(min_distance\)\.distance: must be positive"),
+     r"constraints\[0\] \(min_distance\)\.distance: must be > 0, got -0\.3"),
     ("NaN", lambda d: d["agents"][0].update(goal=[1, math.nan, 0]),
      r"agents\[0\] \(a\)\.goal\[1\]: is NaN"),
     ("missing field", lambda d: d["agents"][0].pop("x0"), r"agents\[0\] \(a\)\.x0: is missing"),
     ("missing agents", lambda d: d.pop("agents"), r"agents: is missing"),
     ("string for number", lambda d: d.update(dt="fast"), r"dt: expected a number, got 'fast'"),
     ("negative weight", lambda d: d["agents"][0].update(Q=[1, -1, 0]),
-     r"agents\[0\] \(a\)\.Q\[1\]: must be non-negative"),
+     r"agents\[0\] \(a\)\.Q\[1\]: must be >= 0, got -1"),
     ("bounds crossed", lambda d: d["agents"][0].update(u_min=[1, -1], u_max=[0, 1]),
      r"agents\[0\] \(a\)\.u_min\[0\]: 1 exceeds u_max\[0\] = 0"),
     ("typo in field", lambda d: d["agents"][0].update(gaol=[1, 0, 0]),
@@ -136,3 +136,58 @@ def test_yaml_that_is_not_a_mapping(tmp_path):
 def test_missing_file(tmp_path):
     with pytest.raises(ScenarioError, match="cannot read"):
         load_scenario(tmp_path / "nope.yaml")
+
+
+# Inputs the fuzzing (test_fuzz_scenario.py) turned up; each once gave a
+# traceback or was accepted as something else than what was written.
+MORE_BAD = [
+    ("constraints as a number", lambda d: d.update(constraints=0),
+     r"constraints: expected a list, got 0"),
+    ("solver as false", lambda d: d.update(solver=False), r"solver: expected a mapping, got False"),
+    ("bench as a string", lambda d: d.update(bench="x"), r"bench: expected a mapping, got 'x'"),
+    ("name with a newline", lambda d: d["agents"][0].update(name="a\nb"),
+     r"agents\[0\]\.name: expected a name without spaces"),
+    ("lower bound +inf", lambda d: d["agents"][0].update(x_min=[math.inf, 0, 0]),
+     r"agents\[0\] \(a\)\.x_min\[0\]: inf admits no value"),
+    ("upper bound -inf", lambda d: d["agents"][0].update(u_max=[-math.inf, 1]),
+     r"agents\[0\] \(a\)\.u_max\[0\]: -inf admits no value"),
+    ("huge integrator dim", lambda d: d["agents"][0].update(dynamics="integrator", dim=10 ** 12,
+                                                            x0=[0, 0], goal=[0, 0]),
+     r"agents\[0\] \(a\)\.x0: expected 1000000000000 numbers, got 2"),
+    ("huge solver integer", lambda d: d.update(solver={"tol": 10 ** 400}),
+     r"solver: .*too large"),
+    ("description not text", lambda d: d.update(description=[1]),
+     r"description: expected a string, got \[1\]"),
+    ("vector as a set", lambda d: d["agents"][0].update(x0={0, 1, 2}),
+     r"agents\[0\] \(a\)\.x0: expected a list of numbers"),
+    ("nested name in a bench group",
+     lambda d: d.update(bench={"perturb": {"together": [[["a"]]]}}),
+     r"bench\.perturb\.together\[0\]: unknown agent \['a'\]"),
+]
+
+
+@pytest.mark.parametrize("label, mutate, pattern", MORE_BAD, ids=[b[0] for b in MORE_BAD])
+def test_more_bad_input_names_the_field(label, mutate, pattern):
+    with pytest.raises(ScenarioError, match=pattern) as err:
+        parse_scenario(_mutate(mutate), source="x.yaml")
+    assert str(err.value).startswith("x.yaml: ")
+    assert "\n" not in str(err.value)
+
+
+def test_empty_sections_are_absent():
+    data = _base()
+    data.update(constraints=None, solver=None, bench=None)
+    spec = parse_scenario(data)
+    assert spec.constraints == [] and spec.bench == {} and spec.solver.backend == "ipopt"
+
+
+@pytest.mark.parametrize("content, pattern", [
+    (b"name: t\n\xff\xfe\n", r"bad\.yaml: cannot read: not UTF-8 text"),
+    (b"name: t\x07\n", r"bad\.yaml: not valid YAML: unacceptable character"),
+])
+def test_unreadable_text_is_one_line(tmp_path, content, pattern):
+    p = tmp_path / "bad.yaml"
+    p.write_bytes(content)
+    with pytest.raises(ScenarioError, match=pattern) as err:
+        load_scenario(p)
+    assert "\n" not in str(err.value)
