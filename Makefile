@@ -2,7 +2,7 @@
 SHELL := /bin/bash
 PYTHON ?= python3.11
 
-.PHONY: help setup build test demo clean distclean lock
+.PHONY: help setup build test demo clean distclean lock mutate
 
 help:
 	@echo "make setup     .venv + pinned requirements + editable install + colcon build"
@@ -12,6 +12,7 @@ help:
 	@echo "make clean     remove build/ install/ log/ out/ (keeps .venv)"
 	@echo "make distclean clean, and remove .venv too"
 	@echo "make lock      regenerate requirements-lock.txt from requirements.txt in a scratch venv"
+	@echo "make mutate    mutation testing (mutmut) of the safety modules; MODULE=src/... for one"
 
 setup:
 	bash scripts/setup.sh
@@ -24,6 +25,10 @@ test:
 
 demo:
 	bash scripts/demo.sh
+
+# Not part of CI (minutes per module, see docs/testing.md).
+mutate:
+	bash scripts/mutate.sh $(MODULE)
 
 clean:
 	rm -rf build install log out

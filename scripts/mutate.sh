@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Mutation testing of the safety-critical modules with mutmut 3 (`make mutate`).
+#
+#   scripts/mutate.sh                                  every module in setup.cfg [mutmut]
+#   scripts/mutate.sh src/potgame_sim/setpoint.py      one module (make mutate MODULE=...)
+#
+# mutmut copies src/, test/ and config/ into mutants/ and runs the tests
+# listed in setup.cfg [mutmut] against each mutant (only those tests that
+# call the mutated function).  Results are kept in mutants/ and reused: a
+# rerun only tests mutants of functions that changed; `rm -rf mutants` for a
+# fresh run (after new tests were added, for instance).  Not part of CI:
+# docs/testing.md has the timings and the surviving mutants.
+# MUTMUT_CHILDREN (default 1: the test machine is shared) = parallel mutants.
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+[ -x .venv/bin/mutmut ] || bash scripts/setup.sh
+
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( $$ % 101 + 1 ))}"
+export MPLBACKEND=Agg
+
+# src/potgame_sim/setpoint.py -> potgame_sim.setpoint.*  (mutmut's mutant names)
+pattern=()
+if [ $# -gt 0 ] && [ -n "$1" ]; then
+    module="${1#src/}"
+    module="${module%.py}"
+    grep -q "src/$module.py" setup.cfg \
+        || { echo "[mutate] $1 is not in setup.cfg [mutmut] only_mutate" >&2; exit 2; }
+    pattern=("${module//\//.}.*")
+fi
+
+start=$(date +%s)
+.venv/bin/mutmut run --max-children "${MUTMUT_CHILDREN:-1}" "${pattern[@]}"
+echo "[mutate] $(( $(date +%s) - start )) s; survivors (mutmut show NAME for the diff):"
+.venv/bin/mutmut results | grep -E "${pattern[0]:-.}" | grep -v -E ": (killed|not checked)$" || true
