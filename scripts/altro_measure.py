@@ -47,7 +47,8 @@ from potgame_planner.costs import QuadraticCost
 from potgame_planner.dynamics import unicycle
 from potgame_planner.game import Agent, Game
 from potgame_planner.ocp import PotentialOCP
-from potgame_planner.sampling import draw_initial_states, parse_bench
+from potgame_planner.sampling import draw_initial_states
+from potgame_planner.scenario import parse_bench
 from potgame_planner.scenario import load_scenario
 from potgame_planner.settings import SolverSettings
 
