@@ -19,7 +19,8 @@ Outcome (one line of ``episodes.jsonl``, see :func:`run_episode`):
   ``modes``: cycles per planner mode after the cycle; ``statuses``: per
   solver status; ``latency_s``: p50/p95/max of the applied latencies.
 
-Wall-clock facts (episode wall time, solve wall times) are returned
+Wall-clock facts (episode wall time, solve wall times, the in-flight
+certificate counts) are returned
 separately (``timing``), so that with a fixed latency the outcome record is
 identical on every machine and worker count.
 """
@@ -224,5 +225,10 @@ def run_episode(preset: Preset, seed: int, index: int) -> tuple[dict, dict, dict
     timing = {"seed": seed, "index": index, "wall_s": _sig(time.perf_counter() - t_wall),
               "solve_wall_s": {"p50": _pct(w, 50), "p95": _pct(w, 95),
                                "max": _sig(max(w)) if w else None},
-              "solve_wall_all_s": [_sig(x, 4) for x in w]}
+              "solve_wall_all_s": [_sig(x, 4) for x in w],
+              # in-flight certification runs on wall time beside the episode, so
+              # its counts are timing facts, not outcome (they vary run to run)
+              "certification": {k: res.planner_status.get(k) for k in (
+                  "plans_adopted", "plans_certified", "plans_not_certified",
+                  "certification_skipped", "certification_pending")}}
     return record, timing, rec.track()

@@ -125,6 +125,14 @@ class LatencySolver:
             self.on_solved(lat)
         return out
 
+    def certify(self, token: int) -> None:
+        """Pass the planner's in-flight certification on to the real solver."""
+        self.inner.certify(token)
+
+    def certificates(self):
+        """The real solver's certificate outcomes (see ``LocalSolver.certificates``)."""
+        return self.inner.certificates()
+
     def close(self) -> None:
         """The inner solver is shared across episodes: nothing to release."""
 

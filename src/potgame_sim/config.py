@@ -83,6 +83,7 @@ class DroneConfig:
         _number(f"{prefix}.yaw", self.yaw)
         if self.goal is not None:
             _vector(f"{prefix}.goal", self.goal, 3)
+        _number(f"{prefix}.goal_yaw", self.goal_yaw)
 
 
 @dataclass
@@ -125,6 +126,9 @@ class HumanConfig:
         _name(f"{prefix}.name", self.name)
         _vector(f"{prefix}.start", self.start, 2)
         _vector(f"{prefix}.goal", self.goal, 2)
+        if not isinstance(self.waypoints, (list, tuple)):
+            raise ConfigError(f"{prefix}.waypoints",
+                              f"expected a list of [x, y] points, got {self.waypoints!r}")
         for k, wp in enumerate(self.waypoints):
             _vector(f"{prefix}.waypoints[{k}]", wp, 2)
         _number(f"{prefix}.speed_mps", self.speed_mps, above=0, maximum=MAX_HUMAN_SPEED)
@@ -378,6 +382,8 @@ class WorldConfig:
         self.monitor.validate("monitor")
         self.disturbance.validate("disturbance")
         F.boolean("start_on_ground", self.start_on_ground, error=ConfigError)
+        F.boolean("gui", self.gui, error=ConfigError)
+        _number("rod_start_tolerance_m", self.rod_start_tolerance_m, minimum=0)
         if self.rod is not None:
             self.rod.validate("rod")
             drones = {d.name: d for d in self.drones}

@@ -56,8 +56,9 @@ def _load(data):
         msg = str(e)
         assert "\n" not in msg, msg
         assert msg.startswith(f"{e.field}: ") and e.detail.strip(), msg
-        assert any(e.field == f"planner.{k}" or e.field.startswith(f"planner.{k}[")
-                   for k in data), (e.field, sorted(data))
+        # an odd key (empty, with a newline) is shown as its repr, keeping one line
+        assert any(e.field in (f"planner.{k}", f"planner.{k!r}")
+                   or e.field.startswith(f"planner.{k}[") for k in data), (e.field, sorted(data))
         return None
 
 

@@ -114,7 +114,9 @@ def test_one_bad_field_is_named_or_the_world_is_sane(field, value):
         msg = str(e)
         assert "\n" not in msg and msg.startswith(f"{e.field}: ") and e.detail.strip(), msg
         if _wrong_type(default, value):
-            assert e.field == f"{prefix}{name}", (e.field, msg)
+            # a vector element is named precisely (start[0])
+            assert e.field == f"{prefix}{name}" or e.field.startswith(f"{prefix}{name}["), \
+                (e.field, msg)
         return
     assert getattr(part, name) is value          # validation changes nothing
     for p, obj in _parts(world):

@@ -323,7 +323,9 @@ class PlannerConfig:
         values = {}
         for key, value in data.items():
             if key not in known:
-                raise PlannerConfigError(f"{prefix}{key}", "unknown parameter (known: "
+                # repr() for odd keys: the message must stay one line
+                shown = key if isinstance(key, str) and key.isidentifier() else repr(key)
+                raise PlannerConfigError(f"{prefix}{shown}", "unknown parameter (known: "
                                          f"{', '.join(known)})")
             values[key] = _check_kind(f"{prefix}{key}", value, known[key].metadata["kind"])
         cfg = cls(**values)

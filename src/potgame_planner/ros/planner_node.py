@@ -101,8 +101,11 @@ Published:
   ``lifecycle`` (the phase above) and ``lifecycle_since`` (node clock, s),
   ``lifecycle_calls`` (the high-level calls made, with their outcome),
   ``mode`` (idle/plan/tail/hover) and ``reason``, ``solver_status``,
-  ``solve_time_s``, ``cycle_time_s``, ``iterations``, ``nash_gap`` (with
-  ``certify``), ``cycles``, ``deadline_misses``, ``fallbacks``, ``stale``,
+  ``solve_time_s``, ``cycle_time_s``, ``iterations``, ``certificate`` (the
+  latest plan certificate that came back: ``plan_stamp``, ``certified``,
+  ``nash_gap``, ``latency_s``, ``reason``) with the counters
+  ``plans_adopted``, ``plans_certified``, ``plans_not_certified``,
+  ``certification_skipped``, ``certification_pending``, ``cycles``, ``deadline_misses``, ``fallbacks``, ``stale``,
   ``invalid``, ``rejected`` (per body), solve-time statistics, ...
 
 DDS transport (measured)
@@ -281,8 +284,8 @@ class PlannerNode(Node):
         self._topics = _pose_topics(cfg, spec)      # before the (slow) OCP build
         factory = None
         if cfg.solver_process:
-            timeout = 1.0 + 2.0 * (cfg.max_solve_time_s or 1.0) + cfg.solve_delay_s \
-                + (10.0 if cfg.certify else 0.0)
+            # certification runs after the outcome is sent: it never lengthens a solve
+            timeout = 1.0 + 2.0 * (cfg.max_solve_time_s or 1.0) + cfg.solve_delay_s
             factory = lambda: WorkerSolver(spec, cfg, timeout_s=timeout)  # noqa: E731
         try:
             self.planner = RecedingPlanner(spec, cfg, solver_factory=factory)
