@@ -87,12 +87,15 @@ def test_rod_holds(demo):
     _flew_the_whole_way(demo)
     assert demo["rod_broke"] is False
     assert demo["max_rod_error_m"] <= 0.03, demo["max_rod_error_m"]
-    # the rod really hangs on the drones: its joints carry at least its weight ...
-    assert demo["max_rod_force_n"] >= 0.95 * ROD_WEIGHT_SHARE_N, demo["max_rod_force_n"]
+    # the rod really hangs on the drones in flight: its joints carry at least its
+    # weight ...
+    flight = demo["max_rod_force_flight_n"]
+    assert flight >= 0.95 * ROD_WEIGHT_SHARE_N, flight
     # ... and not much more: the planner keeps the drones at the rod's length, the
     # physical rod does not hold them together (without the planner's rod
-    # constraint the joints pulled 0.17 N, see ROD_FORCE_MAX_N)
-    assert demo["max_rod_force_n"] <= ROD_FORCE_MAX_N, demo["max_rod_force_n"]
+    # constraint the joints pulled 0.17 N, see ROD_FORCE_MAX_N).  Lifting the rod
+    # off the floor and setting it down (take-off, landing) is not flight.
+    assert flight <= ROD_FORCE_MAX_N, flight
 
 
 def test_planner_healthy_and_on_time(demo):
@@ -105,6 +108,18 @@ def test_planner_healthy_and_on_time(demo):
     # the deadline is wall time: the simulator must really have run at real time
     assert demo["sim_speed_x_real_time"] >= 0.95
     assert demo["paths_png"].endswith("paths.png")
+
+
+def test_floor_to_floor(demo):
+    """Take-off from the floor -> planned flight -> arrival -> landing, as the sim monitor saw it."""
+    _flew_the_whole_way(demo)
+    life = demo["lifecycle"]
+    assert life["confirmed"] is True, life
+    for d, rec in life["drones"].items():
+        ph = rec["phases"]
+        # the planner streams only after the take-off and lands only after arriving
+        assert ph["taking_off"] < ph["streaming"] < demo["arrival_time_s"] <= ph["landing"], \
+            (d, ph, demo["arrival_time_s"])
 
 
 def test_guardian_stood_by(demo):
@@ -163,6 +178,7 @@ def test_recording_reads_back(demo, request):
     assert {t: types.get(t) for t in want} == want
     assert {t: len(m) for t, m in messages.items()} == demo["recording"]["counts"]
     flight = demo["arrival_time_s"]
+    streaming = demo["lifecycle"]["drones"]      # take-off -> landing: the planner streams
     # poses at 100 Hz of sim time (best effort on loopback: allow a few losses)
     for body in drones + people:
         t = _stamps(messages[f"/{body}/pose"])
@@ -171,10 +187,12 @@ def test_recording_reads_back(demo, request):
     # setpoints at 20 Hz, one plan per 0.1 s cycle, status at 10 Hz of sim time
     for d in drones:
         t = _stamps(messages[f"/{d}/cmd_full_state"])
-        assert 15.0 <= _rate_hz(t) <= 25.0 and len(t) >= 0.8 * 20 * flight, (d, len(t))
+        phases = streaming[d]["phases"]
+        span = (phases.get("landing") or t[-1]) - (phases.get("streaming") or t[0])
+        assert 15.0 <= _rate_hz(t) <= 25.0 and len(t) >= 0.8 * 20 * span, (d, len(t), span)
         # a cycle without a plan yet publishes an empty path; the others the horizon
         horizons = [len(m.poses) for _, m in messages[f"/{d}/plan"] if m.poses]
-        assert len(horizons) >= 0.8 * 10 * flight and min(horizons) >= 2, horizons
+        assert len(horizons) >= 0.8 * 10 * span and min(horizons) >= 2, (len(horizons), span)
     status = [json.loads(m.data) for _, m in messages["/planner/status"]]
     t = np.array([s["time"] for s in status])
     assert np.all(np.diff(t) > 0) and 7.0 <= _rate_hz(t) <= 13.0, _rate_hz(t)

@@ -76,6 +76,10 @@ class MonitorSummary:
         magnitudes (``None`` without a rod).
     max_rod_force_n : float or None
         Largest rod load so far in N (sampled once per control step).
+    max_rod_force_flight_n : float or None
+        The same while every drone flies (no drone in a :data:`GROUND_PHASES`
+        phase): the load the planner is responsible for, without the rod
+        being lifted off or set down on the floor.
     crashed : bool
         A drone crashed.
     crash_reason : str or None
@@ -100,6 +104,7 @@ class MonitorSummary:
     rod_broke: bool
     rod_force_n: float | None
     max_rod_force_n: float | None
+    max_rod_force_flight_n: float | None
     crashed: bool
     crash_reason: str | None
     sim_time_s: float
@@ -159,6 +164,7 @@ class SafetyMonitor:
         self.rod_broke = False
         self.rod_force: float | None = None
         self.max_rod_force: float | None = None
+        self.max_rod_force_flight: float | None = None
         self.crashed = False
         self.crash_reason: str | None = None
         self.goal_errors = np.full(len(self._goal_idx), math.inf)
@@ -276,6 +282,9 @@ class SafetyMonitor:
         self.rod_force = load
         self.max_rod_force = load if self.max_rod_force is None else max(self.max_rod_force,
                                                                           load)
+        if not any(self.phases.get(n) in GROUND_PHASES for n in self.drone_names):
+            self.max_rod_force_flight = load if self.max_rod_force_flight is None \
+                else max(self.max_rod_force_flight, load)
 
     def _update_arrival(self, pos: np.ndarray) -> None:
         if not self._goal_idx or self.arrived:
@@ -305,6 +314,7 @@ class SafetyMonitor:
             rod_error_m=self.rod_error, max_rod_error_m=self.max_rod_error,
             max_pivot_separation_m=self.max_pivot_separation, rod_broke=self.rod_broke,
             rod_force_n=self.rod_force, max_rod_force_n=self.max_rod_force,
+            max_rod_force_flight_n=self.max_rod_force_flight,
             crashed=self.crashed, crash_reason=self.crash_reason, sim_time_s=self.time,
             phases=dict(self.phases),
             phase_log={n: [dict(e) for e in log] for n, log in self.phase_log.items()})
@@ -322,6 +332,7 @@ class SafetyMonitor:
             "rod_broke": s.rod_broke,
             "rod_force_n": _rnd(s.rod_force_n),
             "max_rod_force_n": _rnd(s.max_rod_force_n),
+            "max_rod_force_flight_n": _rnd(s.max_rod_force_flight_n),
             "goal_error_m": [round(float(e), 4) for e in self.goal_errors],
             "arrived": s.arrived,
             "crashed": s.crashed,

@@ -54,7 +54,7 @@ def _run(args, cwd):
 @pytest.mark.parametrize("content, fragment", [
     ("name: [unclosed\n", "not valid YAML"),
     (yaml.safe_dump({"name": "x", "agents": [{"name": "a", "dynamics": "warp",
-                                              "x0": [0], "goal": [0]}]}), "unknown dynamics"),
+                                              "x0": [0], "goal": [0]}]}), "dynamics: must be one of"),
 ])
 def test_bad_input_is_one_line_no_traceback(tmp_path, content, fragment):
     p = tmp_path / "bad.yaml"

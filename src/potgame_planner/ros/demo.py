@@ -586,6 +586,7 @@ def _summarise(world: _World, status: List[dict], poses, sim_summary: dict, code
         "max_rod_error_m": sim_summary.get("max_rod_error_m"),
         "rod_broke": sim_summary.get("rod_broke"),
         "max_rod_force_n": sim_summary.get("max_rod_force_n"),
+        "max_rod_force_flight_n": sim_summary.get("max_rod_force_flight_n"),
         "crashed": sim_summary.get("crashed"),
         "solve_time_s": percentiles(s.get("solve_time_s") for s in status),
         "cycle_time_s": percentiles(s.get("cycle_time_s") for s in status),
@@ -907,7 +908,7 @@ def main(argv=None) -> int:
             and s["min_clearance_m"] is not None and s["keepout_radius_m"] is not None
             and s["min_clearance_m"] >= s["keepout_radius_m"]
             and g["handovers"] == 0 and g["alive_at_end"]
-            and s["lifecycle"]["confirmed"] is not False)
+            and (s.get("lifecycle") or {}).get("confirmed") is not False)
     return 0 if safe else 1
 
 

@@ -316,7 +316,6 @@ class PlannerNode(Node):
         self._streamed = set()           # drones that got a setpoint
         self.lifecycle_calls = []
         self._pending_calls = 0
-        self._hl = {n: hl.HighLevelClient(self, n, cfg.command_interface) for n in p.drones}
 
         self._subs = []
         for name in p.drones + p.humans:
@@ -334,6 +333,8 @@ class PlannerNode(Node):
                            for n in p.drones}
         self._marker_pub = self.create_publisher(MarkerArray, "/planner/markers", _RELIABLE_1)
         self._status_pub = self.create_publisher(String, "/planner/status", _RELIABLE_10)
+        # the high-level commander's services (take-off, hand-over, landing)
+        self._hl = {n: hl.HighLevelClient(self, n, cfg.command_interface) for n in p.drones}
         self._stream_timer = self.create_timer(1.0 / self.config.setpoint_rate_hz,
                                                self._on_stream_timer)
         # Planning thread, paced by this node's clock (sim time with use_sim_time).
