@@ -194,6 +194,39 @@ class CylinderObstacle(SphereObstacle):
 
 
 @dataclass(frozen=True)
+class ArenaBounds(Constraint):
+    """Keep agent ``a`` inside an axis-aligned box (a lab's walls, floor, ceiling).
+
+    Rows ``lower_i - p_i <= 0`` and ``p_i - upper_i <= 0`` for every
+    component ``dims[i]`` (metres, world frame); linear, so the violation
+    reads in metres directly.  A state constraint (steps ``1..T``).
+    """
+
+    a: str
+    lower: Tuple[float, ...]
+    upper: Tuple[float, ...]
+    dims: Tuple[int, ...] = (0, 1, 2)
+    equality: bool = False
+    stage: str = STATE
+
+    @property
+    def agents(self):
+        return (self.a,)
+
+    def expr(self, x, u=None):
+        p = ca.vertcat(*[x[self.a][i] for i in self.dims])
+        return ca.vertcat(ca.DM(list(self.lower)) - p, p - ca.DM(list(self.upper)))
+
+    def distance(self, x):
+        """Smallest distance (m) from the agent to a wall of the box (< 0 = outside)."""
+        p = np.asarray(x[self.a], float)[list(self.dims)]
+        return float(min(np.min(p - np.asarray(self.lower)), np.min(np.asarray(self.upper) - p)))
+
+    def label(self):
+        return f"arena({self.a}) in {list(self.lower)}..{list(self.upper)} m"
+
+
+@dataclass(frozen=True)
 class MaxSpeed(Constraint):
     """Individual input constraint ``|u_a[dims]| <= speed`` (Euclidean norm)."""
 

@@ -26,6 +26,7 @@ Schema (``config/scenarios/*.yaml``)::
       - {type: sphere_obstacle, agents: [a1], center: [1, 1, 1], radius: 0.2, dims: [0, 1, 2]}
       - {type: cylinder_obstacle, agents: all, center: [1, 1], radius: 0.2, height: 2.0}
       - {type: max_speed, agents: [cf1], speed: 1.2, dims: [0, 1, 2]}   # on inputs
+      - {type: arena, agents: [cf1, cf2], min: [-3, -2.5, 0.3], max: [3, 2.5, 2.5]}  # box (m)
     solver: {backend: ipopt, tol: 1.0e-6, max_iter: 500}
     bench: {...}             # benchmark settings, read by ``potgame bench``
 
@@ -65,7 +66,7 @@ from .game import Agent, Game
 from .settings import SolverSettings
 
 CONSTRAINT_TYPES = ("min_distance", "fixed_distance", "cylinder_clearance", "sphere_obstacle",
-                    "cylinder_obstacle", "max_speed")
+                    "cylinder_obstacle", "max_speed", "arena")
 _TOP_KEYS = {"name", "dt", "horizon", "agents", "constraints", "solver", "bench", "description"}
 _AGENT_KEYS = {"name", "dynamics", "dim", "height", "x0", "goal", "Q", "R", "Qf",
                "u_min", "u_max", "x_min", "x_max"}
@@ -76,6 +77,7 @@ _CONSTRAINT_KEYS = {
     "sphere_obstacle": {"agents", "center", "radius", "dims"},
     "cylinder_obstacle": {"agents", "center", "radius", "height"},
     "max_speed": {"agents", "speed", "dims"},
+    "arena": {"agents", "min", "max"},
 }
 
 
@@ -119,6 +121,8 @@ class ConstraintSpec:
     height: float | None = None
     center: List[float] | None = None
     speed: float | None = None
+    lower: List[float] | None = None   # arena: the box's corners [x, y, z] (m)
+    upper: List[float] | None = None
 
 
 def is_drone(agent: "AgentSpec") -> bool:
@@ -493,6 +497,15 @@ def _constraint(ctx, where, raw, agent_map) -> ConstraintSpec:
                                    and (agent_map[n].dim or 0) >= 3 for n in agents) else [0]
         spec.dims = _dims(ctx, f"{where}.dims", raw.get("dims"), default, agents, agent_map,
                           stage="input")
+    elif kind == "arena":
+        spec.lower = _vector(ctx, f"{where}.min", _required(ctx, where, raw, "min"), 3)
+        spec.upper = _vector(ctx, f"{where}.max", _required(ctx, where, raw, "max"), 3)
+        for i, (lo, hi) in enumerate(zip(spec.lower, spec.upper)):
+            if not lo < hi:
+                ctx.fail(f"{where}.max[{i}]", f"{hi} is not above min[{i}] = {lo}")
+        for n in agents:
+            if len(make_dynamics(agent_map[n].dynamics, agent_map[n].dim).position_indices) < 3:
+                ctx.fail(f"{where}.agents", f"agent {n!r} has no 3-D position")
     return spec
 
 
@@ -528,5 +541,9 @@ def build_game(spec: ScenarioSpec, horizon: int | None = None, dt: float | None 
                      for a in c.agents]
         elif c.type == "max_speed":
             cons += [C.MaxSpeed(a, c.speed, tuple(c.dims)) for a in c.agents]
+        elif c.type == "arena":
+            cons += [C.ArenaBounds(a, tuple(c.lower), tuple(c.upper),
+                                   tuple(by_name[a].dynamics.position_indices[:3]))
+                     for a in c.agents]
     return Game(agents, cons, dt=spec.dt if dt is None else dt,
                 horizon=spec.horizon if horizon is None else horizon)

@@ -17,7 +17,7 @@ from potgame_shared.fields import FieldError
 
 from ..settings import BACKENDS
 
-HUMAN_MODELS = ("bounded", "game")
+HUMAN_MODELS = ("bounded", "game", "exogenous")
 COMMANDS = ("full_state", "position")
 COMMAND_INTERFACES = ("standard", "crazyswarm2")
 
@@ -113,8 +113,24 @@ class PlannerConfig:
     certify_tol : float
         Relative Nash-gap tolerance of the certificate.
     human_model : str
-        ``bounded`` (humans keep roughly their observed speed and heading) or
-        ``game`` (the paper's yielding humans); see :mod:`potgame_planner.receding`.
+        ``bounded`` (humans keep roughly their observed speed and heading),
+        ``game`` (the paper's yielding humans) or ``exogenous`` (each person
+        is a predicted obstacle: constant velocity at the estimated speed and
+        heading, inputs pinned, so the prediction at step ``k`` is exactly
+        ``p + k dt v`` and no person can "yield" to make a plan feasible);
+        see :mod:`potgame_planner.receding`.
+    horizon_steps : int
+        Planning horizon (steps of the scenario's ``dt``); 0 = the
+        scenario's.  Theorem 2 holds for any horizon; a longer one lets the
+        planner see a walker coming early enough to step aside.
+    evasive_fallback : bool
+        When a cycle has no solved plan and people are present, fly the
+        :func:`~potgame_planner.receding.safety_filter.evasive_plan` (a rigid
+        constant-velocity translation of all drones that keeps the most
+        clearance from every person's constant-velocity prediction, inside
+        the arena) instead of the old plan's tail or a hover.
+    evasion_window_s : float
+        How far ahead (s) the evasive fallback scores its candidates.
     human_speed_tol_mps : float
         ``bounded``: a human's predicted speed lies between its estimated
         speed and this much more (m/s).
@@ -199,7 +215,15 @@ class PlannerConfig:
     certify_tol: float = field(default=1e-3, metadata=_doc(
         "relative Nash-gap tolerance of the certificate", "double"))
     human_model: str = field(default="bounded", metadata=_doc(
-        "bounded (humans keep their observed speed/heading) | game (paper)", "string"))
+        "bounded (humans keep their observed speed/heading) | game (paper) | exogenous "
+        "(constant-velocity obstacles)", "string"))
+    horizon_steps: int = field(default=0, metadata=_doc(
+        "planning horizon in steps of the scenario's dt (0: the scenario's)", "integer"))
+    evasive_fallback: bool = field(default=False, metadata=_doc(
+        "no solved plan and people near: fly the clearance-keeping rigid evasion, not "
+        "tail/hover", "bool"))
+    evasion_window_s: float = field(default=2.0, metadata=_doc(
+        "evasive fallback: how far ahead (s) candidates are scored", "double"))
     human_speed_tol_mps: float = field(default=0.1, metadata=_doc(
         "bounded: predicted human speed in [estimate, estimate + this] (m/s)", "double"))
     human_turn_rate_max: float = field(default=0.0, metadata=_doc(
@@ -339,7 +363,7 @@ def _one_of(options):
 # Per-field value rules beyond the type (the kind in the field's metadata).
 _RULES = {
     **{name: _positive for name in (
-        "period_s", "pose_timeout_s", "certify_tol", "human_filter_tau_s",
+        "period_s", "pose_timeout_s", "certify_tol", "human_filter_tau_s", "evasion_window_s",
         "max_setpoint_speed_mps", "max_setpoint_accel_mps2")},
     **{name: _nonneg for name in (
         "tol", "keepout_margin_m", "max_solve_time_s", "human_speed_tol_mps",
@@ -348,6 +372,7 @@ _RULES = {
     "setpoint_rate_hz": _streaming_rate,
     "human_lookahead_points": lambda n, v: check.integer(n, v, minimum=1, error=_E),
     "max_iter": lambda n, v: check.integer(n, v, minimum=0, error=_E),
+    "horizon_steps": lambda n, v: check.integer(n, v, minimum=0, error=_E),
     "backend": _one_of(("",) + BACKENDS),
     "fallback_backend": _one_of(("",) + BACKENDS),
     "command": _one_of(COMMANDS),

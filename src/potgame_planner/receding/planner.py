@@ -19,6 +19,7 @@ from ..setpoints import Plan, Setpoint, sample
 from .config import PlannerConfig, PlannerConfigError
 from .problem import build_problem
 from .result import PlanResult
+from .safety_filter import Person, choose_evasion, evasive_plan
 from .solver import LocalSolver, SolveRequest
 
 
@@ -57,6 +58,7 @@ class RecedingPlanner:
         agents = {a.name: a for a in spec.agents}
         self.drones, self.humans = problem.drones, problem.humans
         self.spec, self.game, self.settings = problem.spec, problem.game, problem.settings
+        self.arena = problem.arena
         self.dt, self.horizon = self.game.dt, self.game.horizon
         # the warm start's new tail is rolled out through each agent's model
         self._step_functions = {a.name: a.dynamics.discrete(self.dt) for a in self.game.agents}
@@ -175,6 +177,8 @@ class RecedingPlanner:
             hi_v = min(hi[0], v + cfg.human_speed_tol_mps)
             lo_w = max(lo[1], -cfg.human_turn_rate_max)
             hi_w = min(hi[1], cfg.human_turn_rate_max)
+            if cfg.human_model == "exogenous":     # a constant-velocity obstacle
+                hi_v, lo_w, hi_w = v, 0.0, 0.0
             if lo_w > hi_w:
                 lo_w = hi_w = min(max(0.0, lo[1]), hi[1])
             out[h] = (np.array([lo_v, lo_w]), np.array([hi_v, hi_w]))
@@ -226,7 +230,7 @@ class RecedingPlanner:
             if s is not None and h not in invalid and h not in stale:
                 self.estimators[h].update(s)
         self.counters["cycles"] += 1
-        status, sol, reason = "skipped", None, ""
+        status, sol, reason, x0 = "skipped", None, "", None
         nash_gap = certified = None
         if stale or invalid:
             parts = []
@@ -262,7 +266,7 @@ class RecedingPlanner:
                 self._mode, self._reason = "plan", ""
             else:
                 self.counters["fallbacks"] += 1
-                self._fallback(now, reason)
+                self._fallback(now, reason, x0)
             result = PlanResult(
                 stamp=now, mode=self._mode, reason=self._reason, status=status,
                 solved=sol is not None and status == "solved",
@@ -282,7 +286,7 @@ class RecedingPlanner:
             initial = active.shifted(steps, x0, self._step_functions)
         else:
             initial = hold_guess(self.game, x0)
-        bounds = self._human_input_bounds() if cfg.human_model == "bounded" else None
+        bounds = self._human_input_bounds() if cfg.human_model != "game" else None
         self.counters["solves"] += 1
         out = self.solver.solve(SolveRequest(x0, goals, initial, bounds))
         if out.attempts > 1:
@@ -305,12 +309,41 @@ class RecedingPlanner:
             self.counters["solved"] += 1
         return out, status, reason
 
-    def _fallback(self, now: float, reason: str) -> None:
-        """Keep the last good plan's tail, or hover (call with the lock held)."""
+    def _fallback(self, now: float, reason: str, x0=None) -> None:
+        """Evade, keep the last good plan's tail, or hover (call with the lock held).
+
+        ``x0`` (the cycle's fresh initial states, None when the inputs were
+        stale or invalid) enables the evasive fallback.
+        """
+        if x0 is not None and self.config.evasive_fallback and self.humans:
+            self._evade(now, reason, x0)
+            return
         if self._active is not None and self._active.covers(now):
             self._mode, self._reason = "tail", reason
             return
         self._enter_hover(now, reason)
+
+    def _evade(self, now: float, reason: str, x0) -> None:
+        """Fly the rigid evasion of :mod:`.safety_filter` (all drones, one velocity)."""
+        cfg = self.config
+        margin = cfg.keepout_margin_m
+        people = [Person(np.asarray(x0[h][:2], float), self.estimators[h].velocity.copy(),
+                         self.keepout.get(h, 0.0) + margin) for h in self.humans]
+        vel = {d: (self._last_setpoints[d].velocity if d in self._last_setpoints
+                   else np.zeros(3)) for d in self.drones}
+        pos = {d: np.asarray(x0[d][:3], float) for d in self.drones}
+        goals = {d: self.goals[d][:3] for d in self.drones}
+        ev = choose_evasion(pos, vel, goals, people, cfg.max_setpoint_speed_mps,
+                            cfg.max_setpoint_accel_mps2, cfg.evasion_window_s, self.dt,
+                            self.arena)
+        speeds = {h: self.estimators[h].speed for h in self.humans}
+        self._active = evasive_plan(now, self.dt, self.horizon, {d: x0[d] for d in self.drones},
+                                    vel, ev.velocity, cfg.max_setpoint_accel_mps2,
+                                    {h: x0[h] for h in self.humans}, speeds)
+        self._hover = None
+        self._mode = "evade"
+        self._reason = (f"{reason}; evading at {np.linalg.norm(ev.velocity):.2f} m/s, "
+                        f"predicted clearance {ev.clearance_m:+.3f} m")
 
     def _enter_hover(self, now: float, reason: str) -> None:
         if self._hover is None:

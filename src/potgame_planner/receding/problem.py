@@ -5,6 +5,9 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Optional
 
+import numpy as np
+
+from ..constraints import ArenaBounds
 from ..game import Game
 from ..scenario import ScenarioSpec, is_person
 from ..settings import SolverSettings
@@ -29,6 +32,9 @@ class PlanningProblem:
         The scenario's solver settings with the config's overrides.
     fallback_settings : SolverSettings or None
         The same with ``fallback_backend``, if a second attempt is configured.
+    arena : (ndarray (3,), ndarray (3,)) or None
+        The box every planned drone must stay in (intersection of the
+        scenario's ``arena`` constraints on them), for the fallbacks.
     """
 
     drones: tuple
@@ -37,6 +43,23 @@ class PlanningProblem:
     game: Game
     settings: SolverSettings
     fallback_settings: Optional[SolverSettings] = None
+    arena: Optional[tuple] = None
+
+
+def drone_arena(game: Game, drones) -> Optional[tuple]:
+    """The box (lower, upper corner, m) all ``drones`` must stay in, or None.
+
+    The intersection of the game's :class:`ArenaBounds` over ``x, y, z`` of
+    the drones (components ``0, 1, 2``: a drone's position).
+    """
+    lo, hi = np.full(3, -np.inf), np.full(3, np.inf)
+    found = False
+    for c in game.constraints:
+        if isinstance(c, ArenaBounds) and c.a in drones:
+            for i, d in enumerate(c.dims):
+                lo[d], hi[d] = max(lo[d], c.lower[i]), min(hi[d], c.upper[i])
+            found = True
+    return (lo, hi) if found else None
 
 
 def build_problem(spec: ScenarioSpec, config: PlannerConfig) -> PlanningProblem:
@@ -92,7 +115,8 @@ def build_problem(spec: ScenarioSpec, config: PlannerConfig) -> PlanningProblem:
             c = dataclasses.replace(c, radius=float(c.radius) + cfg.keepout_margin_m)
         cons.append(dataclasses.replace(c, agents=names,
                                         around=around if c.around is not None else None))
-    pspec = dataclasses.replace(spec, agents=agents, constraints=cons)
+    pspec = dataclasses.replace(spec, agents=agents, constraints=cons,
+                                horizon=cfg.horizon_steps or spec.horizon)
     game = pspec.game()
     if cfg.human_lookahead_s > 0:
         extra = []
@@ -127,4 +151,5 @@ def build_problem(spec: ScenarioSpec, config: PlannerConfig) -> PlanningProblem:
         fallback = dataclasses.replace(settings, backend=cfg.fallback_backend)
         fallback.validate()
     settings.validate()
-    return PlanningProblem(drones, humans, pspec, game, settings, fallback)
+    return PlanningProblem(drones, humans, pspec, game, settings, fallback,
+                           drone_arena(game, drones))

@@ -6,7 +6,7 @@ from typing import Dict, List, Optional
 
 from ..setpoints import Plan
 
-MODES = ("idle", "plan", "tail", "hover")
+MODES = ("idle", "plan", "tail", "hover", "evade")
 
 
 @dataclass

@@ -107,7 +107,7 @@ class LocalSolver:
             br_settings = dataclasses.replace(problem.settings, backend="ipopt")
             self.certifier = EquilibriumCertifier(problem.game, br_settings,
                                                   tol=config.certify_tol)
-            if config.human_model == "bounded":
+            if config.human_model != "game":
                 # The humans' per-solve boxes are not part of their scenario
                 # problems, so only the drones' best responses are meaningful.
                 self.certifier.best_response = {n: br for n, br in

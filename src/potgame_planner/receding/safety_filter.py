@@ -1,0 +1,229 @@
+"""The evasive last resort: a rigid translation away from people who do not yield.
+
+When a cycle has no solved plan (infeasible, timeout, too late, a drone
+already inside a keep-out), hovering in place is the wrong answer to a
+person walking toward the drones: people do not yield, so a hovering drone
+is walked into.  :func:`choose_evasion` instead picks one horizontal
+velocity for *all* drones together (so a rod pair moves as one rigid body
+and the drones keep their spacing), among a fan of directions and speeds
+plus standing still, by predicting every person at constant velocity over
+``window_s`` and every drone along an acceleration-limited ramp from its
+current velocity to the candidate:
+
+1. candidates that would leave the arena (if any) are dropped (standing
+   still never leaves it);
+2. among candidates that keep every drone out of every (inflated) keep-out
+   over the whole window, the one that ends closest to the goals wins, so
+   the evasion keeps making progress when it can;
+3. if none does, the one with the largest worst-case clearance wins (the
+   least-violating escape).
+
+:func:`evasive_plan` turns the choice into a :class:`~potgame_planner.setpoints.Plan`
+over the planner's horizon (drones on the ramp, people on their
+constant-velocity prediction), which the planner streams and warm-starts
+from like a solved plan.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Dict, Mapping, Optional, Sequence, Tuple
+
+import numpy as np
+
+from ..setpoints import Plan
+
+
+@dataclass(frozen=True)
+class Person:
+    """A person as the evasion predicts them (constant velocity).
+
+    Attributes
+    ----------
+    position : ndarray (2,)
+        Horizontal position (m, world).
+    velocity : ndarray (2,)
+        Horizontal velocity (m/s, world).
+    radius : float
+        Keep-out radius the drones' centres must stay outside (m, margin included).
+    """
+
+    position: np.ndarray
+    velocity: np.ndarray
+    radius: float
+
+
+@dataclass(frozen=True)
+class Evasion:
+    """The chosen rigid velocity and how it scored.
+
+    Attributes
+    ----------
+    velocity : ndarray (3,)
+        Common target velocity of every drone (m/s, world; ``z`` component 0).
+    clearance_m : float
+        Smallest predicted drone-centre to keep-out distance over the window
+        (m; < 0 = inside a keep-out at some time).
+    safe : bool
+        ``clearance_m >= 0``.
+    """
+
+    velocity: np.ndarray
+    clearance_m: float
+    safe: bool
+
+
+def ramp(v0: np.ndarray, v: np.ndarray, times: np.ndarray, accel: float) -> np.ndarray:
+    """Displacement (m) of a point whose velocity ramps linearly from ``v0`` to ``v``.
+
+    Parameters
+    ----------
+    v0, v : ndarray (..., d)
+        Start and target velocity (m/s); leading dimensions broadcast.
+    times : ndarray (J,)
+        Times (s, >= 0) since the start.
+    accel : float
+        Acceleration bound (m/s^2) of the ramp (``inf`` = a jump).
+
+    Returns
+    -------
+    ndarray (..., J, d)
+    """
+    v0, v = np.asarray(v0, float), np.asarray(v, float)
+    dv = v - v0
+    t_r = np.linalg.norm(dv, axis=-1, keepdims=True) / accel if math.isfinite(accel) \
+        else np.zeros(dv.shape[:-1] + (1,))
+    t = np.asarray(times, float)[:, None]                       # (J, 1)
+    t_r = t_r[..., None, :]                                     # (..., 1, 1)
+    v0e, dve, ve = v0[..., None, :], dv[..., None, :], v[..., None, :]
+    in_ramp = t <= t_r
+    safe_tr = np.where(t_r > 0, t_r, 1.0)
+    during = v0e * t + 0.5 * dve * t ** 2 / safe_tr
+    after = (v0e + 0.5 * dve) * t_r + ve * (t - t_r)
+    return np.where(in_ramp, during, after)
+
+
+def candidate_velocities(speed: float, directions: int = 16,
+                         fractions: Sequence[float] = (1.0, 0.5)) -> np.ndarray:
+    """Standing still plus ``directions`` headings at each speed fraction, shape (C, 3)."""
+    out = [np.zeros(3)]
+    for f in fractions:
+        for j in range(directions):
+            a = 2 * math.pi * j / directions
+            out.append(np.array([f * speed * math.cos(a), f * speed * math.sin(a), 0.0]))
+    return np.array(out)
+
+
+def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np.ndarray],
+                   goals: Mapping[str, np.ndarray], people: Sequence[Person], speed: float,
+                   accel: float, window_s: float, dt: float,
+                   arena: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> Evasion:
+    """Choose the common evasive velocity of the drones (see the module docstring).
+
+    Parameters
+    ----------
+    drones, velocities, goals : mapping name -> ndarray (3,)
+        Each drone's position (m), current velocity (m/s) and goal position (m).
+    people : sequence of Person
+    speed : float
+        Largest candidate speed (m/s).
+    accel : float
+        Acceleration bound of the ramp to the candidate velocity (m/s^2).
+    window_s, dt : float
+        Prediction window and its time step (s).
+    arena : (ndarray (3,), ndarray (3,)), optional
+        Lower and upper corner of the box every drone must stay in (m).
+
+    Returns
+    -------
+    Evasion
+    """
+    names = list(drones)
+    p = np.array([drones[n] for n in names], float)                 # (D, 3)
+    v0 = np.array([velocities[n] for n in names], float)            # (D, 3)
+    g = np.array([goals[n] for n in names], float)                  # (D, 3)
+    cand = candidate_velocities(speed)                              # (C, 3)
+    times = np.arange(0.0, window_s + 1e-9, dt)                     # (J,)
+    # every drone ramps to the same candidate velocity: (C, D, J, 3)
+    disp = ramp(v0[None, :, :], np.broadcast_to(cand[:, None, :], (len(cand),) + v0.shape),
+                times, accel)
+    pos = p[None, :, None, :] + disp
+    if people:
+        hp = np.array([h.position for h in people], float)          # (H, 2)
+        hv = np.array([h.velocity for h in people], float)
+        hr = np.array([h.radius for h in people], float)
+        hpos = hp[None, :, :] + times[:, None, None] * hv[None, :, :]   # (J, H, 2)
+        diff = pos[:, :, :, None, :2] - hpos[None, None, :, :, :]       # (C, D, J, H, 2)
+        clear = np.linalg.norm(diff, axis=-1) - hr
+        clearance = clear.min(axis=(1, 2, 3))
+    else:
+        clearance = np.full(len(cand), np.inf)
+    ok = np.ones(len(cand), bool)
+    if arena is not None:
+        lo, hi = (np.asarray(b, float) for b in arena)
+        inside = np.all((pos >= lo) & (pos <= hi), axis=(1, 2, 3))
+        ok = inside
+        ok[0] = True                    # standing still: the drones go nowhere
+    progress = np.linalg.norm(pos[:, :, -1, :] - g[None], axis=-1).sum(axis=1)
+    safe = ok & (clearance >= 0)
+    if safe.any():
+        idx = np.flatnonzero(safe)
+        best = int(idx[np.argmin(progress[idx])])
+    else:
+        idx = np.flatnonzero(ok)
+        best = int(idx[np.argmax(clearance[idx])])
+    c = float(clearance[best])
+    return Evasion(cand[best].copy(), c, c >= 0)
+
+
+def evasive_plan(t0: float, dt: float, steps: int, drones: Mapping[str, np.ndarray],
+                 velocities: Mapping[str, np.ndarray], velocity: np.ndarray, accel: float,
+                 humans: Mapping[str, np.ndarray], human_speeds: Mapping[str, float]) -> Plan:
+    """The evasion as a plan over ``steps`` steps (same layout as a solved plan).
+
+    Parameters
+    ----------
+    t0, dt : float
+        Time of state 0 and step length (s).
+    steps : int
+        Number of steps T.
+    drones : mapping name -> ndarray (6,)
+        Drone states ``[px, py, pz, roll, pitch, yaw]`` now; attitude held.
+    velocities : mapping name -> ndarray (3,)
+        Current drone velocities (m/s), start of the ramp.
+    velocity : ndarray (3,)
+        The common target velocity (:attr:`Evasion.velocity`).
+    accel : float
+        Ramp acceleration bound (m/s^2).
+    humans : mapping name -> ndarray (4,)
+        Human states ``[px, py, r, theta]`` now; predicted straight on.
+    human_speeds : mapping name -> float
+        Their speeds (m/s).
+
+    Returns
+    -------
+    Plan
+        Drone inputs are the step-average velocities (the integrator's
+        inputs), so the plan's states follow from its inputs exactly.
+    """
+    times = dt * np.arange(steps + 1)
+    states: Dict[str, np.ndarray] = {}
+    inputs: Dict[str, np.ndarray] = {}
+    for n, x in drones.items():
+        x = np.asarray(x, float)
+        X = np.repeat(x[None, :], steps + 1, axis=0)
+        X[:, :3] += ramp(np.asarray(velocities[n], float), np.asarray(velocity, float),
+                         times, accel)
+        U = np.zeros((steps, x.size))
+        U[:, :3] = np.diff(X[:, :3], axis=0) / dt
+        states[n], inputs[n] = X, U
+    for h, x in humans.items():
+        x = np.asarray(x, float)
+        v = float(human_speeds[h])
+        X = np.repeat(x[None, :], steps + 1, axis=0)
+        X[:, 0] += v * math.cos(x[3]) * times
+        X[:, 1] += v * math.sin(x[3]) * times
+        U = np.zeros((steps, 2))
+        U[:, 0] = v
+        states[h], inputs[h] = X, U
+    return Plan(t0, dt, states, inputs)

@@ -1,0 +1,250 @@
+"""Safety against people who do not yield: exogenous predictions, longer horizons,
+the evasive fallback and arena bounds (issue 9, part 3)."""
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from potgame_planner.estimation import PoseSample, yaw_to_quaternion
+from potgame_planner.receding import PlannerConfig, RecedingPlanner, SolveOutcome
+from potgame_planner.receding.safety_filter import Person, choose_evasion, evasive_plan, ramp
+from potgame_planner.scenario import ConstraintSpec, ScenarioError, parse_scenario
+
+RADIUS = math.sqrt(0.4)
+
+
+def _one_walker(spec, start, heading):
+    """The rod scenario with one person (h1) at ``start`` walking along ``heading``."""
+    agents = []
+    for a in spec.agents:
+        if a.name == "h2":
+            continue
+        if a.name == "h1":
+            far = [start[0] + 10 * math.cos(heading), start[1] + 10 * math.sin(heading)]
+            a = dataclasses.replace(a, x0=[start[0], start[1], 1.0, heading],
+                                    goal=[far[0], far[1], 1.0, heading])
+        agents.append(a)
+    cons = []
+    for c in spec.constraints:
+        if c.type == "min_distance":        # among the people: only one is left
+            continue
+        if c.around:
+            c = dataclasses.replace(c, around=["h1"])
+        cons.append(c)
+    return dataclasses.replace(spec, agents=agents, constraints=cons)
+
+
+def _walk(planner, spec, t0, n, speed, heading, start):
+    """Run ``n`` cycles every 0.1 s: drones at their starts, h1 walking straight."""
+    res = None
+    for i in range(n):
+        t = t0 + 0.1 * i
+        drones = {a.name: PoseSample(t, np.array(a.x0[:3], float), yaw_to_quaternion(a.x0[5]))
+                  for a in spec.drones}
+        p = np.array([start[0] + speed * t * math.cos(heading),
+                      start[1] + speed * t * math.sin(heading), 1.0])
+        res = planner.update(t, drones, {"h1": PoseSample(t, p, yaw_to_quaternion(heading))})
+    return res
+
+
+HEAD_ON = dict(start=(1.5, 0.0), heading=math.pi, speed=1.0)     # 3.5 m ahead, walking at us
+SAFE = dict(human_lookahead_s=0.0, horizon_steps=20, human_model="exogenous",
+            human_filter_tau_s=1e-3)
+
+
+def test_exogenous_prediction_is_exact_for_a_constant_velocity_walker(rod_two_humans):
+    spec = _one_walker(rod_two_humans, (1.5, 2.0), -math.pi / 2)     # crossing ahead
+    pl = RecedingPlanner(spec, PlannerConfig(**SAFE))
+    try:
+        res = _walk(pl, spec, 0.0, 3, 0.8, -math.pi / 2, (1.5, 2.0))
+        assert res.status == "solved", res.reason
+        X = res.plan.states["h1"]
+        t = res.plan.t0 + pl.dt * np.arange(X.shape[0])
+        expect = np.stack([np.full_like(t, 1.5), 2.0 - 0.8 * t], axis=1)
+        assert np.max(np.abs(X[:, :2] - expect)) < 1e-4
+        assert np.max(np.abs(X[:, 3] + math.pi / 2)) < 1e-6
+    finally:
+        pl.close()
+
+
+def test_head_on_walker_no_longer_makes_the_first_solve_infeasible(rod_two_humans):
+    spec = _one_walker(rod_two_humans, HEAD_ON["start"], HEAD_ON["heading"])
+    old = RecedingPlanner(spec, PlannerConfig())
+    try:       # the measured failure of the old defaults (the 4 s swept keep-out)
+        assert _walk(old, spec, 0.0, 1, **HEAD_ON).status != "solved"
+    finally:
+        old.close()
+    pl = RecedingPlanner(spec, PlannerConfig(**SAFE))
+    try:
+        res = _walk(pl, spec, 0.0, 1, **HEAD_ON)
+        assert res.status == "solved", res.reason
+        assert res.plan.horizon == 20
+        # every planned step keeps every drone out of the inflated keep-out
+        # around the person's predicted position at that step
+        ph = res.plan.states["h1"][:, :2]
+        for d in ("cf1", "cf2"):
+            dist = np.linalg.norm(res.plan.states[d][1:, :2] - ph[1:], axis=1)
+            assert dist.min() >= RADIUS + pl.config.keepout_margin_m - 1e-3
+    finally:
+        pl.close()
+
+
+# ------------------------------------------------------------ evasion
+def test_ramp_is_exact_for_constant_velocity_and_reaches_the_target():
+    t = np.linspace(0, 2, 21)
+    v = np.array([0.3, -0.4, 0.0])
+    assert np.allclose(ramp(v, v, t, 3.0), t[:, None] * v)
+    d = ramp(np.zeros(3), np.array([1.2, 0, 0]), t, 3.0)
+    vel = np.diff(d[:, 0]) / np.diff(t)
+    assert np.all(np.diff(vel) >= -1e-12) and abs(vel[-1] - 1.2) < 1e-9
+    assert np.max(np.abs(np.diff(vel) / np.diff(t)[1:])) <= 3.0 + 1e-9
+
+
+def _pair(x=0.0):
+    return {"cf1": np.array([x, -0.25, 1.0]), "cf2": np.array([x, 0.25, 1.0])}
+
+
+def test_evasion_escapes_a_head_on_walker_that_hovering_would_not():
+    drones, still = _pair(), {n: np.zeros(3) for n in ("cf1", "cf2")}
+    goals = {n: p + [4.0, 0, 0] for n, p in drones.items()}
+    walker = [Person(np.array([2.5, 0.1]), np.array([-1.2, 0.0]), RADIUS + 0.15)]
+    ev = choose_evasion(drones, still, goals, walker, 1.2, 3.0, 2.0, 0.1)
+    hover = choose_evasion(drones, still, goals, walker, 0.0, 3.0, 2.0, 0.1)
+    assert hover.clearance_m < 0 and np.allclose(hover.velocity, 0)
+    assert ev.safe and ev.clearance_m >= 0
+    assert abs(ev.velocity[1]) > 0.5           # it steps aside
+    assert ev.velocity[2] == 0.0
+
+
+def test_evasion_keeps_clear_of_people_and_prefers_the_goal_when_safe():
+    drones, still = _pair(), {n: np.zeros(3) for n in ("cf1", "cf2")}
+    goals = {n: p + [4.0, 0, 0] for n, p in drones.items()}
+    far = [Person(np.array([0.0, 8.0]), np.array([0.0, 0.5]), RADIUS + 0.15)]
+    ev = choose_evasion(drones, still, goals, far, 1.2, 3.0, 2.0, 0.1)
+    assert ev.safe and ev.velocity[0] == pytest.approx(1.2)
+
+
+def test_evasion_stays_in_the_arena():
+    # the walker comes head-on slightly left of centre: the natural escape is
+    # to the right (-y), which the arena's wall 0.5 m away forbids
+    drones, still = _pair(), {n: np.zeros(3) for n in ("cf1", "cf2")}
+    goals = {n: p + [4.0, 0, 0] for n, p in drones.items()}
+    walker = [Person(np.array([2.5, 0.3]), np.array([-1.2, 0.0]), RADIUS + 0.15)]
+    arena = (np.array([-5.0, -0.75, 0.2]), np.array([5.0, 5.0, 2.5]))
+    free = choose_evasion(drones, still, goals, walker, 1.2, 3.0, 2.0, 0.1)
+    boxed = choose_evasion(drones, still, goals, walker, 1.2, 3.0, 2.0, 0.1, arena)
+    assert free.velocity[1] < 0                  # without walls it would go right
+    t = np.arange(0.0, 2.0 + 1e-9, 0.1)
+    for p in drones.values():
+        path = p + ramp(np.zeros(3), boxed.velocity, t, 3.0)
+        assert np.all(path >= arena[0]) and np.all(path <= arena[1])
+
+
+def test_evasive_plan_is_rigid_and_consistent():
+    x0 = {"cf1": np.array([0, -0.25, 1, 0, 0, 0.3]), "cf2": np.array([0, 0.25, 1, 0, 0, 0.3])}
+    v0 = {"cf1": np.array([0.5, 0, 0]), "cf2": np.array([0.5, 0, 0])}
+    plan = evasive_plan(2.0, 0.1, 10, x0, v0, np.array([0, 1.2, 0]), 3.0,
+                        {"h1": np.array([1.0, 0.0, 1.0, math.pi])}, {"h1": 1.0})
+    a, b = plan.states["cf1"], plan.states["cf2"]
+    assert np.allclose(np.linalg.norm(a[:, :3] - b[:, :3], axis=1), 0.5)
+    for d in ("cf1", "cf2"):        # the integrator's states follow from its inputs
+        X, U = plan.states[d], plan.inputs[d]
+        assert np.allclose(X[1:, :3], X[:-1, :3] + 0.1 * U[:, :3])
+        assert np.allclose(X[:, 3:], x0[d][3:])
+    assert np.allclose(plan.states["h1"][-1, :2], [0.0, 0.0])
+
+
+class _Failing:
+    """A solver whose every solve fails (the infeasible cycles of issue 9)."""
+
+    build_time_s = 0.0
+
+    def solve(self, req):
+        return SolveOutcome("infeasible", "scripted", 5, 0.001, 1.0, None, None)
+
+    def close(self):
+        pass
+
+
+@pytest.mark.parametrize("evasive", [False, True])
+def test_failed_cycles_evade_a_head_on_walker_as_one_rigid_body(rod_two_humans, evasive):
+    """Every solve fails; the drones track their setpoints perfectly for 4 s
+    while the walker comes straight at them: hovering is walked into, the
+    evasion keeps both drones out of the keep-out and the rod's length."""
+    spec = _one_walker(rod_two_humans, HEAD_ON["start"], HEAD_ON["heading"])
+    pl = RecedingPlanner(spec, PlannerConfig(evasive_fallback=evasive), solver=_Failing())
+    pos = {a.name: np.array(a.x0[:3], float) for a in spec.drones}
+    closest, modes = np.inf, set()
+    for i in range(40):
+        t = 0.1 * i
+        drones = {d: PoseSample(t, p, yaw_to_quaternion(0.0)) for d, p in pos.items()}
+        ph = np.array([HEAD_ON["start"][0] - HEAD_ON["speed"] * t, 0.0, 1.0])
+        res = pl.update(t, drones, {"h1": PoseSample(t, ph, yaw_to_quaternion(math.pi))})
+        modes.add(res.mode)
+        for k in range(1, 3):      # setpoints streamed until the next cycle
+            sp = pl.setpoint(t + 0.05 * k)
+            pos = {d: sp[d].position.copy() for d in pos}
+            assert np.linalg.norm(pos["cf1"] - pos["cf2"]) == pytest.approx(0.5)
+            walker = ph[:2] - [HEAD_ON["speed"] * 0.05 * k, 0.0]
+            closest = min(closest, min(np.linalg.norm(p[:2] - walker) for p in pos.values()))
+    if evasive:
+        assert modes == {"evade"}
+        assert closest >= RADIUS
+    else:           # the old answer: hover where the drones are, and be hit
+        assert modes == {"hover"}
+        assert closest < RADIUS
+
+
+# ------------------------------------------------------------ arena
+def _with_arena(spec, lower, upper):
+    cons = list(spec.constraints) + [ConstraintSpec("arena", ["cf1", "cf2"],
+                                                    lower=list(lower), upper=list(upper))]
+    return dataclasses.replace(spec, constraints=cons)
+
+
+def test_arena_is_a_hard_constraint_of_the_plan(rod_two_humans):
+    # the goal (x = 2) lies beyond the arena's wall at x = -1.5
+    spec = _with_arena(rod_two_humans, (-3.0, -2.0, 0.8), (-1.5, 2.0, 1.2))
+    pl = RecedingPlanner(spec, PlannerConfig(horizon_steps=20, human_lookahead_s=0.0))
+    try:
+        assert pl.arena is not None
+        res = None
+        for i in range(3):
+            t = 0.1 * i
+            drones = {a.name: PoseSample(t, np.array(a.x0[:3], float), yaw_to_quaternion(0.0))
+                      for a in spec.drones}
+            humans = {h.name: PoseSample(t, np.array([h.x0[0], h.x0[1], 1.0]),
+                                         yaw_to_quaternion(h.x0[3])) for h in spec.people}
+            res = pl.update(t, drones, humans)
+        assert res.status == "solved", res.reason
+        X = np.vstack([res.plan.states[d][1:, :3] for d in ("cf1", "cf2")])
+        assert X[:, 0].max() <= -1.5 + 1e-3
+        assert X[:, 0].max() >= -1.6          # it does fly up to the wall
+        assert np.all(X[:, 2] >= 0.8 - 1e-3) and np.all(X[:, 2] <= 1.2 + 1e-3)
+    finally:
+        pl.close()
+
+
+@pytest.mark.parametrize("entry, message", [
+    ({"min": [0, 0, 0], "max": [1, 1]}, "max"),
+    ({"min": [0, 0, 0], "max": [1, -1, 1]}, "max[1]"),
+    ({"max": [1, 1, 1]}, "min"),
+    ({"min": [0, 0, 0], "max": [1, 1, 1], "height": 2}, "height"),
+])
+def test_bad_arena_is_a_one_line_error_naming_the_field(entry, message):
+    data = {"name": "a", "agents": [{"name": "cf1", "dynamics": "integrator", "dim": 6,
+                                     "x0": [0] * 6, "goal": [1] * 6}],
+            "constraints": [{"type": "arena", "agents": ["cf1"], **entry}]}
+    with pytest.raises(ScenarioError) as e:
+        parse_scenario(data)
+    assert "arena" in str(e.value) and message in str(e.value)
+    assert "\n" not in str(e.value)
+
+
+def test_bad_planner_fields_name_the_field():
+    for kw, name in (({"horizon_steps": -1}, "horizon_steps"),
+                     ({"evasion_window_s": 0.0}, "evasion_window_s"),
+                     ({"human_model": "yielding"}, "human_model")):
+        with pytest.raises(ValueError, match=name):
+            PlannerConfig(**kw).validate()
