@@ -14,7 +14,7 @@ import numpy as np
 Z95 = 1.959963984540054
 
 OUTCOMES = ("arrived", "collision", "person_contact", "inside_keepout", "crashed",
-            "rod_broke", "timeout")
+            "rod_broke", "left_arena", "timeout")
 """Per-episode booleans that get a rate (``timeout``: ended at the time limit)."""
 
 

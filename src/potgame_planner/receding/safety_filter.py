@@ -15,8 +15,14 @@ current velocity to the candidate:
 2. among candidates that keep every drone out of every (inflated) keep-out
    over the whole window, the one that ends closest to the goals wins, so
    the evasion keeps making progress when it can;
-3. if none does, the one with the largest worst-case clearance wins (the
-   least-violating escape).
+3. if none does, the one that enters a keep-out latest wins (it buys the
+   most time for the next cycles' solves), ties broken by the largest
+   worst-case clearance (the least-violating escape).
+
+Scoring by the window's minimum clearance alone (the first version) let
+the drones run ahead of a group walking slightly faster than they fly:
+the gap closes slowly, so the worst clearance over the window looked
+acceptable while stepping out of the group's way was the only escape.
 
 :func:`evasive_plan` turns the choice into a :class:`~potgame_planner.setpoints.Plan`
 over the planner's horizon (drones on the ramp, people on their
@@ -66,11 +72,15 @@ class Evasion:
         (m; < 0 = inside a keep-out at some time).
     safe : bool
         ``clearance_m >= 0``.
+    violation_s : float
+        When (s from now) the chosen motion first enters a keep-out
+        (``inf`` if never within the window).
     """
 
     velocity: np.ndarray
     clearance_m: float
     safe: bool
+    violation_s: float = math.inf
 
 
 def ramp(v0: np.ndarray, v: np.ndarray, times: np.ndarray, accel: float) -> np.ndarray:
@@ -154,10 +164,12 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
         hr = np.array([h.radius for h in people], float)
         hpos = hp[None, :, :] + times[:, None, None] * hv[None, :, :]   # (J, H, 2)
         diff = pos[:, :, :, None, :2] - hpos[None, None, :, :, :]       # (C, D, J, H, 2)
-        clear = np.linalg.norm(diff, axis=-1) - hr
-        clearance = clear.min(axis=(1, 2, 3))
+        clear = (np.linalg.norm(diff, axis=-1) - hr).min(axis=(1, 3))   # (C, J)
     else:
-        clearance = np.full(len(cand), np.inf)
+        clear = np.full((len(cand), len(times)), np.inf)
+    clearance = clear.min(axis=1)
+    bad = clear < 0
+    first_bad = np.where(bad.any(axis=1), np.argmax(bad, axis=1), len(times))
     ok = np.ones(len(cand), bool)
     if arena is not None:
         lo, hi = (np.asarray(b, float) for b in arena)
@@ -171,9 +183,11 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
         best = int(idx[np.argmin(progress[idx])])
     else:
         idx = np.flatnonzero(ok)
-        best = int(idx[np.argmax(clearance[idx])])
+        latest = idx[first_bad[idx] == first_bad[idx].max()]
+        best = int(latest[np.argmax(clearance[latest])])
     c = float(clearance[best])
-    return Evasion(cand[best].copy(), c, c >= 0)
+    when = math.inf if first_bad[best] >= len(times) else float(times[first_bad[best]])
+    return Evasion(cand[best].copy(), c, c >= 0, when)
 
 
 def evasive_plan(t0: float, dt: float, steps: int, drones: Mapping[str, np.ndarray],
