@@ -39,8 +39,17 @@ planner_node:
     # Human model: "bounded" = players whose predicted speed stays in
     # [estimate, estimate + human_speed_tol_mps] and turn rate within
     # human_turn_rate_max (they keep walking, as people do); "game" = the
-    # paper's yielding humans with the scenario's bounds.
+    # paper's yielding humans with the scenario's bounds; "exogenous" =
+    # constant-velocity obstacles (inputs pinned to the estimate).
     human_model: bounded
+    # Planning horizon in steps of the scenario's dt (0 = the scenario's).
+    horizon_steps: 0
+    # No solved plan and people present: fly the rigid evasion that keeps
+    # the most clearance from everyone's constant-velocity prediction over
+    # evasion_window_s (inside the arena) instead of the tail or a hover.
+    evasive_fallback: false
+    evasion_window_s: 2.0
+    evasive_guess: false          # retry a failed solve from the evasive plan
     human_speed_tol_mps: 0.1
     human_turn_rate_max: 0.0
     # Swept keep-out: the drones stay out of where a person walks within the

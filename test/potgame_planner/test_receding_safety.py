@@ -248,3 +248,38 @@ def test_bad_planner_fields_name_the_field():
                      ({"human_model": "yielding"}, "human_model")):
         with pytest.raises(ValueError, match=name):
             PlannerConfig(**kw).validate()
+
+
+class _Scripted:
+    """Fails the first solve, solves the second; keeps the requests."""
+
+    build_time_s = 0.0
+
+    def __init__(self):
+        self.requests = []
+
+    def solve(self, req):
+        self.requests.append(req)
+        if len(self.requests) == 1:
+            return SolveOutcome("infeasible", "scripted", 5, 0.001, 1.0, None, None)
+        return SolveOutcome("solved", "scripted", 3, 0.001, 0.0, *req.initial)
+
+    def close(self):
+        pass
+
+
+@pytest.mark.parametrize("retry", [False, True])
+def test_a_failed_solve_is_retried_from_the_evasive_guess(rod_two_humans, retry):
+    spec = _one_walker(rod_two_humans, HEAD_ON["start"], HEAD_ON["heading"])
+    solver = _Scripted()
+    pl = RecedingPlanner(spec, PlannerConfig(evasive_guess=retry), solver=solver)
+    res = _walk(pl, spec, 0.0, 1, **HEAD_ON)
+    if not retry:
+        assert len(solver.requests) == 1 and res.mode == "hover"
+        return
+    assert len(solver.requests) == 2 and res.status == "solved"
+    assert pl.status()["evasive_guesses"] == 1
+    states, _ = solver.requests[1].initial
+    a, b = states["cf1"][:, :3], states["cf2"][:, :3]
+    assert np.allclose(a - a[0], b - b[0])          # one rigid motion of the pair
+    assert np.linalg.norm(a[-1] - a[0]) > 0.1       # away from the walker

@@ -46,6 +46,11 @@ next measurement makes the start infeasible.  Two models:
 ``"game"``
     The paper's model: the scenario's input bounds, human weights
     ``human_Q``/``human_R``/``human_Qf`` (if given) or the scenario's.
+``"exogenous"``
+    People as predicted obstacles: each person's inputs are pinned to the
+    estimated speed and zero turn rate, so the game's person states are the
+    time-indexed constant-velocity prediction ``p + k dt v`` and nobody can
+    yield to make a plan feasible (issue 9; docs/safety.md).
 
 Every keep-out cylinder is inflated by ``keepout_margin_m`` in the planner
 (prediction error, tracking error of the onboard controller, the drones'
@@ -81,6 +86,13 @@ Fallbacks (``mode``)
     No usable plan covers the current time: every drone holds a fixed point
     (the end of the last plan = the last commanded position; without any
     plan, the last measured position) with zero velocity, yaw held.
+``evade``
+    (``evasive_fallback``) This cycle had fresh inputs but no solved plan and
+    people are present: all drones fly one common velocity (a rigid
+    translation: a rod keeps its length) chosen by
+    :mod:`~potgame_planner.receding.safety_filter` to stay out of every
+    person's predicted keep-out the longest, inside the arena, toward the
+    goals when that is safe; it replaces ``tail``/``hover`` for such cycles.
 ``idle``
     No drone pose has been received yet; nothing is commanded.
 

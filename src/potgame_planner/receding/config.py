@@ -131,6 +131,10 @@ class PlannerConfig:
         the arena) instead of the old plan's tail or a hover.
     evasion_window_s : float
         How far ahead (s) the evasive fallback scores its candidates.
+    evasive_guess : bool
+        When the warm-started solve fails and people are present, solve once
+        more from the evasive plan as the initial guess (the side of the
+        people the evasion chose) before falling back.
     human_speed_tol_mps : float
         ``bounded``: a human's predicted speed lies between its estimated
         speed and this much more (m/s).
@@ -224,6 +228,8 @@ class PlannerConfig:
         "tail/hover", "bool"))
     evasion_window_s: float = field(default=2.0, metadata=_doc(
         "evasive fallback: how far ahead (s) candidates are scored", "double"))
+    evasive_guess: bool = field(default=False, metadata=_doc(
+        "a failed solve is retried once from the evasive plan as initial guess", "bool"))
     human_speed_tol_mps: float = field(default=0.1, metadata=_doc(
         "bounded: predicted human speed in [estimate, estimate + this] (m/s)", "double"))
     human_turn_rate_max: float = field(default=0.0, metadata=_doc(

@@ -108,7 +108,7 @@ class RecedingPlanner:
         self.counters = {"cycles": 0, "solves": 0, "solved": 0, "failed_solves": 0,
                          "fallbacks": 0, "deadline_misses": 0, "stale_cycles": 0,
                          "invalid_cycles": 0, "infeasible_starts": 0, "too_late": 0,
-                         "second_attempts": 0}
+                         "second_attempts": 0, "evasive_guesses": 0}
         self.failures_by_status: Dict[str, int] = {}
         # why the primary backend failed in the cycles the fallback backend re-solved
         self.first_attempt_failures: Dict[str, int] = {}
@@ -289,6 +289,15 @@ class RecedingPlanner:
         bounds = self._human_input_bounds() if cfg.human_model != "game" else None
         self.counters["solves"] += 1
         out = self.solver.solve(SolveRequest(x0, goals, initial, bounds))
+        if out.status != "solved" and cfg.evasive_guess and self.humans:
+            # a topologically different start: the evasion's side of the people
+            with self._lock:
+                guess, _ = self._evasion(now, x0)
+            self.counters["evasive_guesses"] += 1
+            retry = self.solver.solve(SolveRequest(x0, goals, (guess.states, guess.inputs),
+                                                   bounds))
+            if retry.status == "solved":
+                out = retry
         if out.attempts > 1:
             self.counters["second_attempts"] += 1
             key = out.first_status or "unknown"
@@ -325,6 +334,14 @@ class RecedingPlanner:
 
     def _evade(self, now: float, reason: str, x0) -> None:
         """Fly the rigid evasion of :mod:`.safety_filter` (all drones, one velocity)."""
+        self._active, ev = self._evasion(now, x0)
+        self._hover = None
+        self._mode = "evade"
+        self._reason = (f"{reason}; evading at {np.linalg.norm(ev.velocity):.2f} m/s, "
+                        f"predicted clearance {ev.clearance_m:+.3f} m")
+
+    def _evasion(self, now: float, x0):
+        """The evasive plan from the initial states ``x0`` and its :class:`Evasion`."""
         cfg = self.config
         margin = cfg.keepout_margin_m
         people = [Person(np.asarray(x0[h][:2], float), self.estimators[h].velocity.copy(),
@@ -337,13 +354,10 @@ class RecedingPlanner:
                             cfg.max_setpoint_accel_mps2, cfg.evasion_window_s, self.dt,
                             self.arena)
         speeds = {h: self.estimators[h].speed for h in self.humans}
-        self._active = evasive_plan(now, self.dt, self.horizon, {d: x0[d] for d in self.drones},
-                                    vel, ev.velocity, cfg.max_setpoint_accel_mps2,
-                                    {h: x0[h] for h in self.humans}, speeds)
-        self._hover = None
-        self._mode = "evade"
-        self._reason = (f"{reason}; evading at {np.linalg.norm(ev.velocity):.2f} m/s, "
-                        f"predicted clearance {ev.clearance_m:+.3f} m")
+        plan = evasive_plan(now, self.dt, self.horizon, {d: x0[d] for d in self.drones},
+                            vel, ev.velocity, cfg.max_setpoint_accel_mps2,
+                            {h: x0[h] for h in self.humans}, speeds)
+        return plan, ev
 
     def _enter_hover(self, now: float, reason: str) -> None:
         if self._hover is None:
