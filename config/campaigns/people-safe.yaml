@@ -1,0 +1,85 @@
+# The safety campaign of people.yaml with the planner configuration that
+# passed it in docs/safety.md (issue 9, part 3), inside a lab's arena:
+# people as exogenous constant-velocity obstacles (no swept keep-out), a 2 s
+# horizon (20 x 0.1 s), the rigid evasive fallback instead of tail/hover,
+# and the arena box of rod_two_humans_arena.yaml (x +-3.5, y +-2.5,
+# z 0.3..2.2 m) planned hard and watched (left_arena).
+description: people.yaml with the issue-9 safety planner, inside an arena
+base_scenario: ../scenarios/rod_two_humans_arena.yaml
+episodes: 1000
+seed: 0
+time_limit_s: 20.0           # sim seconds; not arrived by then = timeout
+latency: measured            # the solve's wall time (fixed:SECONDS for identical reruns)
+nominal_drone_speed_mps: 0.8 # people are timed to meet the drones flying at this speed
+min_start_distance_m: 3.0    # every person starts at least this far from every drone
+gallery: 8                   # worst episodes drawn in OUT/gallery/
+planner:                     # the combination kept in docs/safety.md
+  human_model: exogenous       # people: constant-velocity obstacles, never players who yield
+  human_lookahead_s: 0.0       # no swept keep-out (it made the first solve infeasible)
+  horizon_steps: 20            # 2 s at the scenario's 0.1 s steps
+  evasive_fallback: true       # no solved plan: rigid evasion, not tail/hover
+drones: {start_xy_m: 0.2, start_z_m: 0.1, goal_xy_m: 0.2, goal_z_m: 0.1}
+disturbance: {probability: 0.2, gust_std_n: [0.0, 0.02], gust_tau_s: 0.5,
+              pose_noise_std_m: [0.0, 0.005], yaw_noise_std_rad: [0.0, 0.01]}
+families:
+  crossing:
+    weight: 1
+    crossing_fraction: [0.25, 0.75]
+    angle_deg: [45, 135]
+    approach_m: [3.0, 5.0]
+    meet_offset_s: [-1.5, 1.5]
+    speed_mps: [0.3, 1.5]
+  head_on:
+    weight: 1
+    distance_m: [3.5, 6.0]
+    lateral_m: [-0.5, 0.5]
+    heading_deg: [-10, 10]
+    start_delay_s: [0.0, 2.0]
+    speed_mps: [0.3, 1.5]
+  overtaking:
+    weight: 1
+    behind_m: [3.0, 3.5]
+    lateral_m: [-0.4, 0.4]
+    heading_deg: [-5, 5]
+    start_delay_s: [0.0, 1.0]
+    speed_mps: [1.2, 1.5]
+  standing:
+    weight: 1
+    stop_fraction: [0.3, 0.7]
+    stop_lateral_m: [-0.3, 0.3]
+    approach_deg: [0, 360]
+    approach_m: [3.0, 5.0]
+    meet_offset_s: [-1.0, 1.0]
+    speed_mps: [0.3, 1.5]
+  stop_and_go:
+    weight: 1
+    crossing_fraction: [0.25, 0.75]
+    angle_deg: [45, 135]
+    approach_m: [3.0, 5.0]
+    meet_offset_s: [-1.5, 1.5]
+    speed_mps: [0.3, 1.5]
+    pauses: [1, 3]
+    pause_s: [0.5, 2.5]
+  sudden_turn:
+    weight: 1
+    crossing_fraction: [0.25, 0.75]
+    angle_deg: [45, 135]
+    approach_m: [3.0, 5.0]
+    meet_offset_s: [-1.5, 1.5]
+    speed_mps: [0.3, 1.5]
+    turn_before_m: [0.0, 2.0]
+    turn_deg: [45, 135]
+    after_m: [4.0, 6.0]
+  group:
+    weight: 1
+    crossing_fraction: [0.25, 0.75]
+    angle_deg: [45, 135]
+    approach_m: [3.0, 5.0]
+    meet_offset_s: [-1.5, 1.5]
+    speed_mps: [0.3, 1.5]
+    size: [2, 3]
+    spacing_m: [0.7, 1.0]
+  mixed:
+    weight: 1
+    count: [0, 4]
+    members: [crossing, head_on, overtaking, standing, stop_and_go, sudden_turn]
