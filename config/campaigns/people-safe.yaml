@@ -1,9 +1,10 @@
-# The safety campaign of people.yaml with the planner configuration that
-# passed it in docs/safety.md (issue 9, part 3), inside a lab's arena:
-# people as exogenous constant-velocity obstacles (no swept keep-out), a 2 s
-# horizon (20 x 0.1 s), the rigid evasive fallback instead of tail/hover,
-# and the arena box of rod_two_humans_arena.yaml (x +-3.5, y +-2.5,
-# z 0.3..2.2 m) planned hard and watched (left_arena).
+# The safety campaign of people.yaml with the planner configuration kept in
+# docs/safety.md (issue 9, part 3), inside a lab's arena: the paper's
+# time-indexed keep-out (no swept keep-out: it made the first solve
+# infeasible whenever someone walked toward the drones), the rigid evasive
+# fallback instead of tail/hover, and the arena box of
+# rod_two_humans_arena.yaml (x +-3.5, y +-2.5, z 0.3..2.2 m) planned hard
+# and watched (left_arena).  Tuned on seed 0, validated on seed 1.
 description: people.yaml with the issue-9 safety planner, inside an arena
 base_scenario: ../scenarios/rod_two_humans_arena.yaml
 episodes: 1000
@@ -14,9 +15,7 @@ nominal_drone_speed_mps: 0.8 # people are timed to meet the drones flying at thi
 min_start_distance_m: 3.0    # every person starts at least this far from every drone
 gallery: 8                   # worst episodes drawn in OUT/gallery/
 planner:                     # the combination kept in docs/safety.md
-  human_model: exogenous       # people: constant-velocity obstacles, never players who yield
-  human_lookahead_s: 0.0       # no swept keep-out (it made the first solve infeasible)
-  horizon_steps: 20            # 2 s at the scenario's 0.1 s steps
+  human_lookahead_s: 0.0       # no swept keep-out: the keep-out at each step around each person's prediction
   evasive_fallback: true       # no solved plan: rigid evasion, not tail/hover
 drones: {start_xy_m: 0.2, start_z_m: 0.1, goal_xy_m: 0.2, goal_z_m: 0.1}
 disturbance: {probability: 0.2, gust_std_n: [0.0, 0.02], gust_tau_s: 0.5,

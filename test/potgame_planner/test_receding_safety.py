@@ -68,18 +68,22 @@ def test_exogenous_prediction_is_exact_for_a_constant_velocity_walker(rod_two_hu
         pl.close()
 
 
-def test_head_on_walker_no_longer_makes_the_first_solve_infeasible(rod_two_humans):
+KEPT = dict(human_lookahead_s=0.0, evasive_fallback=True)     # config/campaigns/people-safe.yaml
+
+
+@pytest.mark.parametrize("config", [KEPT, SAFE], ids=["kept", "2s-exogenous"])
+def test_head_on_walker_no_longer_makes_the_first_solve_infeasible(rod_two_humans, config):
     spec = _one_walker(rod_two_humans, HEAD_ON["start"], HEAD_ON["heading"])
     old = RecedingPlanner(spec, PlannerConfig())
     try:       # the measured failure of the old defaults (the 4 s swept keep-out)
         assert _walk(old, spec, 0.0, 1, **HEAD_ON).status != "solved"
     finally:
         old.close()
-    pl = RecedingPlanner(spec, PlannerConfig(**SAFE))
+    pl = RecedingPlanner(spec, PlannerConfig(**config))
     try:
         res = _walk(pl, spec, 0.0, 1, **HEAD_ON)
         assert res.status == "solved", res.reason
-        assert res.plan.horizon == 20
+        assert res.plan.horizon == (config.get("horizon_steps") or spec.horizon)
         # every planned step keeps every drone out of the inflated keep-out
         # around the person's predicted position at that step
         ph = res.plan.states["h1"][:, :2]
