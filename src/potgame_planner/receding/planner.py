@@ -20,6 +20,7 @@ from ..setpoints import Plan, Setpoint, sample
 from .config import PlannerConfig, PlannerConfigError
 from .problem import build_problem
 from .result import PlanResult
+from .safety_filter import Person, choose_evasion, evasive_plan
 from .solver import CertificateOutcome, LocalSolver, SolveRequest
 
 # Solve tokens, unique in this process: one LocalSolver may serve several
@@ -64,6 +65,7 @@ class RecedingPlanner:
         agents = {a.name: a for a in spec.agents}
         self.drones, self.humans = problem.drones, problem.humans
         self.spec, self.game, self.settings = problem.spec, problem.game, problem.settings
+        self.arena = problem.arena
         self.dt, self.horizon = self.game.dt, self.game.horizon
         # the warm start's new tail is rolled out through each agent's model
         self._step_functions = {a.name: a.dynamics.discrete(self.dt) for a in self.game.agents}
@@ -113,8 +115,9 @@ class RecedingPlanner:
         self.counters = {"cycles": 0, "solves": 0, "solved": 0, "failed_solves": 0,
                          "fallbacks": 0, "deadline_misses": 0, "stale_cycles": 0,
                          "invalid_cycles": 0, "infeasible_starts": 0, "too_late": 0,
-                         "second_attempts": 0, "plans_adopted": 0, "plans_certified": 0,
-                         "plans_not_certified": 0, "certification_skipped": 0}
+                         "second_attempts": 0, "evasive_guesses": 0, "plans_adopted": 0,
+                         "plans_certified": 0, "plans_not_certified": 0,
+                         "certification_skipped": 0}
         self.failures_by_status: Dict[str, int] = {}
         # why the primary backend failed in the cycles the fallback backend re-solved
         self.first_attempt_failures: Dict[str, int] = {}
@@ -187,6 +190,8 @@ class RecedingPlanner:
             hi_v = min(hi[0], v + cfg.human_speed_tol_mps)
             lo_w = max(lo[1], -cfg.human_turn_rate_max)
             hi_w = min(hi[1], cfg.human_turn_rate_max)
+            if cfg.human_model == "exogenous":     # a constant-velocity obstacle
+                hi_v, lo_w, hi_w = v, 0.0, 0.0
             if lo_w > hi_w:
                 lo_w = hi_w = min(max(0.0, lo[1]), hi[1])
             out[h] = (np.array([lo_v, lo_w]), np.array([hi_v, hi_w]))
@@ -239,7 +244,7 @@ class RecedingPlanner:
             if s is not None and h not in invalid and h not in stale:
                 self.estimators[h].update(s)
         self.counters["cycles"] += 1
-        status, sol, reason, token = "skipped", None, "", 0
+        status, sol, reason, token, x0 = "skipped", None, "", 0, None
         if stale or invalid:
             parts = []
             if stale:
@@ -276,7 +281,7 @@ class RecedingPlanner:
                     self._request_certificate(token, now)
             else:
                 self.counters["fallbacks"] += 1
-                self._fallback(now, reason)
+                self._fallback(now, reason, x0)
             result = PlanResult(
                 stamp=now, mode=self._mode, reason=self._reason, status=status,
                 solved=sol is not None and status == "solved",
@@ -339,10 +344,20 @@ class RecedingPlanner:
             initial = active.shifted(steps, x0, self._step_functions)
         else:
             initial = hold_guess(self.game, x0)
-        bounds = self._human_input_bounds() if cfg.human_model == "bounded" else None
+        bounds = self._human_input_bounds() if cfg.human_model != "game" else None
         self.counters["solves"] += 1
         token = next(_TOKENS)
         out = self.solver.solve(SolveRequest(x0, goals, initial, bounds, token))
+        if out.status != "solved" and cfg.evasive_guess and self.humans:
+            # a topologically different start: the evasion's side of the people
+            with self._lock:
+                guess, _ = self._evasion(now, x0)
+            self.counters["evasive_guesses"] += 1
+            retry_token = next(_TOKENS)
+            retry = self.solver.solve(SolveRequest(x0, goals, (guess.states, guess.inputs),
+                                                   bounds, retry_token))
+            if retry.status == "solved":
+                out, token = retry, retry_token
         if out.attempts > 1:
             self.counters["second_attempts"] += 1
             key = out.first_status or "unknown"
@@ -363,12 +378,46 @@ class RecedingPlanner:
             self.counters["solved"] += 1
         return out, status, reason, token
 
-    def _fallback(self, now: float, reason: str) -> None:
-        """Keep the last good plan's tail, or hover (call with the lock held)."""
+    def _fallback(self, now: float, reason: str, x0=None) -> None:
+        """Evade, keep the last good plan's tail, or hover (call with the lock held).
+
+        ``x0`` (the cycle's fresh initial states, None when the inputs were
+        stale or invalid) enables the evasive fallback.
+        """
+        if x0 is not None and self.config.evasive_fallback and self.humans:
+            self._evade(now, reason, x0)
+            return
         if self._active is not None and self._active.covers(now):
             self._mode, self._reason = "tail", reason
             return
         self._enter_hover(now, reason)
+
+    def _evade(self, now: float, reason: str, x0) -> None:
+        """Fly the rigid evasion of :mod:`.safety_filter` (all drones, one velocity)."""
+        self._active, ev = self._evasion(now, x0)
+        self._hover = None
+        self._mode = "evade"
+        self._reason = (f"{reason}; evading at {np.linalg.norm(ev.velocity):.2f} m/s, "
+                        f"predicted clearance {ev.clearance_m:+.3f} m")
+
+    def _evasion(self, now: float, x0):
+        """The evasive plan from the initial states ``x0`` and its :class:`Evasion`."""
+        cfg = self.config
+        margin = cfg.keepout_margin_m
+        people = [Person(np.asarray(x0[h][:2], float), self.estimators[h].velocity.copy(),
+                         self.keepout.get(h, 0.0) + margin) for h in self.humans]
+        vel = {d: (self._last_setpoints[d].velocity if d in self._last_setpoints
+                   else np.zeros(3)) for d in self.drones}
+        pos = {d: np.asarray(x0[d][:3], float) for d in self.drones}
+        goals = {d: self.goals[d][:3] for d in self.drones}
+        ev = choose_evasion(pos, vel, goals, people, cfg.max_setpoint_speed_mps,
+                            cfg.max_setpoint_accel_mps2, cfg.evasion_window_s, self.dt,
+                            self.arena)
+        speeds = {h: self.estimators[h].speed for h in self.humans}
+        plan = evasive_plan(now, self.dt, self.horizon, {d: x0[d] for d in self.drones},
+                            vel, ev.velocity, cfg.max_setpoint_accel_mps2,
+                            {h: x0[h] for h in self.humans}, speeds)
+        return plan, ev
 
     def _enter_hover(self, now: float, reason: str) -> None:
         if self._hover is None:

@@ -341,7 +341,7 @@ class LocalSolver:
             self.certifier = EquilibriumCertifier(problem.game, br_settings,
                                                   tol=config.certify_tol,
                                                   fresh_start=config.certify_fresh_start)
-            if config.human_model == "bounded":
+            if config.human_model != "game":
                 # The humans' per-solve boxes are not part of their scenario
                 # problems, so only the drones' best responses are meaningful.
                 self.certifier.best_response = {n: br for n, br in
