@@ -195,7 +195,8 @@ def test_recording_reads_back(demo, request):
         assert len(horizons) >= 0.8 * 10 * span and min(horizons) >= 2, (len(horizons), span)
     status = [json.loads(m.data) for _, m in messages["/planner/status"]]
     t = np.array([s["time"] for s in status])
-    assert np.all(np.diff(t) > 0) and 7.0 <= _rate_hz(t) <= 13.0, _rate_hz(t)
+    # in order; a lifecycle change may publish a second status at the same time
+    assert np.all(np.diff(t) >= 0) and 7.0 <= _rate_hz(t) <= 13.0, _rate_hz(t)
     assert abs(len(status) - demo["status_messages"]) <= 2
     assert status[-1]["cycles"] == demo["cycles"]
     assert len(messages["/planner/markers"]) >= 0.8 * 10 * flight

@@ -216,12 +216,26 @@ _STREAMING = ("flying", "arrived")
 
 
 class _Terminated(KeyboardInterrupt):
-    """SIGTERM: stop like Ctrl-C (hand over first), exit 0."""
+    """SIGTERM during start-up: stop like Ctrl-C, exit 0."""
 
 
-def _on_sigterm(signum, frame):
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)   # once; the clean-up must not break
-    raise _Terminated
+class _Sigterm:
+    """SIGTERM handler: raises during start-up, only sets :attr:`seen` while spinning.
+
+    While the executor spins, an exception raised inside rclpy (e.g. while it
+    builds a Task) would leave half-made objects whose finaliser prints a
+    traceback; the spin loop polls :attr:`seen` between bounded waits instead.
+    """
+
+    def __init__(self):
+        self.seen = False
+        self.deferred = False
+
+    def __call__(self, signum, frame):
+        self.seen = True
+        if not self.deferred:
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)   # once; clean-up must not break
+            raise _Terminated
 
 
 def _field_default(f):
@@ -672,9 +686,10 @@ def main(args=None) -> int:
     # no shared-memory ports a kill -9 could leave behind (module docstring)
     os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
     interrupt = InterruptOnce().install()
-    signal.signal(signal.SIGTERM, _on_sigterm)
+    sigterm = _Sigterm()
+    signal.signal(signal.SIGTERM, sigterm)
     # no rclpy signal handlers: a SIGTERM must not shut the context down before the
-    # hand-over's service calls (SIGINT is InterruptOnce's, SIGTERM _on_sigterm's)
+    # hand-over's service calls (SIGINT is InterruptOnce's, SIGTERM _Sigterm's)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     code = EXIT_OK
@@ -684,17 +699,24 @@ def main(args=None) -> int:
             node = PlannerNode()
             executor = SingleThreadedExecutor()
             executor.add_node(node)
+            # From here a signal only ends the loop below (no exception inside rclpy).
+            interrupt.defer()
+            sigterm.deferred = True
             try:
                 # Bounded waits: Python runs the SIGINT/SIGTERM handlers only between
                 # waits, and with use_sim_time a stopped /clock (the simulator gone)
                 # leaves nothing else to wake an unbounded one.
-                while node.context.ok():
+                while node.context.ok() and not interrupt.interrupted and not sigterm.seen:
                     executor.spin_once(timeout_sec=_SIGNAL_POLL_S)
             finally:
                 executor.shutdown(timeout_sec=5.0)
         finally:
             interrupt.disarm()          # from here on SIGINT cannot break the clean-up
             signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        if interrupt.interrupted:
+            stop_reason = "SIGINT"
+        elif sigterm.seen:
+            stop_reason = "SIGTERM"
     except _Terminated:
         stop_reason = "SIGTERM"
     except KeyboardInterrupt:

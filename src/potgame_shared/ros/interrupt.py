@@ -28,11 +28,21 @@ class InterruptOnce:
     def __init__(self) -> None:
         self.interrupted = False
         self._armed = True
+        self._deferred = False
 
     def install(self) -> "InterruptOnce":
         """Make this the process's SIGINT handler (main thread only); returns ``self``."""
         signal.signal(signal.SIGINT, self._handle)
         return self
+
+    def defer(self) -> None:
+        """From now on a SIGINT only sets :attr:`interrupted` (no exception).
+
+        For a spin loop that polls the flag between bounded waits: an
+        exception raised asynchronously inside rclpy (e.g. while it builds a
+        Task) leaves half-made objects whose finaliser prints a traceback.
+        """
+        self._deferred = True
 
     def disarm(self) -> None:
         """From now on SIGINT is ignored: call when leaving the spin, before any clean-up.
@@ -45,6 +55,6 @@ class InterruptOnce:
 
     def _handle(self, signum, frame) -> None:
         self.interrupted = True
-        if self._armed:
+        if self._armed and not self._deferred:
             self._armed = False          # the second SIGINT must not interrupt the clean-up
             raise KeyboardInterrupt
