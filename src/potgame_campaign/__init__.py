@@ -14,6 +14,6 @@ imports both; neither imports it) and uses no ROS:
 - :mod:`~potgame_campaign.stats`, :mod:`~potgame_campaign.report`: Wilson
   intervals, summary, plots;
 - :mod:`~potgame_campaign.distributed`: Dask (LocalCluster or a scheduler);
-- :mod:`~potgame_campaign.cli`: ``python -m potgame_campaign`` (later
-  ``potgame campaign``).
+- :mod:`~potgame_campaign.cli`: ``potgame campaign`` (also
+  ``python -m potgame_campaign``).
 """
