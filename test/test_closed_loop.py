@@ -199,7 +199,8 @@ def test_recording_reads_back(demo, request):
     assert np.all(np.diff(t) >= 0) and 7.0 <= _rate_hz(t) <= 13.0, _rate_hz(t)
     assert abs(len(status) - demo["status_messages"]) <= 2
     assert status[-1]["cycles"] == demo["cycles"]
-    assert len(messages["/planner/markers"]) >= 0.8 * 10 * flight
+    # one marker array per planning cycle (the planner plans from take-off to landing)
+    assert len(messages["/planner/markers"]) >= 0.8 * 10 * span, span
     clock = np.array([m.clock.sec + 1e-9 * m.clock.nanosec for _, m in messages["/clock"]])
     assert np.all(np.diff(clock) >= 0) and clock[-1] >= flight
     log_times = np.array([lt for lt, _ in messages["/clock"]])

@@ -253,12 +253,19 @@ def test_with_setpoint_publishers_the_run_starts_and_time_advances(ros, tmp_path
                              lambda m: clocks.append(m.clock.sec + m.clock.nanosec * 1e-9), 10)
     qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                      depth=1)
-    # one drone on each setpoint topic; nothing is published, having publishers is enough
-    node.create_publisher(MultiDOFJointTrajectory, "/cf1/cmd_full_state", qos)
-    node.create_publisher(PoseStamped, "/cf2/cmd_position", qos)
     proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=0.0", "timeout_s:=1.0",
                                           "connect_timeout_s:=30.0")
     try:
+        # The held world's t = 0 clock first: at real_time_factor 0 the whole run
+        # takes a fraction of a second, and a /clock subscription matched only
+        # after it would see nothing (a discovery race, not a sim_node fault).
+        t0 = time.monotonic()
+        while not clocks and proc.poll() is None and time.monotonic() - t0 < 30.0:
+            executor.spin_once(timeout_sec=0.01)
+        assert clocks and max(clocks) == 0.0, clocks
+        # one drone on each setpoint topic; nothing is published, publishers suffice
+        node.create_publisher(MultiDOFJointTrajectory, "/cf1/cmd_full_state", qos)
+        node.create_publisher(PoseStamped, "/cf2/cmd_position", qos)
         _spin_until_exit(executor, proc)
     finally:
         _stop(proc)
