@@ -192,3 +192,46 @@ def test_goal_tolerance_boundary(error, arrived):
     m = _monitor(goal_tolerance_m=0.25, arrival_dwell_s=0.0)
     m.update(0.0, np.array([[1 + error, 0, 1], [1, 0.5, 1]]), [LEVEL, LEVEL])
     assert m.arrived is arrived
+
+
+def _reference_distances(drones, humans):
+    """Horizontal drone-axis and axis-axis distances by broadcasting (the definition)."""
+    dh = np.linalg.norm(drones[:, None, :2] - humans[None, :, :2], axis=2)
+    hh = np.linalg.norm(humans[:, None, :2] - humans[None, :, :2], axis=2)
+    return dh, hh[np.triu_indices(len(humans), k=1)]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_distances_away_from_the_origin_match_the_definition(seed):
+    # every body off the origin and off the axes, asymmetric: a sign flip in
+    # any coordinate difference (px + x, hy[i] + hy[j], ...) changes a minimum
+    rng = np.random.default_rng(seed)
+    centre = rng.uniform(-8, 8, size=2)
+    drones = np.column_stack([centre + rng.uniform(-2, 2, size=(2, 2)), rng.uniform(0.5, 2.5, 2)])
+    humans = np.column_stack([centre + rng.uniform(-2, 2, size=(3, 2)), np.ones(3)])
+    radii, heights = rng.uniform(0.2, 1.0, 3), rng.uniform(1.0, 2.0, 3)
+    m = SafetyMonitor(MonitorConfig(), ["cf1", "cf2"], {}, ["h1", "h2", "h3"], radii, heights)
+    m.update(0.0, drones, [LEVEL, LEVEL], humans)
+    dh, hh = _reference_distances(drones, humans)
+    s = m.summary()
+    assert s.min_clearance_m == pytest.approx(dh.min(), abs=1e-12)
+    assert s.min_clearance_margin_m == pytest.approx((dh - radii).min(), abs=1e-12)
+    assert s.min_human_distance_m == pytest.approx(hh.min(), abs=1e-12)
+    inside = (dh < radii) & (drones[:, 2:3] < heights)
+    assert s.clearance_violated is bool(inside.any())
+
+
+@pytest.mark.parametrize("offset", [(3.0, 0.0), (0.0, -4.0), (-2.5, 1.5)])
+def test_a_violation_off_the_origin_is_flagged_and_a_mirror_image_is_not(offset):
+    # a drone 0.3 m from a human at (ox, oy) is inside; mirrored through the
+    # origin (what px + x would measure) it is not: both must be told apart
+    ox, oy = offset
+    humans = np.array([[ox, oy, 1.0], [ox + 5.0, oy + 5.0, 1.0]])
+    m = SafetyMonitor(MonitorConfig(), ["cf1"], {}, ["h1", "h2"], [0.6, 0.6], [2.0, 2.0])
+    m.update(0.0, np.array([[ox + 0.3, oy, 1.0]]), [LEVEL], humans)
+    s = m.summary()
+    assert s.clearance_violated and s.min_clearance_m == pytest.approx(0.3)
+    m2 = SafetyMonitor(MonitorConfig(), ["cf1"], {}, ["h1", "h2"], [0.6, 0.6], [2.0, 2.0])
+    m2.update(0.0, np.array([[-ox + 0.3, -oy, 1.0]]), [LEVEL], humans)
+    assert not m2.summary().clearance_violated
+    assert m2.summary().min_human_distance_m == pytest.approx(math.hypot(5.0, 5.0))
