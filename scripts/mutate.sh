@@ -2,7 +2,8 @@
 # Mutation testing of the safety-critical modules with mutmut 3 (`make mutate`).
 #
 #   scripts/mutate.sh                                  every module in setup.cfg [mutmut]
-#   scripts/mutate.sh src/potgame_sim/setpoint.py      one module (make mutate MODULE=...)
+#   scripts/mutate.sh src/potgame_sim/monitor.py       one module (make mutate MODULE=...)
+#   scripts/mutate.sh src/a.py src/b.py                several (make mutate MODULE="src/a.py src/b.py")
 #
 # mutmut copies src/, test/ and config/ into mutants/ and runs the tests
 # listed in setup.cfg [mutmut] against each mutant (only those tests that
@@ -10,7 +11,8 @@
 # rerun only tests mutants of functions that changed; `rm -rf mutants` for a
 # fresh run (after new tests were added, for instance).  Not part of CI:
 # docs/testing.md has the timings and the surviving mutants.
-# MUTMUT_CHILDREN (default 1: the test machine is shared) = parallel mutants.
+# MUTMUT_CHILDREN (default 1: the test machine is shared) = parallel mutants;
+# MUTMUT_NICE (default 10) = the niceness mutmut runs at.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -21,17 +23,23 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( $$ % 101 + 1 ))}"
 export MPLBACKEND=Agg
 
-# src/potgame_sim/setpoint.py -> potgame_sim.setpoint.*  (mutmut's mutant names)
+# src/potgame_sim/monitor.py -> potgame_sim.monitor.*  (mutmut's mutant names)
 pattern=()
-if [ $# -gt 0 ] && [ -n "$1" ]; then
-    module="${1#src/}"
+for arg in "$@"; do
+    [ -n "$arg" ] || continue
+    module="${arg#src/}"
     module="${module%.py}"
     grep -q "src/$module.py" setup.cfg \
-        || { echo "[mutate] $1 is not in setup.cfg [mutmut] only_mutate" >&2; exit 2; }
-    pattern=("${module//\//.}.*")
-fi
+        || { echo "[mutate] $arg is not in setup.cfg [mutmut] only_mutate" >&2; exit 2; }
+    pattern+=("${module//\//.}.*")
+done
 
 start=$(date +%s)
-.venv/bin/mutmut run --max-children "${MUTMUT_CHILDREN:-1}" "${pattern[@]}"
+nice -n "${MUTMUT_NICE:-10}" .venv/bin/mutmut run --max-children "${MUTMUT_CHILDREN:-1}" "${pattern[@]}"
 echo "[mutate] $(( $(date +%s) - start )) s; survivors (mutmut show NAME for the diff):"
-.venv/bin/mutmut results | grep -E "${pattern[0]:-.}" | grep -v -E ": (killed|not checked)$" || true
+select='.'
+if [ ${#pattern[@]} -gt 0 ]; then
+    select="$(printf '%s|' "${pattern[@]}")"
+    select="^ *(${select%|})"
+fi
+.venv/bin/mutmut results | grep -E "$select" | grep -v -E ": (killed|not checked)$" || true
