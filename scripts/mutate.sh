@@ -34,6 +34,11 @@ for arg in "$@"; do
     pattern+=("${module//\//.}.*")
 done
 
+# mutmut never overwrites a file it already copied: refresh the tests (and
+# setup.cfg) so that edited tests take part; new test functions get their
+# stats run automatically.  Naming modules re-tests all their mutants.
+rm -rf mutants/test mutants/setup.cfg
+
 start=$(date +%s)
 nice -n "${MUTMUT_NICE:-10}" .venv/bin/mutmut run --max-children "${MUTMUT_CHILDREN:-1}" "${pattern[@]}"
 echo "[mutate] $(( $(date +%s) - start )) s; survivors (mutmut show NAME for the diff):"

@@ -235,3 +235,106 @@ def test_a_violation_off_the_origin_is_flagged_and_a_mirror_image_is_not(offset)
     m2.update(0.0, np.array([[-ox + 0.3, -oy, 1.0]]), [LEVEL], humans)
     assert not m2.summary().clearance_violated
     assert m2.summary().min_human_distance_m == pytest.approx(math.hypot(5.0, 5.0))
+
+
+# ---------------------------------------------- reports and latches (mutation audit)
+def test_a_fresh_monitor_reports_nothing_measured():
+    m = SafetyMonitor(MonitorConfig(), ["cf1"], {"cf1": (1, 0, 1)})
+    s = m.summary()
+    assert s.sim_time_s == 0.0 and s.arrival_time_s is None and s.crash_reason is None
+    assert m.pivot_separation is None and not s.arrived and s.phases == {}
+    m.update(0.5, np.array([[0.0, 0.0, 1.0]]), [LEVEL])
+    s = m.summary()             # no humans, no rod: None, never inf
+    assert s.min_clearance_m is None and s.min_clearance_margin_m is None
+    assert s.min_human_distance_m is None and s.rod_error_m is None
+    assert s.sim_time_s == 0.5 and s.arrived is False and s.crash_reason is None
+
+
+def test_snapshot_is_the_summary_rounded_under_the_published_keys():
+    m = _monitor(goal_tolerance_m=0.01)
+    drones = np.array([[0.1234567, 0.0, 1.0], [0.0, 0.5123456, 1.0]])
+    humans = np.array([[1.7654321, 0.3, 1.0], [-2.2222222, 1.1111111, 1.0]])
+    pivots = (drones, drones + [[0, 0, 0.0123456], [0, 0, 0]])
+    m.update(1.23456789, drones, [LEVEL, LEVEL], humans, pivots,
+             [[0, 0.0312345, 0.04], [0, 0, 0.049]], {"cf1": "streaming", "cf2": "hold"})
+    s, snap = m.summary(), m.snapshot()
+
+    def r5(v):
+        return round(float(v), 5)
+    want = {"t": round(1.23456789, 4),
+            "min_clearance_m": r5(s.min_clearance_m),
+            "min_clearance_margin_m": r5(s.min_clearance_margin_m),
+            "min_human_distance_m": r5(s.min_human_distance_m),
+            "rod_error_m": r5(s.rod_error_m), "max_rod_error_m": r5(s.max_rod_error_m),
+            "rod_broke": s.rod_broke, "rod_force_n": r5(s.rod_force_n),
+            "max_rod_force_n": r5(s.max_rod_force_n),
+            "goal_error_m": [round(float(e), 4) for e in m.goal_errors],
+            "arrived": False, "crashed": False, "crash_reason": None,
+            "phases": {"cf1": "streaming", "cf2": "hold"},
+            "phase_since": {"cf1": 1.2346, "cf2": 1.2346}}
+    assert snap == want
+    assert s.phases == {"cf1": "streaming", "cf2": "hold"} and s.sim_time_s == 1.23456789
+    assert s.phase_log == {"cf1": [{"phase": "streaming", "t": 1.2346}],
+                           "cf2": [{"phase": "hold", "t": 1.2346}]}
+
+
+def test_tilt_exactly_at_the_limit_is_not_a_crash():
+    from potgame_sim.rotations import tilt_angle
+    r = _tilted(61.0)
+    m = _monitor(crash_tilt_rad=float(tilt_angle(r)))
+    m.update(0.0, np.array([[0, 0, 1], [0, 0.5, 1]]), [r, LEVEL])
+    assert not m.summary().crashed
+
+
+def test_a_watchdog_cut_is_named_in_the_crash_reason():
+    m = _monitor(crash_height_m=0.03)
+    m.update(0.0, np.array([[0, 0, 1], [0, 0.5, 0.01]]), [LEVEL, LEVEL],
+             phases={"cf1": "streaming", "cf2": "motors_off"})
+    reason = m.summary().crash_reason
+    assert reason.startswith("cf2 below 0.03 m") and reason.endswith(
+        "motors stopped by the firmware watchdog (2 s without a streamed setpoint)")
+
+
+@pytest.mark.parametrize("arrived, phases, landed", [
+    (True, {"cf1": "landed", "cf2": "landed"}, True),
+    (True, {"cf1": "landed", "cf2": "landing"}, False),
+    (False, {"cf1": "landed", "cf2": "landed"}, False),
+    (True, {"cf1": "landed"}, False),
+])
+def test_all_landed_after_arrival_needs_both(arrived, phases, landed):
+    m = _monitor(goal_tolerance_m=0.1, arrival_dwell_s=0.0)
+    at = np.array([[1, 0, 1], [1, 0.5, 1]]) if arrived else np.array([[5, 0, 1], [5, 0.5, 1]])
+    m.update(0.0, at, [LEVEL, LEVEL], phases=phases)
+    assert m.all_landed_after_arrival() is landed
+
+
+def test_no_drones_have_not_landed():
+    m = SafetyMonitor(MonitorConfig(), [], {})
+    m.arrived = True                  # vacuous arrival: still not "all landed"
+    assert m.all_landed_after_arrival() is False
+
+
+def test_rod_maxima_keep_the_largest_and_the_break_is_strictly_beyond_the_limit():
+    drones = np.array([[1.0, -2.0, 1.0], [1.0, -1.5, 1.0]])
+    rod = drones + [[0.004, 0.0, 0.003], [0.0, 0.0, 0.0]]
+    sep = float(np.linalg.norm(drones - rod, axis=1).max())
+    m = _monitor(rod_break_m=sep)
+    m.update(0.0, drones, [LEVEL, LEVEL], None, (drones, rod))
+    assert not m.rod_broke                                   # exactly at the limit
+    m.update(0.1, drones, [LEVEL, LEVEL], None, (drones, drones))
+    assert m.summary().max_pivot_separation_m == pytest.approx(sep) and m.pivot_separation == 0
+
+
+def test_arrival_is_the_first_one_and_goal_errors_keep_updating_after_it():
+    m = _monitor(goal_tolerance_m=0.1, arrival_dwell_s=0.5)
+    at_goal = np.array([[1.0, 0.0, 1.0], [1.0, 0.5, 1.0]])
+    m.update(0.0, at_goal, [LEVEL, LEVEL])
+    m.update(0.5 - 1e-9, at_goal, [LEVEL, LEVEL])           # dwell met within 1e-9
+    assert m.arrived and m.arrival_time == 0.0
+    away = at_goal + [[0.3, -0.4, 0.0], [0.0, 0.0, 1.2]]
+    m.update(1.0, away, [LEVEL, LEVEL])
+    np.testing.assert_allclose(m.goal_errors, [0.5, 1.2])
+    assert m.snapshot()["goal_error_m"] == [0.5, 1.2]
+    for t in (2.0, 3.0):
+        m.update(t, at_goal, [LEVEL, LEVEL])
+    assert m.arrived and m.summary().arrival_time_s == 0.0
