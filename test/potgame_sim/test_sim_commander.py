@@ -117,7 +117,7 @@ def test_trajectory_feed_forward_is_the_time_derivative_of_its_position():
 
 @pytest.mark.parametrize("stab, shut", [(0.0, 2.0), (-0.1, 2.0), (1.0, 1.0), (2.0, 1.0)])
 def test_watchdog_timeouts_must_be_ordered_and_positive(stab, shut):
-    with pytest.raises(ValueError, match="0 < stabilize_timeout_s < shutdown_timeout_s"):
+    with pytest.raises(ValueError, match="^need 0 < stabilize_timeout_s < shutdown_timeout_s$"):
         Commander(Setpoint.position_only(P), stabilize_timeout_s=stab, shutdown_timeout_s=shut)
 
 
