@@ -176,7 +176,8 @@ def _agent(name, m):
 def test_max_speed_caps_take_the_smallest_bound_per_component():
     agents = [_agent("a", 3), _agent("b", 4)]
     rows = [MaxSpeed("b", 2.0, (0, 1)), MaxSpeed("b", 1.5, (1, 3)), MaxSpeed("a", 0.7, (2,)),
-            MaxSpeed("ghost", 0.1), MinDistance("a", "b", 0.01)]
+            MaxSpeed("ghost", 0.1), MinDistance("a", "b", 0.01),
+            MaxSpeed("b", 3.0, (3,))]               # a looser bound later changes nothing
     caps = max_speed_caps(rows, agents)
     inf = np.inf
     np.testing.assert_array_equal(caps, [inf, inf, 0.7, 2.0, 1.5, inf, 1.5])

@@ -36,9 +36,10 @@ def test_a_scenario_without_drones_or_with_other_agents_is_refused(rod_two_human
     odd = dataclasses.replace(cf1, name="cart", dim=4, x0=cf1.x0[:4], goal=cf1.goal[:4],
                               Q=cf1.Q[:4], R=cf1.R[:4], Qf=cf1.Qf[:4], u_min=None,
                               u_max=None)
-    with_cart = dataclasses.replace(rod_two_humans, agents=rod_two_humans.agents + [odd])
-    with pytest.raises(PlannerConfigError, match=r"^scenario: agents cart of 'rod_two_humans' "
-                                                 r"are neither drones"):
+    odd2 = dataclasses.replace(odd, name="sled")
+    with_cart = dataclasses.replace(rod_two_humans, agents=rod_two_humans.agents + [odd, odd2])
+    with pytest.raises(PlannerConfigError, match=r"^scenario: agents cart, sled of "
+                                                 r"'rod_two_humans' are neither drones"):
         build_problem(with_cart, PlannerConfig())
 
 
