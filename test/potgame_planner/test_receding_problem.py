@@ -63,6 +63,7 @@ def test_constraints_keep_only_planned_agents_and_need_enough_of_them(rod_two_hu
     one = build_problem(rod_two_humans, PlannerConfig(drones=["cf1"], humans=["h2"],
                                                       human_lookahead_s=0.0))
     assert one.drones == ("cf1",) and one.humans == ("h2",)
+    assert [a.name for a in one.spec.agents] == ["cf1", "h2"]   # past the unplanned cf2, h1
     # rod (needs both drones) and the human pair (needs two humans) are gone
     assert _types(one.spec) == ["cylinder_clearance", "max_speed"]
     cyl = next(c for c in one.spec.constraints if c.type == "cylinder_clearance")
@@ -113,6 +114,7 @@ def test_swept_keep_outs_pair_every_planned_drone_with_every_planned_human(rod_t
     for c in swept:
         assert c.radius == pytest.approx(0.6324555320 + 0.1)
         assert (c.lookahead_s, c.points, c.min_speed) == (1.5, 3, 0.2)
+        assert (c.dims_a, c.dims_around, c.heading_index) == ((0, 1), (0, 1), 3)
     assert len(prob.game.constraints) == len(prob.spec.game().constraints) + 4
     one = build_problem(rod_two_humans, dataclasses.replace(cfg, drones=["cf2"],
                                                             humans=["h1"]))
@@ -120,7 +122,9 @@ def test_swept_keep_outs_pair_every_planned_drone_with_every_planned_human(rod_t
             if isinstance(c, LookaheadClearance)] == [("cf2", "h1")]
     off = build_problem(rod_two_humans, dataclasses.replace(cfg, human_lookahead_s=0.0))
     assert not [c for c in off.game.constraints if isinstance(c, LookaheadClearance)]
-    assert (prob.game.dt, prob.game.horizon) == (rod_two_humans.dt, rod_two_humans.horizon)
+    slow = build_problem(dataclasses.replace(rod_two_humans, dt=0.2, horizon=7), cfg)
+    assert (slow.game.dt, slow.game.horizon) == (0.2, 7)
+    assert all(c.dt == 0.2 for c in slow.game.constraints if isinstance(c, LookaheadClearance))
 
 
 def test_solver_settings_take_the_configs_overrides(rod_two_humans):
@@ -143,10 +147,20 @@ def test_solver_settings_take_the_configs_overrides(rod_two_humans):
 def test_only_drone_around_human_keep_outs_are_swept(rod_two_humans):
     # a person kept around a person, a drone around a drone: static keep-outs, no sweep
     extra = [ConstraintSpec("cylinder_clearance", ["h1"], around=["h2"], radius=0.4, height=2.0),
-             ConstraintSpec("cylinder_clearance", ["cf1"], around=["cf2"], radius=0.3,
+             ConstraintSpec("cylinder_clearance", ["cf1"], around=["cf2", "h1"], radius=0.3,
                             height=2.0)]
     spec = dataclasses.replace(rod_two_humans, constraints=rod_two_humans.constraints + extra)
     prob = build_problem(spec, PlannerConfig(human_lookahead_s=1.0))
     swept = sorted((c.a, c.around) for c in prob.game.constraints
                    if isinstance(c, LookaheadClearance))
-    assert swept == [("cf1", "h1"), ("cf1", "h2"), ("cf2", "h1"), ("cf2", "h2")]
+    # the scenario's four pairs, and cf1 around h1 once more (after cf2 in its list)
+    assert swept == [("cf1", "h1"), ("cf1", "h1"), ("cf1", "h2"), ("cf2", "h1"), ("cf2", "h2")]
+
+
+def test_a_constraint_on_unplanned_agents_only_is_skipped_not_the_rest(rod_two_humans):
+    first = ConstraintSpec("max_speed", ["cf2"], speed=1.0, dims=[0, 1, 2])
+    spec = dataclasses.replace(rod_two_humans, constraints=[first] + rod_two_humans.constraints)
+    prob = build_problem(spec, PlannerConfig(drones=["cf1"], human_lookahead_s=0.0))
+    assert _types(prob.spec) == ["cylinder_clearance", "max_speed", "min_distance"]
+    (speed,) = [c for c in prob.spec.constraints if c.type == "max_speed"]
+    assert speed.agents == ["cf1"] and speed.speed == 1.2
