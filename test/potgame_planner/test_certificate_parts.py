@@ -151,3 +151,89 @@ def test_summary_gives_the_verdict_every_agent_and_notes_where_something_went_wr
     slight = _cert(nash_gap_per_agent={"a": -1e-5}, best_response_cost_per_agent={"a": 2.0},
                    attempts_per_agent={"a": [_ok("candidate", 2.0)]})
     assert slight.summary().split("\n")[1:] == []
+
+
+# ------------------------------------------------------------ solve_certified
+class _FakeOCP:
+    """Records every solve; returns a solution with ``success`` as scripted (default True)."""
+
+    def __init__(self, success=()):
+        self.success = list(success)
+        self.initials = []
+
+    def solve(self, x0, goals, initial=None):
+        self.initials.append(initial)
+        k = len(self.initials)
+        return SimpleNamespace(success=self.success.pop(0) if self.success else True,
+                               states={"a": np.full(2, k), "b": np.full(2, -k)},
+                               inputs={"a": np.full(1, k), "b": np.full(1, -k)})
+
+
+class _FakeCertifier:
+    """Scripted certificates; records the ``ocp`` each certify was given."""
+
+    def __init__(self, certs):
+        self.certs = list(certs)
+        self.ocps = []
+
+    def certify(self, sol, x0, goals, ocp=None):
+        self.ocps.append(ocp)
+        assert len(self.ocps) <= 10, "solve_certified does not stop"
+        return self.certs.pop(0) if len(self.certs) > 1 else self.certs[0]
+
+
+def _improvable(gaps, with_br=True):
+    br = {n: SimpleNamespace(states={n: np.full(2, 9.0)}, inputs={n: np.full(1, 9.0)})
+          for n, g in gaps.items() if g is not None and with_br}
+    return SimpleNamespace(certified=False, nash_gap_per_agent=gaps, best_responses=br)
+
+
+CERTIFIED = SimpleNamespace(certified=True, nash_gap_per_agent={"a": 0.0, "b": 0.0},
+                            best_responses={})
+
+
+def test_solve_certified_restarts_from_the_worst_agents_best_response():
+    from potgame_planner.certificate import solve_certified
+    ocp, logs = _FakeOCP(), []
+    cert = _FakeCertifier([_improvable({"a": 0.1, "b": 0.4}), CERTIFIED])
+    start = ({"a": 0}, {"a": 0})
+    sol = solve_certified(ocp, cert, {}, {}, initial=start, log=logs.append)
+    assert ocp.initials[0] is start and len(ocp.initials) == 2
+    states, inputs = ocp.initials[1]
+    assert states["b"][0] == 9.0 and inputs["b"][0] == 9.0           # b improved most
+    assert states["a"][0] == 1 and inputs["a"][0] == 1                # a as solved
+    assert cert.ocps == [ocp, ocp] and sol.certificate_rounds == 2
+    assert logs == ["certificate: agent b improves by 4.000e-01; re-solving from its best "
+                    "response"]
+
+
+@pytest.mark.parametrize("max_rounds", [1, 2, 3])
+def test_solve_certified_stops_after_max_rounds(max_rounds):
+    from potgame_planner.certificate import solve_certified
+    ocp = _FakeOCP()
+    sol = solve_certified(ocp, _FakeCertifier([_improvable({"a": 0.2, "b": None})]), {}, {},
+                          max_rounds=max_rounds)
+    assert len(ocp.initials) == max_rounds and sol.certificate_rounds == max_rounds
+
+
+def test_solve_certified_default_is_three_rounds_and_none_after_a_certificate():
+    from potgame_planner.certificate import solve_certified
+    ocp = _FakeOCP()
+    solve_certified(ocp, _FakeCertifier([_improvable({"a": 0.2, "b": 0.1})]), {}, {})
+    assert len(ocp.initials) == 3
+    ocp = _FakeOCP()
+    sol = solve_certified(ocp, _FakeCertifier([CERTIFIED]), {}, {})
+    assert len(ocp.initials) == 1 and sol.certificate_rounds == 1
+
+
+@pytest.mark.parametrize("success, certs, solves", [
+    ([False], [_improvable({"a": 0.2, "b": 0.1})], 1),     # a failed solve is not descended
+    ([], [_improvable({"a": None, "b": None})], 1),         # nobody has a best response
+    ([], [_improvable({"a": 0.3, "b": None}, with_br=False)], 1),   # gap but no trajectory
+])
+def test_solve_certified_stops_when_there_is_nothing_to_descend_to(success, certs, solves):
+    from potgame_planner.certificate import solve_certified
+    ocp = _FakeOCP(success)
+    sol = solve_certified(ocp, _FakeCertifier(certs), {}, {})
+    assert len(ocp.initials) == solves and sol.certificate_rounds == 1
+    assert sol.states["a"][0] == 1                          # the solution itself is returned
