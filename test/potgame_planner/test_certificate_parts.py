@@ -69,6 +69,8 @@ def test_reason_names_the_worst_improver_then_failures_then_inconclusive():
     rel = {"a": 0.3, "b": 0.5, "c": TOL}                      # c exactly at tol: fine
     assert _reason(_sol(), 0.0, 1e-5, gaps, rel, att, TOL) == (
         "b improves by 5.000e-01 (relative 5.00e-01 > 0.0001)")
+    swapped = {"a": 0.5, "b": 0.3}                            # the largest, not the last name
+    assert _reason(_sol(), 0.0, 1e-5, swapped, swapped, att, TOL).startswith("a improves")
     assert _reason(_sol(), 0.0, 1e-5, {"c": TOL}, {"c": TOL}, att, TOL) == ""
     # a failed agent is named, but an improver takes precedence
     rel_f = {"a": np.inf, "b": 0.0, "c": np.inf}
@@ -84,6 +86,9 @@ def test_reason_names_the_worst_improver_then_failures_then_inconclusive():
     assert _reason(_sol(), 0.0, 1e-5, rel_w, rel_w, worse, TOL) == (
         "best response of a inconclusive: the candidate start failed and the others "
         "ended above the candidate's cost")
+    both = {**rel_w, "c": -0.5}
+    assert _reason(_sol(), 0.0, 1e-5, both, both, worse, TOL).startswith(
+        "best response of a, c inconclusive")
     assert _reason(_sol(), 0.0, 1e-5, {"b": -0.5}, {"b": -0.5}, worse, TOL) == ""
 
 
@@ -237,3 +242,19 @@ def test_solve_certified_stops_when_there_is_nothing_to_descend_to(success, cert
     sol = solve_certified(ocp, _FakeCertifier(certs), {}, {})
     assert len(ocp.initials) == solves and sol.certificate_rounds == 1
     assert sol.states["a"][0] == 1                          # the solution itself is returned
+
+
+def test_summary_notes_an_agent_without_records_and_the_worse_threshold_is_relative():
+    lost = _cert(nash_gap_per_agent={"c": None}, attempts_per_agent={}, note_per_agent={})
+    assert lost.summary().split("\n")[1:] == ["  c: "]
+
+    def noted(gap, br_cost):
+        c = _cert(nash_gap_per_agent={"a": gap}, best_response_cost_per_agent={"a": br_cost},
+                  attempts_per_agent={"a": [_ok("candidate", br_cost)]}, tol=0.125)
+        return len(c.summary().split("\n")) > 1
+    # worse = gap < -tol * max(1, |J|) with J = gap + best-response cost (exact binary values)
+    assert not noted(-0.25, 2.25)          # exactly at -0.125 * 2: not worse
+    assert noted(-0.2501, 2.2501)
+    assert not noted(-0.1, 2.1)            # within the relative slack
+    assert noted(-0.15, 1.15)              # |J| = 1: slack 0.125
+    assert not noted(-0.1, 0.3)            # |J| < 1: slack is tol itself
