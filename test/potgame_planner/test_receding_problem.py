@@ -82,11 +82,11 @@ def test_a_rod_over_three_drones_or_a_keep_out_around_nobody_is_dropped(rod_two_
     cf1 = rod_two_humans.agents[0]
     cf3 = dataclasses.replace(cf1, name="cf3", x0=[0.0, 3.0, 1.0, 0, 0, 0])
     extra = [ConstraintSpec("fixed_distance", ["cf1", "cf2", "cf3"], distance=0.5),
-             ConstraintSpec("min_distance", ["cf1", "cf2", "cf3"], distance=0.3, dims=[0, 1]),
-             ConstraintSpec("cylinder_clearance", ["cf3"], around=["h1"], radius=0.5,
-                            height=2.0)]
+             ConstraintSpec("min_distance", ["cf1", "cf2", "cf3"], distance=0.3, dims=[0, 1])]
+    nobody = ConstraintSpec("cylinder_clearance", ["cf3"], around=["h1"], radius=0.5,
+                            height=2.0)                 # first: the rest must still be kept
     spec = dataclasses.replace(rod_two_humans, agents=rod_two_humans.agents + [cf3],
-                               constraints=rod_two_humans.constraints + extra)
+                               constraints=[nobody] + rod_two_humans.constraints + extra)
     prob = build_problem(spec, PlannerConfig(humans=["h2"], human_lookahead_s=0.0))
     rods = [c for c in prob.spec.constraints if c.type == "fixed_distance"]
     assert [c.agents for c in rods] == [["cf1", "cf2"]]           # the 3-drone one dropped
