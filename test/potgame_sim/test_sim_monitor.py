@@ -268,11 +268,14 @@ def test_snapshot_is_the_summary_rounded_under_the_published_keys():
             "rod_error_m": r5(s.rod_error_m), "max_rod_error_m": r5(s.max_rod_error_m),
             "rod_broke": s.rod_broke, "rod_force_n": r5(s.rod_force_n),
             "max_rod_force_n": r5(s.max_rod_force_n),
+            "max_rod_force_flight_n": r5(s.max_rod_force_flight_n),
             "goal_error_m": [round(float(e), 4) for e in m.goal_errors],
             "arrived": False, "crashed": False, "crash_reason": None,
             "phases": {"cf1": "streaming", "cf2": "hold"},
             "phase_since": {"cf1": 1.2346, "cf2": 1.2346}}
     assert snap == want
+    # nobody on the floor: the in-flight load is the load
+    assert s.max_rod_force_flight_n == s.max_rod_force_n
     assert s.phases == {"cf1": "streaming", "cf2": "hold"} and s.sim_time_s == 1.23456789
     assert s.phase_log == {"cf1": [{"phase": "streaming", "t": 1.2346}],
                            "cf2": [{"phase": "hold", "t": 1.2346}]}
@@ -338,3 +341,19 @@ def test_arrival_is_the_first_one_and_goal_errors_keep_updating_after_it():
     for t in (2.0, 3.0):
         m.update(t, at_goal, [LEVEL, LEVEL])
     assert m.arrived and m.summary().arrival_time_s == 0.0
+
+
+def test_rod_load_in_flight_leaves_out_the_floor_phases():
+    """Lifting the rod off the floor is not flight: its load counts only in max_rod_force_n."""
+    m = _monitor(goal_tolerance_m=0.01)
+    drones = np.array([[0.0, 0.0, 0.02], [0.5, 0.0, 0.02]])
+    pivots = (drones, drones)
+    m.update(0.1, drones, [LEVEL, LEVEL], None, pivots, [[0, 0, 0.3], [0, 0, 0.2]],
+             {"cf1": "taking_off", "cf2": "streaming"})
+    assert m.summary().max_rod_force_n == pytest.approx(0.3)
+    assert m.summary().max_rod_force_flight_n is None
+    m.update(0.2, drones + [0, 0, 1], [LEVEL, LEVEL], None, (drones + [0, 0, 1],) * 2,
+             [[0, 0, 0.05], [0, 0, 0.04]], {"cf1": "streaming", "cf2": "streaming"})
+    s = m.summary()
+    assert s.max_rod_force_n == pytest.approx(0.3)
+    assert s.max_rod_force_flight_n == pytest.approx(0.05)
