@@ -5,13 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 from typing import List
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from potgame_planner.plotting import pyplot, save_figure
 
-from .stats import rates  # noqa: E402
+from .stats import rates
+
+plt = pyplot()          # headless Agg backend
+_DPI = 110
 
 
 def clearance_histogram(records: List[dict], path: Path) -> None:
@@ -23,9 +24,7 @@ def clearance_histogram(records: List[dict], path: Path) -> None:
     ax.set_xlabel("min clearance margin (m): horizontal distance - keep-out radius")
     ax.set_ylabel("episodes")
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=_DPI)
 
 
 def outcomes_per_family(records: List[dict], path: Path) -> None:
@@ -48,9 +47,7 @@ def outcomes_per_family(records: List[dict], path: Path) -> None:
     ax.set_ylim(0, 1.05)
     ax.set_ylabel("rate (Wilson 95 %)")
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=_DPI)
 
 
 def solve_time_cdf(solve_times_s: List[float], path: Path) -> None:
@@ -64,9 +61,7 @@ def solve_time_cdf(solve_times_s: List[float], path: Path) -> None:
     ax.set_xlabel("solve wall time (s)")
     ax.set_ylabel("fraction of solves")
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=_DPI)
 
 
 def episode_paths(track: dict, record: dict, path: Path) -> None:
@@ -96,9 +91,7 @@ def episode_paths(track: dict, record: dict, path: Path) -> None:
                  f"{'n/a' if margin is None else f'{margin:.3f} m'}, end {record['end']}",
                  fontsize=9)
     ax.legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=_DPI)
 
 
 def save_track(track: dict, path: Path) -> None:

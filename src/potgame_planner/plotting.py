@@ -18,12 +18,15 @@ def pyplot():
     return plt
 
 
-def save_figure(fig, path) -> Path:
-    """Lay out, write ``fig`` to ``path`` (parent folders created), close it."""
+def save_figure(fig, path, dpi=None) -> Path:
+    """Lay out, write ``fig`` to ``path`` (parent folders created), close it.
+
+    ``dpi``: resolution (dots per inch); ``None`` = matplotlib's default.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(path)
+    fig.savefig(path, dpi=dpi)
     pyplot().close(fig)
     return path
 
