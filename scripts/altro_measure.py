@@ -41,11 +41,8 @@ from typing import Dict, Sequence
 import numpy as np
 
 from potgame_planner.altro import shift_solution
+from potgame_planner.examples import circle_swap
 from potgame_planner.bench import machine_info, time_stats
-from potgame_planner.constraints import pairwise_min_distance
-from potgame_planner.costs import QuadraticCost
-from potgame_planner.dynamics import unicycle
-from potgame_planner.game import Agent, Game
 from potgame_planner.ocp import PotentialOCP
 from potgame_planner.sampling import draw_initial_states
 from potgame_planner.scenario import parse_bench
@@ -186,17 +183,7 @@ def rod_receding_horizon(duration: float = 60.0, backend: str = "altro",
 # ----------------------------------------------------------------- scaling
 def circle_game(n_agents: int, horizon: int = 50, radius: float = 2.0):
     """N unicycles on a circle going to the antipode: ``(game, x0, goals)``."""
-    names = [f"a{i}" for i in range(n_agents)]
-    agents = [Agent(n, unicycle(), QuadraticCost([1, 1, 0], [1, 1], [100, 100, 0]),
-                    u_min=[-3, -3], u_max=[3, 3]) for n in names]
-    game = Game(agents, pairwise_min_distance(names, 0.3), dt=0.1, horizon=horizon)
-    x0, goals = {}, {}
-    for i, n in enumerate(names):
-        a = 2 * np.pi * i / n_agents
-        p = radius * np.array([np.cos(a), np.sin(a)])
-        x0[n] = np.array([p[0], p[1], a + np.pi])
-        goals[n] = np.array([-p[0], -p[1], 0.0])
-    return game, x0, goals
+    return circle_swap(n_agents, horizon, radius)
 
 
 def scaling(sizes: Sequence[int] = (2, 4, 8, 16), instances: int = 5, backend: str = "altro",

@@ -34,6 +34,37 @@ def four_unicycles(backend: str = "ipopt"):
     return solution, certificate
 
 
+def circle_swap(n_agents: int, horizon: int = 50, radius: float = 2.0, rng=None,
+                position: float = 0.0, heading: float = 0.0):
+    """``n_agents`` unicycles on a circle of ``radius`` (m) swapping to the antipodes.
+
+    The four-unicycle weights and bounds, 0.3 m separation; agent ``i``
+    starts at angle ``2 pi i / n`` facing the centre.  With ``rng``
+    (``numpy.random.Generator``) each start is moved by U(-position,
+    position) m per axis and its heading by U(-heading, heading) rad, drawn
+    in agent order (position, then heading).
+
+    Returns
+    -------
+    (Game, dict name -> x0 (3,), dict name -> goal (3,))
+    """
+    names = [f"a{i}" for i in range(n_agents)]
+    agents = [Agent(n, unicycle(), QuadraticCost([1, 1, 0], [1, 1], [100, 100, 0]),
+                    u_min=[-3, -3], u_max=[3, 3]) for n in names]
+    game = Game(agents, pairwise_min_distance(names, 0.3), dt=0.1, horizon=horizon)
+    x0, goals = {}, {}
+    for i, n in enumerate(names):
+        a = 2 * np.pi * i / n_agents
+        p = radius * np.array([np.cos(a), np.sin(a)])
+        goals[n] = np.array([-p[0], -p[1], 0.0])
+        theta = a + np.pi
+        if rng is not None:
+            p = p + rng.uniform(-position, position, 2)
+            theta += rng.uniform(-heading, heading)
+        x0[n] = np.array([p[0], p[1], theta])
+    return game, x0, goals
+
+
 def custom_cost_crossing():
     """Two planar integrators with a custom (own-variable) cost crossing paths.
 

@@ -17,9 +17,10 @@ from typing import Dict, Mapping
 import casadi as ca
 import numpy as np
 
-from potgame_planner import (Agent, Game, QuadraticCost, pairwise_min_distance, unicycle)
+from potgame_planner import Game
 from potgame_planner.constraints import INPUT, STATE
 from potgame_planner.costs import StageView
+from potgame_planner.examples import circle_swap
 from potgame_planner.scenario import parse_scenario
 
 
@@ -151,23 +152,13 @@ def independent_check(game: Game, x0: Mapping[str, np.ndarray], goals: Mapping[s
 # ------------------------------------------------------------------ games
 def unicycle_circle(n_agents: int, rng: np.random.Generator, horizon: int = 50,
                     radius: float = 2.0, position: float = 0.1, heading: float = 0.1):
-    """``n_agents`` unicycles on a circle swapping to the antipodes.
+    """``n_agents`` unicycles on a circle swapping to the antipodes, starts perturbed.
 
-    The four-unicycle weights and bounds, 0.3 m separation; each start moved by
-    U(-position, position) m per axis and its heading (towards the goal) by
-    U(-heading, heading) rad.  Returns ``(game, x0, goals)``.
+    :func:`potgame_planner.examples.circle_swap` with ``rng`` (only the game is
+    shared with the library; the checking code above is written separately).
+    Returns ``(game, x0, goals)``.
     """
-    names = [f"a{i}" for i in range(n_agents)]
-    agents = [Agent(n, unicycle(), QuadraticCost([1, 1, 0], [1, 1], [100, 100, 0]),
-                    u_min=[-3, -3], u_max=[3, 3]) for n in names]
-    game = Game(agents, pairwise_min_distance(names, 0.3), dt=0.1, horizon=horizon)
-    x0, goals = {}, {}
-    for i, n in enumerate(names):
-        a = 2 * np.pi * i / n_agents
-        p = radius * np.array([np.cos(a), np.sin(a)]) + rng.uniform(-position, position, 2)
-        x0[n] = np.array([p[0], p[1], a + np.pi + rng.uniform(-heading, heading)])
-        goals[n] = np.array([-radius * np.cos(a), -radius * np.sin(a), 0.0])
-    return game, x0, goals
+    return circle_swap(n_agents, horizon, radius, rng, position, heading)
 
 
 def drones_with_people(rng: np.random.Generator, pairs: int = 4, horizon: int = 5):
