@@ -476,32 +476,17 @@ def _guardian_command(cmds, config: Path, scenario: str, guardian_params=None):
     return cmd
 
 
-def _wait_until_ready(proc: subprocess.Popen, recorder: "_Recorder", timeout_s: float,
-                      log_path: Path, name: str = "planner_node",
-                      topic: str = "/planner/status") -> None:
-    """Until ``proc`` advertises ``topic`` (the planner: it has built its OCP)."""
+def _wait_for(ready, proc: subprocess.Popen, name: str, what: str, timeout_s: float,
+              log_path: Path) -> None:
+    """Poll ``ready()`` every 0.1 s until true; a ``DemoError`` if ``proc`` exits first
+    or after ``timeout_s`` (the message says ``what`` was awaited, with the log's tail)."""
     deadline = time.monotonic() + timeout_s
-    while recorder.publishers(topic) < 1:
+    while not ready():
         if proc.poll() is not None:
-            raise DemoError(f"{name} exited with {proc.returncode} before it was "
-                            f"ready:\n{_tail(log_path)}")
-        if time.monotonic() > deadline:
-            raise DemoError(f"{name} not ready after {timeout_s:.0f} s:\n"
+            raise DemoError(f"{name} exited with {proc.returncode} before {what}:\n"
                             f"{_tail(log_path)}")
-        time.sleep(0.1)
-
-
-def _wait_for_world(sim: subprocess.Popen, recorder: "_Recorder", timeout_s: float,
-                    log_path: Path) -> None:
-    """Until the recorder hears the simulator: a ``/clock`` and every body's pose."""
-    deadline = time.monotonic() + timeout_s
-    while not (recorder.clock and all(recorder.poses.values())):
-        if sim.poll() is not None:
-            raise DemoError(f"sim_node exited with {sim.returncode} before the recorder "
-                            f"heard it:\n{_tail(log_path)}")
         if time.monotonic() > deadline:
-            raise DemoError(f"the recorder heard no /clock and poses from sim_node after "
-                            f"{timeout_s:.0f} s:\n{_tail(log_path)}")
+            raise DemoError(f"{name}: no {what} after {timeout_s:.0f} s:\n{_tail(log_path)}")
         time.sleep(0.1)
 
 
@@ -530,19 +515,26 @@ def _fly(planner_cmd, sim_cmd, guardian_cmd, env, out: Path, recorder: "_Recorde
         procs["guardian"] = subprocess.Popen(guardian_cmd, env=env,
                                              stdout=logs["guardian_node"],
                                              stderr=subprocess.STDOUT)
-        _wait_until_ready(procs["guardian"], recorder, ready_timeout_s, out / "guardian.log",
-                          "guardian_node", "/guardian/status")
+        _wait_for(lambda: recorder.publishers("/guardian/status") > 0, procs["guardian"],
+                  "guardian_node", "/guardian/status advertised", ready_timeout_s,
+                  out / "guardian.log")
         log(f"[demo] guardian ready after {time.monotonic() - t0:.1f} s; starting sim: "
             f"{' '.join(sim_cmd)}")
         procs["sim"] = sim = subprocess.Popen(
             sim_cmd, env=env, stdout=logs["sim_node"], stderr=subprocess.STDOUT,
             preexec_fn=(lambda: os.nice(sim_nice)) if sim_nice else None)
-        _wait_for_world(sim, recorder, ready_timeout_s, out / "sim.log")
+        # the recorder hears the held world: a /clock and every body's pose
+        _wait_for(lambda: recorder.clock and all(recorder.poses.values()), sim, "sim_node",
+                  "/clock and every pose heard by the recorder", ready_timeout_s,
+                  out / "sim.log")
         log(f"[demo] sim holding t = 0, recorded after {time.monotonic() - t0:.1f} s; "
             f"starting planner: {' '.join(planner_cmd)}")
         procs["planner"] = subprocess.Popen(planner_cmd, env=env, stdout=logs["planner_node"],
                                             stderr=subprocess.STDOUT)
-        _wait_until_ready(procs["planner"], recorder, ready_timeout_s, out / "planner.log")
+        # the planner advertises its status once it has built its OCP
+        _wait_for(lambda: recorder.publishers("/planner/status") > 0, procs["planner"],
+                  "planner_node", "/planner/status advertised", ready_timeout_s,
+                  out / "planner.log")
         log(f"[demo] planner ready after {time.monotonic() - t0:.1f} s; flying")
         try:
             sim_code = sim.wait(timeout=wall_limit_s)
