@@ -15,7 +15,7 @@ import numpy as np
 from potgame_shared import fields as check
 from potgame_shared.fields import FieldError
 
-from ..settings import BACKENDS
+from ..backends import backend_names
 
 HUMAN_MODELS = ("bounded", "game", "exogenous")
 COMMANDS = ("full_state", "position")
@@ -435,6 +435,12 @@ def _one_of(options):
     return lambda n, v: check.choice(n, v, options, error=_E)
 
 
+def _backend(n, v):
+    # the live registry, as SolverSettings checks it: a backend registered after
+    # this module was imported is accepted here too
+    return check.choice(n, v, ("",) + tuple(backend_names()), error=_E)
+
+
 # Per-field value rules beyond the type (the kind in the field's metadata).
 _RULES = {
     **{name: _positive for name in (
@@ -449,8 +455,8 @@ _RULES = {
     "human_lookahead_points": lambda n, v: check.integer(n, v, minimum=1, error=_E),
     "max_iter": lambda n, v: check.integer(n, v, minimum=0, error=_E),
     "horizon_steps": lambda n, v: check.integer(n, v, minimum=0, error=_E),
-    "backend": _one_of(("",) + BACKENDS),
-    "fallback_backend": _one_of(("",) + BACKENDS),
+    "backend": _backend,
+    "fallback_backend": _backend,
     "command": _one_of(COMMANDS),
     "command_interface": _one_of(COMMAND_INTERFACES),
     "human_model": _one_of(HUMAN_MODELS),

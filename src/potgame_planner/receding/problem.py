@@ -7,6 +7,7 @@ from typing import Optional
 
 import numpy as np
 
+from ..backends import backend_spec
 from ..constraints import ArenaBounds
 from ..game import Game
 from ..scenario import ScenarioSpec, is_person
@@ -148,8 +149,24 @@ def build_problem(spec: ScenarioSpec, config: PlannerConfig) -> PlanningProblem:
     if cfg.fallback_backend and cfg.fallback_backend != settings.backend:
         # the cap covers the cycle: each attempt gets half of it
         settings.max_wall_time_s = cfg.max_solve_time_s / 2
-        fallback = dataclasses.replace(settings, backend=cfg.fallback_backend)
-        fallback.validate()
-    settings.validate()
+        fallback = _attempt(settings, "fallback_backend", backend=cfg.fallback_backend)
+    settings = _attempt(settings, "backend")
     return PlanningProblem(drones, humans, pspec, game, settings, fallback,
                            drone_arena(game, drones))
+
+
+def _attempt(settings: SolverSettings, key: str, **changes) -> SolverSettings:
+    """One attempt's settings: ``settings`` with ``changes``, validated.
+
+    A wall-time cap the attempt's backend cannot enforce is reported in the
+    planner's terms (``max_solve_time_s``) before the solver settings refuse it.
+    """
+    backend = changes.get("backend", settings.backend)
+    if settings.max_wall_time_s > 0 and not backend_spec(backend).enforces_wall_time:
+        raise PlannerConfigError("max_solve_time_s", f"gives the {key} attempt solver."
+                                 f"max_wall_time_s = {settings.max_wall_time_s:g} s, which the "
+                                 f"{backend} backend cannot enforce (set max_solve_time_s: 0 "
+                                 f"or another {key})")
+    out = dataclasses.replace(settings, **changes)          # validates
+    out.validate()
+    return out
