@@ -8,7 +8,8 @@ import pytest
 
 from potgame_planner.estimation import PoseSample, yaw_to_quaternion
 from potgame_planner.receding import PlannerConfig, RecedingPlanner, SolveOutcome
-from potgame_planner.receding.safety_filter import Person, choose_evasion, evasive_plan, ramp
+from potgame_planner.receding.safety_filter import (Person, choose_evasion, evasive_plan, ramp,
+                                                    rigid_paths)
 from potgame_planner.scenario import ConstraintSpec, ScenarioError, parse_scenario
 
 RADIUS = math.sqrt(0.4)
@@ -139,10 +140,32 @@ def test_evasion_stays_in_the_arena():
     free = choose_evasion(drones, still, goals, walker, 1.2, 3.0, 2.0, 0.1)
     boxed = choose_evasion(drones, still, goals, walker, 1.2, 3.0, 2.0, 0.1, arena)
     assert free.velocity[1] < 0                  # without walls it would go right
+    assert boxed.safe and boxed.velocity[1] > 0  # to the wall on the right it would be hit
     t = np.arange(0.0, 2.0 + 1e-9, 0.1)
-    for p in drones.values():
-        path = p + ramp(np.zeros(3), boxed.velocity, t, 3.0)
-        assert np.all(path >= arena[0]) and np.all(path <= arena[1])
+    paths = rigid_paths(np.array(list(drones.values())), np.zeros((2, 3)),
+                        boxed.velocity[None, :], t, 3.0, arena)[0]
+    assert np.all(paths >= arena[0]) and np.all(paths <= arena[1])
+
+
+def test_evasion_stops_at_the_wall_instead_of_dropping_the_escape():
+    """In a small arena every moving candidate reaches a wall within the window.
+    Dropping them (the first version) left standing still, in the walker's
+    path; stopping at the wall out of the walker's way is the escape."""
+    drones, still = _pair(), {n: np.zeros(3) for n in ("cf1", "cf2")}
+    goals = {n: p + [4.0, 0, 0] for n, p in drones.items()}
+    walker = [Person(np.array([2.5, 0.1]), np.array([-1.2, 0.0]), RADIUS + 0.15)]
+    arena = (np.array([-0.6, -1.5, 0.2]), np.array([0.6, 1.5, 2.5]))
+    ev = choose_evasion(drones, still, goals, walker, 1.2, 3.0, 2.0, 0.1, arena)
+    assert ev.safe and ev.clearance_m >= 0 and np.linalg.norm(ev.velocity) > 0
+    t = np.arange(0.0, 2.0 + 1e-9, 0.1)
+    paths = rigid_paths(np.array(list(drones.values())), np.zeros((2, 3)),
+                        ev.velocity[None, :], t, 3.0, arena)[0]
+    assert np.all(paths >= arena[0] - 1e-12) and np.all(paths <= arena[1] + 1e-12)
+    assert np.allclose(paths[0] - paths[0, 0], paths[1] - paths[1, 0])   # rigid stop
+    assert np.allclose(paths[:, -1], paths[:, -2])                       # stopped
+    # and the stop is real: ramping on would have left the box
+    free = np.array(list(drones.values()))[:, None, :] + ramp(np.zeros(3), ev.velocity, t, 3.0)
+    assert np.any(free < arena[0]) or np.any(free > arena[1])
 
 
 def test_evasive_plan_is_rigid_and_consistent():
@@ -287,3 +310,59 @@ def test_a_failed_solve_is_retried_from_the_evasive_guess(rod_two_humans, retry)
     a, b = states["cf1"][:, :3], states["cf2"][:, :3]
     assert np.allclose(a - a[0], b - b[0])          # one rigid motion of the pair
     assert np.linalg.norm(a[-1] - a[0]) > 0.1       # away from the walker
+
+
+class _Straight:
+    """Every solve "succeeds" with the drones flying straight on at 1.2 m/s (+x)."""
+
+    build_time_s = 0.0
+
+    def solve(self, req):
+        states, inputs = {}, {}
+        k = np.arange(6)[:, None]
+        for n, x in req.x0.items():
+            x = np.asarray(x, float)
+            drone = n.startswith("cf")
+            step = np.zeros(x.size)
+            if drone:
+                step[0] = 1.2 * 0.1
+            states[n] = x[None, :] + k * step[None, :]
+            inputs[n] = np.repeat((step / 0.1)[None, :], 5, axis=0) if drone else np.zeros((5, 2))
+        return SolveOutcome("solved", "scripted", 3, 0.001, 0.0, states, inputs)
+
+    def close(self):
+        pass
+
+
+@pytest.mark.parametrize("check_s", [0.0, 0.3])
+def test_a_plan_that_leaves_no_escape_is_refused_while_evading_still_can(rod_two_humans,
+                                                                         check_s):
+    """A person crosses 1.2 m ahead of the drones at 1.5 m/s.  The (scripted)
+    plan flies on into the person's path: 0.3 s along it, every escape
+    crosses the keep-out, while standing back now is safe.  With the escape
+    check the plan is refused and the drones evade; without it the plan is
+    flown."""
+    spec = _one_walker(rod_two_humans, (-0.8, -1.8), math.pi / 2)
+    pl = RecedingPlanner(spec, PlannerConfig(evasive_fallback=True, escape_check_s=check_s,
+                                             human_filter_tau_s=1e-3, certify=False),
+                         solver=_Straight())
+    for i in range(2):
+        t = 0.1 * i
+        drones = {a.name: PoseSample(t, np.array(a.x0[:3], float), yaw_to_quaternion(0.0))
+                  for a in spec.drones}
+        walker = np.array([-0.8, -1.8 + 1.5 * t, 1.0])
+        res = pl.update(t, drones, {"h1": PoseSample(t, walker, yaw_to_quaternion(math.pi / 2))})
+    status = pl.status()
+    if check_s == 0.0:
+        assert res.mode == "plan" and status["no_escape_refused"] == 0
+        return
+    assert res.mode == "evade" and "no escape" in res.reason
+    assert status["no_escape_refused"] == 1
+    a, b = res.plan.states["cf1"][:, :3], res.plan.states["cf2"][:, :3]
+    assert np.allclose(a - a[0], b - b[0])                      # rigid
+    t = 0.1 + 0.1 * np.arange(6)
+    walker = np.stack([np.full(6, -0.8), -1.8 + 1.5 * t], axis=1)
+    for d in ("cf1", "cf2"):                                    # clear of the walker
+        gap = np.linalg.norm(res.plan.states[d][:, :2] - walker, axis=1)
+        assert np.all(gap >= RADIUS + 0.15)
+    assert np.linalg.norm(a[-1] - a[-2]) / 0.1 < 1.2 - 0.3      # not flying on at full speed

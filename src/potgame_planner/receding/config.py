@@ -140,6 +140,15 @@ class PlannerConfig:
         the arena) instead of the old plan's tail or a hover.
     evasion_window_s : float
         How far ahead (s) the evasive fallback scores its candidates.
+    escape_check_s : float
+        With ``evasive_fallback``: a solved plan is adopted only if, at this
+        time (s) along it, the drones still have an escape, i.e. some
+        evasion candidate keeps every drone out of every (margin-inflated)
+        keep-out of the people's constant-velocity predictions over
+        ``evasion_window_s``; otherwise the planner evades now, while an
+        escape exists (mode ``evade``; counted in ``no_escape_plans``).  0 =
+        off.  Covers the next cycle's latency: a plan that walks the drones
+        into a closing gap is refused before the gap closes.
     evasive_guess : bool
         When the warm-started solve fails and people are present, solve once
         more from the evasive plan as the initial guess (the side of the
@@ -272,6 +281,9 @@ class PlannerConfig:
         "tail/hover", "bool"))
     evasion_window_s: float = field(default=2.0, metadata=_doc(
         "evasive fallback: how far ahead (s) candidates are scored", "double"))
+    escape_check_s: float = field(default=0.3, metadata=_doc(
+        "evasive fallback: refuse a plan that leaves no escape this far (s) along it "
+        "(0 = off)", "double"))
     evasive_guess: bool = field(default=False, metadata=_doc(
         "a failed solve is retried once from the evasive plan as initial guess", "bool"))
     human_speed_tol_mps: float = field(default=0.1, metadata=_doc(
@@ -449,7 +461,7 @@ _RULES = {
     **{name: _nonneg for name in (
         "tol", "keepout_margin_m", "max_solve_time_s", "human_speed_tol_mps",
         "human_turn_rate_max", "human_min_speed_mps", "solve_delay_s", "certify_delay_s",
-        "human_lookahead_s",
+        "human_lookahead_s", "escape_check_s",
         "human_lookahead_min_speed_mps")},
     "setpoint_rate_hz": _streaming_rate,
     "human_lookahead_points": lambda n, v: check.integer(n, v, minimum=1, error=_E),

@@ -116,6 +116,7 @@ class RecedingPlanner:
                          "fallbacks": 0, "deadline_misses": 0, "stale_cycles": 0,
                          "invalid_cycles": 0, "infeasible_starts": 0, "too_late": 0,
                          "second_attempts": 0, "evasive_guesses": 0, "plans_adopted": 0,
+                         "no_escape_refused": 0, "no_escape_kept": 0,
                          "plans_certified": 0, "plans_not_certified": 0,
                          "certification_skipped": 0}
         self.failures_by_status: Dict[str, int] = {}
@@ -272,8 +273,13 @@ class RecedingPlanner:
         if miss:
             self.counters["deadline_misses"] += 1
         with self._lock:
-            if sol is not None and status == "solved":
-                self._active = Plan(now, self.dt, sol.states, sol.inputs)
+            plan = None if sol is None or status != "solved" else \
+                Plan(now, self.dt, sol.states, sol.inputs)
+            refused = plan is not None and self._refuse_without_escape(now, plan, x0)
+            if refused:
+                pass                    # evading (see _refuse_without_escape)
+            elif plan is not None:
+                self._active = plan
                 self._hover = None
                 self._mode, self._reason = "plan", ""
                 self.counters["plans_adopted"] += 1
@@ -400,23 +406,66 @@ class RecedingPlanner:
         self._reason = (f"{reason}; evading at {np.linalg.norm(ev.velocity):.2f} m/s, "
                         f"predicted clearance {ev.clearance_m:+.3f} m")
 
+    def _refuse_without_escape(self, now: float, plan: Plan, x0) -> bool:
+        """Evade instead of adopting ``plan`` if it leaves the drones no escape.
+
+        Where the plan has the drones ``escape_check_s`` from now, some
+        evasion candidate must keep them out of every keep-out of the
+        people's constant-velocity predictions (from that time on, over
+        ``evasion_window_s``).  If none does but evading now does, the
+        planner evades now (call with the lock held).  Returns whether it did.
+        """
+        cfg = self.config
+        if not (cfg.evasive_fallback and cfg.escape_check_s > 0 and self.humans):
+            return False
+        t = min(now + cfg.escape_check_s, plan.end)
+        ahead = {d: sample(plan, d, t) for d in self.drones}
+        # half the margin: a plan may touch its keep-outs (to solver tolerance),
+        # and from the boundary of the full margin no escape is ever "strictly" clear
+        later = self._choose_evasion({d: sp.position for d, sp in ahead.items()},
+                                     {d: sp.velocity for d, sp in ahead.items()},
+                                     self._people(x0, t - now, 0.5 * cfg.keepout_margin_m))
+        if later.safe:
+            return False
+        evasion, ev = self._evasion(now, x0)
+        if not ev.safe:                 # no escape either way: the solved plan is the best bet
+            self.counters["no_escape_kept"] += 1
+            return False
+        self.counters["no_escape_refused"] += 1
+        self._active, self._hover, self._mode = evasion, None, "evade"
+        self._reason = (f"plan refused: no escape {t - now:.2f} s along it (keep-out entered "
+                        f"after {later.violation_s:.2f} s at best); evading at "
+                        f"{np.linalg.norm(ev.velocity):.2f} m/s")
+        return True
+
+    def _people(self, x0, ahead_s: float = 0.0, margin: float | None = None) -> list:
+        """Every person as the evasion predicts them, ``ahead_s`` (s) from the poses ``x0``.
+
+        ``margin`` (m) is added to each keep-out radius (default ``keepout_margin_m``).
+        """
+        margin = self.config.keepout_margin_m if margin is None else margin
+        return [Person(np.asarray(x0[h][:2], float) + ahead_s * self.estimators[h].velocity,
+                       self.estimators[h].velocity.copy(), self.keepout.get(h, 0.0) + margin)
+                for h in self.humans]
+
+    def _choose_evasion(self, positions, velocities, people):
+        cfg = self.config
+        goals = {d: self.goals[d][:3] for d in self.drones}
+        return choose_evasion(positions, velocities, goals, people, cfg.max_setpoint_speed_mps,
+                              cfg.max_setpoint_accel_mps2, cfg.evasion_window_s, self.dt,
+                              self.arena)
+
     def _evasion(self, now: float, x0):
         """The evasive plan from the initial states ``x0`` and its :class:`Evasion`."""
         cfg = self.config
-        margin = cfg.keepout_margin_m
-        people = [Person(np.asarray(x0[h][:2], float), self.estimators[h].velocity.copy(),
-                         self.keepout.get(h, 0.0) + margin) for h in self.humans]
         vel = {d: (self._last_setpoints[d].velocity if d in self._last_setpoints
                    else np.zeros(3)) for d in self.drones}
         pos = {d: np.asarray(x0[d][:3], float) for d in self.drones}
-        goals = {d: self.goals[d][:3] for d in self.drones}
-        ev = choose_evasion(pos, vel, goals, people, cfg.max_setpoint_speed_mps,
-                            cfg.max_setpoint_accel_mps2, cfg.evasion_window_s, self.dt,
-                            self.arena)
+        ev = self._choose_evasion(pos, vel, self._people(x0))
         speeds = {h: self.estimators[h].speed for h in self.humans}
         plan = evasive_plan(now, self.dt, self.horizon, {d: x0[d] for d in self.drones},
                             vel, ev.velocity, cfg.max_setpoint_accel_mps2,
-                            {h: x0[h] for h in self.humans}, speeds)
+                            {h: x0[h] for h in self.humans}, speeds, self.arena)
         return plan, ev
 
     def _enter_hover(self, now: float, reason: str) -> None:

@@ -10,8 +10,11 @@ plus standing still, by predicting every person at constant velocity over
 ``window_s`` and every drone along an acceleration-limited ramp from its
 current velocity to the candidate:
 
-1. candidates that would leave the arena (if any) are dropped (standing
-   still never leaves it);
+1. a candidate that reaches the arena's wall (if there is an arena) stops
+   there: from the first time any drone would leave the box, the whole
+   group holds its last position inside (rigidly), so a long window never
+   "escapes" through a wall and a drone parked against a wall is still
+   checked against the people walking toward it;
 2. among candidates that keep every drone out of every (inflated) keep-out
    over the whole window, the one that ends closest to the goals wins, so
    the evasion keeps making progress when it can;
@@ -113,6 +116,48 @@ def ramp(v0: np.ndarray, v: np.ndarray, times: np.ndarray, accel: float) -> np.n
     return np.where(in_ramp, during, after)
 
 
+def rigid_paths(positions: np.ndarray, velocities: np.ndarray, targets: np.ndarray,
+                times: np.ndarray, accel: float,
+                arena: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> np.ndarray:
+    """Positions of the drones ramping to each candidate velocity, stopped at the arena.
+
+    Parameters
+    ----------
+    positions, velocities : ndarray (D, 3)
+        Each drone's position (m) and current velocity (m/s), world frame.
+    targets : ndarray (C, 3)
+        Candidate common velocities (m/s).
+    times : ndarray (J,)
+        Times (s) from now, increasing, ``times[0] = 0``.
+    accel : float
+        Ramp acceleration bound (m/s^2).
+    arena : (ndarray (3,), ndarray (3,)), optional
+        Lower and upper corner of the box (m).  From the first time any drone
+        of a candidate would be outside, all of them hold the positions of
+        the step before (a rigid stop at the wall; drones already outside at
+        ``times[0]`` are not moved back).
+
+    Returns
+    -------
+    ndarray (C, D, J, 3)
+    """
+    p, v0 = np.asarray(positions, float), np.asarray(velocities, float)
+    cand = np.asarray(targets, float)
+    disp = ramp(v0[None, :, :], np.broadcast_to(cand[:, None, :], (len(cand),) + v0.shape),
+                times, accel)
+    pos = p[None, :, None, :] + disp
+    if arena is not None:
+        lo, hi = (np.asarray(b, float) for b in arena)
+        inside = np.all((pos >= lo) & (pos <= hi), axis=(1, 3))         # (C, J)
+        inside[:, 0] = True
+        out = ~inside
+        first_out = np.where(out.any(axis=1), np.argmax(out, axis=1), len(times))
+        for c in np.flatnonzero(first_out < len(times)):
+            j = first_out[c]
+            pos[c, :, j:, :] = pos[c, :, j - 1:j, :]
+    return pos
+
+
 def candidate_velocities(speed: float, directions: int = 16,
                          fractions: Sequence[float] = (1.0, 0.5)) -> np.ndarray:
     """Standing still plus ``directions`` headings at each speed fraction, shape (C, 3)."""
@@ -155,9 +200,7 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
     cand = candidate_velocities(speed)                              # (C, 3)
     times = np.arange(0.0, window_s + 1e-9, dt)                     # (J,)
     # every drone ramps to the same candidate velocity: (C, D, J, 3)
-    disp = ramp(v0[None, :, :], np.broadcast_to(cand[:, None, :], (len(cand),) + v0.shape),
-                times, accel)
-    pos = p[None, :, None, :] + disp
+    pos = rigid_paths(p, v0, cand, times, accel, arena)
     if people:
         hp = np.array([h.position for h in people], float)          # (H, 2)
         hv = np.array([h.velocity for h in people], float)
@@ -170,20 +213,13 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
     clearance = clear.min(axis=1)
     bad = clear < 0
     first_bad = np.where(bad.any(axis=1), np.argmax(bad, axis=1), len(times))
-    ok = np.ones(len(cand), bool)
-    if arena is not None:
-        lo, hi = (np.asarray(b, float) for b in arena)
-        inside = np.all((pos >= lo) & (pos <= hi), axis=(1, 2, 3))
-        ok = inside
-        ok[0] = True                    # standing still: the drones go nowhere
     progress = np.linalg.norm(pos[:, :, -1, :] - g[None], axis=-1).sum(axis=1)
-    safe = ok & (clearance >= 0)
+    safe = clearance >= 0
     if safe.any():
         idx = np.flatnonzero(safe)
         best = int(idx[np.argmin(progress[idx])])
     else:
-        idx = np.flatnonzero(ok)
-        latest = idx[first_bad[idx] == first_bad[idx].max()]
+        latest = np.flatnonzero(first_bad == first_bad.max())
         best = int(latest[np.argmax(clearance[latest])])
     c = float(clearance[best])
     when = math.inf if first_bad[best] >= len(times) else float(times[first_bad[best]])
@@ -192,7 +228,8 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
 
 def evasive_plan(t0: float, dt: float, steps: int, drones: Mapping[str, np.ndarray],
                  velocities: Mapping[str, np.ndarray], velocity: np.ndarray, accel: float,
-                 humans: Mapping[str, np.ndarray], human_speeds: Mapping[str, float]) -> Plan:
+                 humans: Mapping[str, np.ndarray], human_speeds: Mapping[str, float],
+                 arena: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> Plan:
     """The evasion as a plan over ``steps`` steps (same layout as a solved plan).
 
     Parameters
@@ -213,6 +250,8 @@ def evasive_plan(t0: float, dt: float, steps: int, drones: Mapping[str, np.ndarr
         Human states ``[px, py, r, theta]`` now; predicted straight on.
     human_speeds : mapping name -> float
         Their speeds (m/s).
+    arena : (ndarray (3,), ndarray (3,)), optional
+        The box the drones stop at (:func:`rigid_paths`).
 
     Returns
     -------
@@ -223,11 +262,14 @@ def evasive_plan(t0: float, dt: float, steps: int, drones: Mapping[str, np.ndarr
     times = dt * np.arange(steps + 1)
     states: Dict[str, np.ndarray] = {}
     inputs: Dict[str, np.ndarray] = {}
-    for n, x in drones.items():
-        x = np.asarray(x, float)
+    names = list(drones)
+    paths = rigid_paths(np.array([np.asarray(drones[n], float)[:3] for n in names]),
+                        np.array([velocities[n] for n in names], float),
+                        np.asarray(velocity, float)[None, :], times, accel, arena)[0]
+    for i, n in enumerate(names):
+        x = np.asarray(drones[n], float)
         X = np.repeat(x[None, :], steps + 1, axis=0)
-        X[:, :3] += ramp(np.asarray(velocities[n], float), np.asarray(velocity, float),
-                         times, accel)
+        X[:, :3] = paths[i]
         U = np.zeros((steps, x.size))
         U[:, :3] = np.diff(X[:, :3], axis=0) / dt
         states[n], inputs[n] = X, U
