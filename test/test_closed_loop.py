@@ -313,8 +313,8 @@ def test_lockstep_rod_is_the_planners_doing():
     names = {d.name for d in drones}
     spec = dataclasses.replace(full, agents=drones, constraints=[
         c for c in full.constraints if set(c.agents) <= names and not c.around])
-    world = dataclasses.replace(world_config_from_scenario(spec), rod=None)
-    assert world.rod is None and not world.humans
+    world = dataclasses.replace(world_config_from_scenario(spec), rods=[])
+    assert not world.rods and not world.humans
     run = _lockstep(spec, world, PlannerConfig())
     assert run["monitor"].arrived and not run["monitor"].crashed, run["monitor"]
     assert len(run["plans"]) >= 20

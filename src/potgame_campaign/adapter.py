@@ -18,7 +18,8 @@ is absorbed here:
   with the people driven along time-stamped paths;
 - :func:`to_sim_setpoint`, :func:`drone_pose`, :func:`human_pose`: what the
   ROS conversions do on the wire, without ROS;
-- :func:`contacts`: physical contact pairs from PyBullet.
+- :func:`contacts`: physical contact pairs (the simulator's
+  :meth:`~potgame_sim.Simulation.contacts`).
 
 Hooks used (and what the simulator should offer instead)
 --------------------------------------------------------
@@ -31,11 +32,6 @@ timed path: :class:`~potgame_sim.humans.HumanBody` only calls
 ``path.at(t) -> (position, velocity, heading)``.  Wanted in the simulator:
 ``HumanConfig.timed_path`` (knots ``(t, x, y)``), also readable from a file
 by ``sim_node`` for the ROS replay.
-
-Contacts are read with ``pybullet.getContactPoints`` on the body ids the
-simulation holds (``sim.world.client``, ``sim.drones[n].body``,
-``sim.humans[n].body``, ``sim.rod.body``).  Wanted in the simulator:
-``Simulation.contacts() -> list of (name_a, name_b)`` (drone, rod, person).
 """
 from __future__ import annotations
 
@@ -44,7 +40,6 @@ import math
 from typing import Dict, List, Mapping, Sequence
 
 import numpy as np
-import pybullet as pb
 import yaml
 
 from potgame_planner.estimation import PoseSample, yaw_to_quaternion
@@ -285,20 +280,7 @@ def true_positions(sim: Simulation) -> tuple[Dict[str, np.ndarray], Dict[str, np
 def contacts(sim: Simulation) -> List[tuple]:
     """Pairs ``(a, b)`` in physical contact after the last physics step.
 
-    Bodies: every drone, the rod (``"rod"``) and every person; ground
-    contacts are not listed (a drone on the ground is a crash).
+    Bodies: every drone, every rod (``"rod:<a>-<b>"``) and every person;
+    ground contacts are not listed (a drone on the ground is a crash).
     """
-    cid = sim.world.client
-    bodies = [(n, d.body) for n, d in sim.drones.items()]
-    if sim.rod is not None:
-        bodies.append(("rod", sim.rod.body))
-    people = [(n, h.body) for n, h in sim.humans.items()]
-    out = []
-    for i, (na, ba) in enumerate(bodies):
-        for nb, bb in bodies[i + 1:] + people:
-            # PyBullet also lists points up to its contact threshold apart: touching
-            # means a contact distance (index 8) of zero or less
-            pts = pb.getContactPoints(bodyA=ba, bodyB=bb, physicsClientId=cid)
-            if any(pt[8] <= 0.0 for pt in pts):
-                out.append((na, nb))
-    return out
+    return sim.contacts()

@@ -137,6 +137,11 @@ class HumanConfig:
         _number(f"{prefix}.start_delay_s", self.start_delay_s, minimum=0)
 
 
+def rod_name(drones) -> str:
+    """Name of the rod carried by ``drones`` (two names), e.g. ``rod:cf1-cf2``."""
+    return f"rod:{drones[0]}-{drones[1]}"
+
+
 @dataclass
 class RodConfig:
     """A rigid rod carried by two drones, joined by ball joints.
@@ -165,9 +170,15 @@ class RodConfig:
     attach_offset_z: float = 0.0
     max_force: float = 1000.0
 
+    @property
+    def name(self) -> str:
+        """The rod's name in the monitor and in contacts, e.g. ``rod:cf1-cf2``."""
+        return rod_name(self.drones)
+
     def validate(self, prefix: str) -> None:
         """Raise :class:`ConfigError` on a bad field (``prefix`` names self)."""
-        if len(self.drones) != 2 or self.drones[0] == self.drones[1]:
+        if (not isinstance(self.drones, (list, tuple)) or len(self.drones) != 2
+                or self.drones[0] == self.drones[1]):
             raise ConfigError(f"{prefix}.drones", f"need two distinct drones, got {self.drones!r}")
         _number(f"{prefix}.length", self.length, above=0)
         if _number(f"{prefix}.mass", self.mass, above=0) > MAX_ROD_MASS:
@@ -176,6 +187,41 @@ class RodConfig:
         _number(f"{prefix}.radius", self.radius, above=0)
         _number(f"{prefix}.attach_offset_z", self.attach_offset_z, minimum=0)
         _number(f"{prefix}.max_force", self.max_force, above=0)
+
+
+AXES = "xyz"
+"""World axis names, for the arena's faces (``x_min`` ... ``z_max``)."""
+
+
+@dataclass
+class ArenaConfig:
+    """A box the drones must stay in (a lab's walls, floor and ceiling), watched by the monitor.
+
+    The simulator builds no walls: leaving the box is recorded (first time
+    and face, per drone), it does not end the run.
+
+    Attributes
+    ----------
+    drones : tuple of str
+        The drones that must stay inside.
+    lower, upper : tuple of float, shape (3,)
+        Opposite corners of the box in m, world frame (``lower < upper``
+        per axis).
+    """
+
+    drones: tuple = ()
+    lower: tuple = (-1.0, -1.0, 0.0)
+    upper: tuple = (1.0, 1.0, 2.0)
+
+    def validate(self, prefix: str) -> None:
+        """Raise :class:`ConfigError` on a bad field (``prefix`` names self)."""
+        if not isinstance(self.drones, (list, tuple)) or not self.drones:
+            raise ConfigError(f"{prefix}.drones", f"need a list of drones, got {self.drones!r}")
+        lower = _vector(f"{prefix}.lower", self.lower, 3)
+        upper = _vector(f"{prefix}.upper", self.upper, 3)
+        for i, (lo, hi) in enumerate(zip(lower, upper)):
+            if not lo < hi:
+                raise ConfigError(f"{prefix}.upper[{i}]", f"{hi} is not above lower[{i}] = {lo}")
 
 
 @dataclass
@@ -328,8 +374,8 @@ class WorldConfig:
         At least one drone; names unique.
     humans : list of HumanConfig
         Scripted humans (may be empty).
-    rod : RodConfig or None
-        The carried rod, or ``None``.
+    rods : list of RodConfig
+        The carried rods (may be empty); each drone carries at most one.
     rates : RatesConfig
         Physics and control rates.
     monitor : MonitorConfig
@@ -337,25 +383,28 @@ class WorldConfig:
     gui : bool
         Open the PyBullet GUI instead of DIRECT mode.
     rod_start_tolerance_m : float
-        The rod drones' start distance may differ from the rod length by at
-        most this much (m).
+        Each rod's drones' start distance may differ from the rod length by
+        at most this much (m).
     disturbance : DisturbanceConfig
         Wind, gusts and pose-measurement noise (default: all off).
     start_on_ground : bool
         The drones spawn resting on the floor below their start positions,
         motors off, until a ``takeoff`` (or a streamed setpoint); default:
         spawned hovering at the start positions.
+    arenas : list of ArenaConfig
+        Boxes the monitor watches (may be empty).
     """
 
     drones: list = field(default_factory=list)
     humans: list = field(default_factory=list)
-    rod: RodConfig | None = None
+    rods: list = field(default_factory=list)
     rates: RatesConfig = field(default_factory=RatesConfig)
     monitor: MonitorConfig = field(default_factory=MonitorConfig)
     gui: bool = False
     rod_start_tolerance_m: float = 0.02
     disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
     start_on_ground: bool = False
+    arenas: list = field(default_factory=list)
 
     def validate(self) -> "WorldConfig":
         """Check every field; raise :class:`ConfigError` naming the bad one.
@@ -384,19 +433,40 @@ class WorldConfig:
         F.boolean("start_on_ground", self.start_on_ground, error=ConfigError)
         F.boolean("gui", self.gui, error=ConfigError)
         _number("rod_start_tolerance_m", self.rod_start_tolerance_m, minimum=0)
-        if self.rod is not None:
-            self.rod.validate("rod")
-            drones = {d.name: d for d in self.drones}
-            for name in self.rod.drones:
+        for key in ("rods", "arenas"):
+            if not isinstance(getattr(self, key), (list, tuple)):
+                raise ConfigError(key, f"expected a list, got {getattr(self, key)!r}")
+        self._validate_rods()
+        drones = {d.name for d in self.drones}
+        for k, arena in enumerate(self.arenas):
+            arena.validate(f"arenas[{k}]")
+            for name in arena.drones:
                 if name not in drones:
-                    raise ConfigError("rod.drones", f"unknown drone {name!r}")
-            a, b = (drones[n].start for n in self.rod.drones)
-            gap = math.dist(a, b)
-            if abs(gap - self.rod.length) > self.rod_start_tolerance_m:
-                raise ConfigError("rod.length",
-                                  f"rod length {self.rod.length} m but the drones start "
-                                  f"{gap:.3f} m apart")
+                    raise ConfigError(f"arenas[{k}].drones", f"unknown drone {name!r}")
         return self
+
+    def _validate_rods(self) -> None:
+        drones = {d.name: d for d in self.drones}
+        people = {h.name for h in self.humans}
+        carrier: dict = {}          # drone name -> index of the rod it carries
+        for k, rod in enumerate(self.rods):
+            where = f"rods[{k}]"
+            rod.validate(where)
+            for name in rod.drones:
+                if name in people:
+                    raise ConfigError(f"{where}.drones", f"{name!r} is a person, not a drone")
+                if name not in drones:
+                    raise ConfigError(f"{where}.drones", f"unknown drone {name!r}")
+                if name in carrier:
+                    # two ball joints on one drone are not supported (rods would collide)
+                    raise ConfigError(f"{where}.drones", f"drone {name!r} already carries "
+                                                         f"rods[{carrier[name]}]")
+                carrier[name] = k
+            gap = math.dist(*(drones[n].start for n in rod.drones))
+            if abs(gap - rod.length) > self.rod_start_tolerance_m:
+                raise ConfigError(f"{where}.length",
+                                  f"rod length {rod.length} m but the drones start "
+                                  f"{gap:.3f} m apart (tolerance {self.rod_start_tolerance_m} m)")
 
     def drone(self, name: str) -> DroneConfig:
         """The drone called ``name`` (``KeyError`` if absent)."""

@@ -1,5 +1,8 @@
 """A rod carried by two drones: a capsule body on two ball joints.
 
+A world may hold several rods (one per carrying pair; a drone carries at
+most one, see :meth:`potgame_sim.config.WorldConfig.validate`).
+
 The rod is its own dynamic body (capsule along its local z axis, ~10 g)
 joined to each drone by a ``JOINT_POINT2POINT`` constraint (a ball joint, so
 no torque reaches the drones' attitude loops when attached at the centre).
@@ -47,12 +50,15 @@ class Rod:
         Attachment point below each drone's centre in m (body frame -z).
     max_force : float
         ``maxForce`` of each constraint in N.
+    name : str
+        The rod's name in the monitor and in contacts (``rod:<a>-<b>``).
     """
 
     def __init__(self, client: int, body_a: int, body_b: int, length: float = 0.5,
                  mass: float = 0.010, radius: float = 0.005, attach_offset_z: float = 0.0,
-                 max_force: float = 1000.0) -> None:
+                 max_force: float = 1000.0, name: str = "rod") -> None:
         self.client = client
+        self.name = name
         self.length = float(length)
         self.bodies = (body_a, body_b)
         self._drone_anchor = np.array([0.0, 0.0, -float(attach_offset_z)])

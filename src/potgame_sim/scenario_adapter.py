@@ -11,8 +11,10 @@ Uses the scenario's roles, defined once in :mod:`potgame_planner.scenario`
   ``x0[:2]`` to ``goal[:2]``; their cylinder radius and height come from the
   ``cylinder_clearance`` constraints that name them in ``around`` (the largest
   radius; else the :class:`HumanConfig` defaults, height ``2 r``);
-- ``spec.rods[0]`` (a ``fixed_distance`` between two drones over all three
-  position components) is the rod; the simulator carries one rod;
+- every entry of ``spec.rods`` (a ``fixed_distance`` between two drones
+  over all three position components) is a rod;
+- every ``arena`` constraint (``agents``, ``lower``, ``upper``) is a box the
+  monitor watches, for those of its agents that are drones;
 - other agents (unicycles, integrators of other sizes) and constraints have no
   body in the simulator and are ignored.
 """
@@ -21,7 +23,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from .config import DroneConfig, HumanConfig, RodConfig, WorldConfig
+from .config import ArenaConfig, DroneConfig, HumanConfig, RodConfig, WorldConfig
 
 
 def _human_geometry(spec, name: str) -> tuple[float | None, float | None]:
@@ -47,10 +49,11 @@ def world_config_from_scenario(spec, human_speed_mps=1.0, human_waypoints=None,
     human_waypoints : mapping of str to sequence of (x, y), optional
         Intermediate points per human, m.
     rod : RodConfig, optional
-        Template for the rod's physical fields (mass, radius, ...); its
+        Template for every rod's physical fields (mass, radius, ...); its
         ``drones`` and ``length`` are taken from the scenario.
     **world_fields
-        Further :class:`WorldConfig` fields (``rates``, ``monitor``, ``gui``).
+        Further :class:`WorldConfig` fields (``rates``, ``monitor``, ``gui``,
+        ``disturbance``).
 
     Returns
     -------
@@ -80,8 +83,13 @@ def world_config_from_scenario(spec, human_speed_mps=1.0, human_waypoints=None,
             goal=tuple(float(v) for v in person.goal[:2]),
             waypoints=tuple(tuple(float(c) for c in w) for w in waypoints.get(person.name, ())),
             **fields))
-    rod_cfg = None
-    if spec.rods:
-        rod_cfg = dataclasses.replace(rod or RodConfig(), drones=tuple(spec.rods[0].drones),
-                                      length=float(spec.rods[0].length))
-    return WorldConfig(drones=drones, humans=humans, rod=rod_cfg, **world_fields)
+    rods = [dataclasses.replace(rod or RodConfig(), drones=tuple(r.drones), length=float(r.length))
+            for r in spec.rods]
+    drone_names = {d.name for d in drones}
+    arenas = []
+    for con in spec.constraints:
+        inside = tuple(n for n in con.agents if n in drone_names)
+        if con.type == "arena" and inside:
+            arenas.append(ArenaConfig(drones=inside, lower=tuple(float(v) for v in con.lower),
+                                      upper=tuple(float(v) for v in con.upper)))
+    return WorldConfig(drones=drones, humans=humans, rods=rods, arenas=arenas, **world_fields)

@@ -1,4 +1,4 @@
-"""One simulated world: drones, rod, humans, controllers and the monitor.
+"""One simulated world: drones, rods, humans, controllers and the monitor.
 
 :class:`Simulation` wires the parts together and advances them on the
 control clock: each :meth:`Simulation.step` runs the controllers once (on the
@@ -28,13 +28,21 @@ Start condition: by default the drones are spawned at their start poses
 already hovering (zero velocity, holding the start position, mode
 ``HOLD_START``).  With ``WorldConfig.start_on_ground`` they rest on the
 floor below it, motors off (``ON_GROUND``), until a ``takeoff`` or a
-streamed setpoint.  The rod drones' thrust feed-forward includes half the
-rod's weight each.
+streamed setpoint.  Any number of drones, rods (one per carrying pair) and
+people; each rod drone's thrust feed-forward includes half its rod's weight.
+
+Contacts: after every physics step the PyBullet contact points at distance
+<= 0 between named bodies (drones, rods ``rod:<a>-<b>``, people; not the
+ground) are collected; :meth:`Simulation.contacts` returns those of the last
+physics step, and the monitor records each pair's first time.  Two people
+never touch in PyBullet (both are static bodies); the monitor's
+``min_human_distance_m`` measures them.
 """
 
 from __future__ import annotations
 
 import numpy as np
+import pybullet as pb
 
 from .config import WorldConfig
 from .commander import SHUTDOWN_TIMEOUT_S, STABILIZE_TIMEOUT_S, Commander, CommanderMode
@@ -72,6 +80,8 @@ class Simulation:
     ----------
     drone_names, human_names : list of str
         In configuration order.
+    rods : dict of (str, str) to Rod
+        Each rod by its drone pair (as in ``WorldConfig.rods``, in its order).
     monitor : SafetyMonitor
         Updated every control step.
     disturbances : Disturbances
@@ -99,9 +109,9 @@ class Simulation:
         cid = self.world.client
         self.drone_names = [d.name for d in config.drones]
         payload = {n: 0.0 for n in self.drone_names}
-        if config.rod is not None:
-            for n in config.rod.drones:
-                payload[n] = 0.5 * config.rod.mass
+        for r in config.rods:
+            for n in r.drones:
+                payload[n] = 0.5 * r.mass
         ground = config.start_on_ground
         # resting on the floor: the collision cylinder's bottom just above z = 0
         rest_z = 0.5 * self.params.collision_height + 1e-3
@@ -112,12 +122,12 @@ class Simulation:
             self.drones[d.name] = DroneBody(cid, spawn, d.yaw, self.params, rates.physics_dt,
                                             initial_thrust=0.0 if ground else hover,
                                             color=_COLORS[k % len(_COLORS)])
-        self.rod: Rod | None = None
-        if config.rod is not None:
-            r = config.rod
+        self.rods: dict[tuple, Rod] = {}
+        for r in config.rods:
             a, b = (self.drones[n].body for n in r.drones)
-            self.rod = Rod(cid, a, b, length=r.length, mass=r.mass, radius=r.radius,
-                           attach_offset_z=r.attach_offset_z, max_force=r.max_force)
+            self.rods[tuple(r.drones)] = Rod(
+                cid, a, b, length=r.length, mass=r.mass, radius=r.radius,
+                attach_offset_z=r.attach_offset_z, max_force=r.max_force, name=r.name)
         self.controllers = {
             n: CascadedController(self.control_dt, self.params, gains, payload_mass=payload[n])
             for n in self.drone_names}
@@ -132,11 +142,19 @@ class Simulation:
         for h in config.humans:
             path = WalkPath(h.start, h.goal, h.waypoints, h.speed_mps, h.start_delay_s)
             self.humans[h.name] = HumanBody(cid, path, h.radius, h.height)
+        # named bodies for contacts, in a fixed order (drones, rods, people)
+        named = ([(n, b.body) for n, b in self.drones.items()]
+                 + [(r.name, r.body) for r in self.rods.values()]
+                 + [(n, h.body) for n, h in self.humans.items()])
+        self._body_names = {body: name for name, body in named}
+        self._body_order = {name: k for k, (name, _) in enumerate(named)}
+        self._touching: list = []
         self.monitor = SafetyMonitor(
             config.monitor, self.drone_names, {d.name: d.goal for d in config.drones},
             self.human_names, [h.radius for h in config.humans],
-            [h.height for h in config.humans],
-            rod_length=None if config.rod is None else config.rod.length)
+            [h.height for h in config.humans], rods=config.rods, arenas=config.arenas,
+            drone_half_extents=(self.params.collision_radius,
+                                0.5 * self.params.collision_height))
         self.disturbances = Disturbances(config.disturbance, len(self.drone_names),
                                          rates.physics_dt)
         self.control_steps = 0
@@ -211,6 +229,7 @@ class Simulation:
     def step(self, n: int = 1) -> None:
         """Advance ``n`` control periods (each ``substeps`` physics steps)."""
         for _ in range(n):
+            touched: set = set()
             now = self.time
             for name, body in self.drones.items():
                 st = self._states[name]
@@ -232,13 +251,41 @@ class Simulation:
                     for body, force in zip(self.drones.values(), forces):
                         body.apply_world_force(force)
                 self.world.step()
+                self._touching = self._contact_pairs()
+                touched.update(self._touching)
             self.control_steps += 1
             t = self.time
             for h in self.humans.values():
                 h.update(t)
             self._states = {n: b.state() for n, b in self.drones.items()}
             self._measured = self._measure()
-            self._update_monitor()
+            self._update_monitor(touched)
+
+    def _contact_pairs(self) -> list:
+        """Named body pairs touching (contact distance <= 0) after the last physics step."""
+        names, order = self._body_names, self._body_order
+        pairs = set()
+        for pt in pb.getContactPoints(physicsClientId=self.world.client):
+            # PyBullet also lists points up to its contact threshold apart: touching
+            # means a contact distance (index 8) of zero or less
+            a, b = names.get(pt[1]), names.get(pt[2])
+            if a is None or b is None or pt[8] > 0.0:
+                continue                # the ground, or not touching
+            pairs.add((a, b) if order[a] < order[b] else (b, a))
+        return sorted(pairs, key=lambda p: (order[p[0]], order[p[1]]))
+
+    def contacts(self) -> list[tuple[str, str]]:
+        """Pairs of bodies in physical contact after the last physics step.
+
+        Returns
+        -------
+        list of (str, str)
+            ``(name_a, name_b)``: drone names, rod names (``rod:<a>-<b>``)
+            and person names, each pair once, ``name_a`` first in the order
+            drones, rods, people (configuration order within each); contacts
+            with the ground are not listed.
+        """
+        return list(self._touching)
 
     def _measure(self) -> dict | None:
         """One noisy pose sample per drone, or ``None`` when the noise is off."""
@@ -249,15 +296,16 @@ class Simulation:
             np.array([self._states[n].quaternion for n in self.drone_names]))
         return {n: (pos[k], quat[k]) for k, n in enumerate(self.drone_names)}
 
-    def _update_monitor(self) -> None:
+    def _update_monitor(self, touched=()) -> None:
         pos = np.array([self._states[n].position for n in self.drone_names])
         rot = np.array([self._states[n].rotation for n in self.drone_names])
         hum = (np.array([self.humans[n].position for n in self.human_names])
                if self.humans else None)
-        piv = self.rod.pivots() if self.rod is not None else None
-        forces = self.rod.constraint_forces() if self.rod is not None else None
+        piv = [rod.pivots() for rod in self.rods.values()]
+        forces = [rod.constraint_forces() for rod in self.rods.values()]
         phases = {n: self.commanders[n].phase(self.time) for n in self.drone_names}
-        self.monitor.update(self.time, pos, rot, hum, piv, forces, phases=phases)
+        self.monitor.update(self.time, pos, rot, hum, piv, forces, phases=phases,
+                            contacts=touched)
 
     # --- state ----------------------------------------------------------
     def drone_state(self, name: str) -> DroneState:

@@ -16,8 +16,8 @@ import sys
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from potgame_sim.config import (ConfigError, DisturbanceConfig, DroneConfig, HumanConfig,
-                                MonitorConfig, RatesConfig, RodConfig, WorldConfig)
+from potgame_sim.config import (ArenaConfig, ConfigError, DisturbanceConfig, DroneConfig,
+                                HumanConfig, MonitorConfig, RatesConfig, RodConfig, WorldConfig)
 
 FUZZ = settings(deadline=None, derandomize=True, database=None)
 
@@ -42,7 +42,8 @@ def _world() -> WorldConfig:
                 DroneConfig("cf2", (-2.0, 0.25, 1.0), goal=(2.0, 0.25, 1.0))],
         humans=[HumanConfig("h1", (0.3, -2.2), (0.3, 2.5), waypoints=((0.3, 0.0),)),
                 HumanConfig("h2", (-0.9, 2.4), (-0.9, -2.5), speed_mps=1.5)],
-        rod=RodConfig(("cf1", "cf2"), length=0.5),
+        rods=[RodConfig(("cf1", "cf2"), length=0.5)],
+        arenas=[ArenaConfig(("cf1", "cf2"), (-3.0, -2.5, 0.3), (3.0, 2.5, 2.2))],
         disturbance=DisturbanceConfig(wind_force_n=(0.01, 0.0, 0.0), gust_std_n=0.01, seed=3))
 
 
@@ -53,16 +54,20 @@ def _parts(world):
         yield f"drones[{k}].", d
     for k, h in enumerate(world.humans):
         yield f"humans[{k}].", h
-    for name in ("rod", "rates", "monitor", "disturbance"):
+    for k, r in enumerate(world.rods):
+        yield f"rods[{k}].", r
+    for k, a in enumerate(world.arenas):
+        yield f"arenas[{k}].", a
+    for name in ("rates", "monitor", "disturbance"):
         yield f"{name}.", getattr(world, name)
 
 
-# the leaves: replacing a whole part (``rod``, ``rates``) by junk is a programming
-# error, not an input
+# the leaves: replacing a whole part (``rates``, a list of parts) by junk is a
+# programming error, not an input
 FIELDS = [(prefix, f.name) for prefix, part in _parts(_world())
           for f in dataclasses.fields(part)
           if not dataclasses.is_dataclass(getattr(part, f.name))
-          and f.name not in ("drones", "humans", "rod")]
+          and f.name not in ("drones", "humans", "rods", "arenas")]
 
 
 def _wrong_type(default, value) -> bool:
@@ -90,7 +95,7 @@ def _sane(prefix, part):
             assert not isinstance(v, bool) and isinstance(v, numbers.Integral), (where, v)
         elif isinstance(f.default, numbers.Real):
             assert _finite(v), (where, v)
-        elif f.name in ("start", "goal", "wind_force_n") and v is not None:
+        elif f.name in ("start", "goal", "wind_force_n", "lower", "upper") and v is not None:
             assert all(_finite(x) for x in v), (where, v)
 
 
@@ -127,12 +132,13 @@ def test_one_bad_field_is_named_or_the_world_is_sane(field, value):
 @given(st.lists(st.tuples(st.sampled_from(["cf1", "cf2", "cf3", "h1"]),
                           st.tuples(st.floats(-5, 5), st.floats(-5, 5), st.floats(-1, 3))),
                 min_size=0, max_size=4),
-       st.one_of(st.none(), st.tuples(st.sampled_from(["cf1", "cf2", "cf3"]),
-                                      st.sampled_from(["cf1", "cf2", "h1"]))))
-def test_any_fleet_is_valid_or_named(drones, rod):
+       st.lists(st.tuples(st.sampled_from(["cf1", "cf2", "cf3"]),
+                          st.sampled_from(["cf1", "cf2", "cf3", "h1"])), max_size=2))
+def test_any_fleet_is_valid_or_named(drones, rods):
     """Random drone lists and rod pairs: duplicates, unknown drones, bad starts are named."""
     world = WorldConfig(drones=[DroneConfig(n, p) for n, p in drones],
-                        rod=RodConfig(rod) if rod else None)
+                        humans=[HumanConfig("h1", (4.0, 4.0), (4.0, -4.0))],
+                        rods=[RodConfig(r) for r in rods])
     try:
         world.validate()
     except ConfigError as e:
@@ -141,10 +147,11 @@ def test_any_fleet_is_valid_or_named(drones, rod):
     names = [d.name for d in world.drones]
     assert names and len(set(names)) == len(names)
     assert all(d.start[2] > 0.05 for d in world.drones)
-    if rod:
-        assert rod[0] != rod[1] and set(rod) <= set(names)
-        a, b = (world.drone(n).start for n in rod)
-        assert abs(math.dist(a, b) - world.rod.length) <= world.rod_start_tolerance_m
+    carried = [n for r in rods for n in r]
+    assert len(set(carried)) == len(carried) and set(carried) <= set(names)
+    for rod in world.rods:
+        a, b = (world.drone(n).start for n in rod.drones)
+        assert abs(math.dist(a, b) - rod.length) <= world.rod_start_tolerance_m
 
 
 NASTY = [None, "x", [], 0, -1, math.nan, math.inf, 10 ** 400, True, (1.0,), {"a": 1}]

@@ -28,7 +28,7 @@ GUSTS = dict(gust_std_n=0.02, gust_tau_s=0.5)
 def _pair(disturbance=None, rates=None, rod_mass=0.010):
     cfg = WorldConfig(drones=[DroneConfig("cf1", (0.0, 0.0, 1.0)),
                               DroneConfig("cf2", (0.0, 0.5, 1.0))],
-                      rod=RodConfig(("cf1", "cf2"), mass=rod_mass),
+                      rods=[RodConfig(("cf1", "cf2"), mass=rod_mass)],
                       rates=rates or RatesConfig(),
                       disturbance=disturbance or DisturbanceConfig())
     return Simulation(cfg)
@@ -116,7 +116,7 @@ def test_hover_rod_load_is_half_the_rod_weight_per_joint(physics_rate_hz, rod_ma
     with _pair(rates=RatesConfig(physics_rate_hz, 240.0), rod_mass=rod_mass) as sim:
         _run(sim, 1.0)
         expected = 0.5 * rod_mass * sim.params.gravity
-        forces = sim.rod.constraint_forces()
+        forces = sim.rods["cf1", "cf2"].constraint_forces()
         np.testing.assert_allclose(forces, [[0, 0, expected]] * 2, atol=1e-3 * expected)
         assert sim.monitor.rod_force == pytest.approx(expected, rel=1e-3)
         summary = sim.monitor.summary()

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from potgame_sim import MonitorConfig, SafetyMonitor
+from potgame_sim import ArenaConfig, MonitorConfig, RodConfig, SafetyMonitor
 
 LEVEL = np.eye(3)
 
@@ -18,7 +18,7 @@ def _tilted(deg):
 def _monitor(**kw):
     return SafetyMonitor(MonitorConfig(**kw), ["cf1", "cf2"],
                          {"cf1": (1, 0, 1), "cf2": (1, 0.5, 1)}, ["h1", "h2"],
-                         [0.6, 0.6], [2.0, 2.0], rod_length=0.5)
+                         [0.6, 0.6], [2.0, 2.0], rods=[RodConfig(("cf1", "cf2"), length=0.5)])
 
 
 def test_clearance_and_human_distance():
@@ -42,15 +42,15 @@ def test_rod_error_and_break():
     m = _monitor(rod_break_m=0.03)
     a, b = np.array([0, 0, 1.0]), np.array([0, 0.52, 1.0])
     rod = np.array([[0, 0.01, 1.0], [0, 0.51, 1.0]])
-    m.update(0.0, np.array([a, b]), [LEVEL, LEVEL], None, (np.array([a, b]), rod))
+    m.update(0.0, np.array([a, b]), [LEVEL, LEVEL], None, [(np.array([a, b]), rod)])
     assert m.rod_error == pytest.approx(0.02)
-    assert m.pivot_separation == pytest.approx(0.01)
+    assert m.rods[0].separation == pytest.approx(0.01)
     assert not m.rod_broke
     rod_far = np.array([[0, 0.05, 1.0], [0, 0.55, 1.0]])
-    m.update(0.1, np.array([a, b]), [LEVEL, LEVEL], None, (np.array([a, b]), rod_far))
+    m.update(0.1, np.array([a, b]), [LEVEL, LEVEL], None, [(np.array([a, b]), rod_far)])
     assert m.rod_broke
     m.update(0.2, np.array([a, a + [0, 0.5, 0]]), [LEVEL, LEVEL], None,
-             (np.array([a, a + [0, 0.5, 0]]), np.array([a, a + [0, 0.5, 0]])))
+             [(np.array([a, a + [0, 0.5, 0]]), np.array([a, a + [0, 0.5, 0]]))])
     s = m.summary()
     assert s.rod_broke and s.rod_error_m == pytest.approx(0.0)        # latched
     assert s.max_rod_error_m == pytest.approx(0.02)
@@ -100,9 +100,9 @@ def test_rod_force_is_the_larger_joint_load_and_its_maximum_latches():
     pts = np.array([[0, 0, 1.0], [0, 0.5, 1.0]])
     drones = np.array([[0, 0, 1], [0, 0.5, 1]])
     assert m.summary().rod_force_n is None and m.snapshot()["max_rod_force_n"] is None
-    m.update(0.0, drones, [LEVEL, LEVEL], None, (pts, pts), [[0, 0.03, 0.04], [0, 0, 0.049]])
+    m.update(0.0, drones, [LEVEL, LEVEL], None, [(pts, pts)], [[[0, 0.03, 0.04], [0, 0, 0.049]]])
     assert m.rod_force == pytest.approx(0.05)                    # |(0, 0.03, 0.04)|
-    m.update(0.1, drones, [LEVEL, LEVEL], None, (pts, pts), [[0, 0, 0.049], [0, 0, 0.049]])
+    m.update(0.1, drones, [LEVEL, LEVEL], None, [(pts, pts)], [[[0, 0, 0.049], [0, 0, 0.049]]])
     s = m.summary()
     assert s.rod_force_n == pytest.approx(0.049) and s.max_rod_force_n == pytest.approx(0.05)
     snap = m.snapshot()
@@ -181,7 +181,7 @@ def test_rod_break_boundary(separation, broke):
     m = _monitor(rod_break_m=0.03)
     drones = np.array([[0, 0, 1.0], [0, 0.5, 1.0]])
     rod = drones + [[0, 0, separation], [0, 0, 0]]
-    m.update(0.0, drones, [LEVEL, LEVEL], None, (drones, rod))
+    m.update(0.0, drones, [LEVEL, LEVEL], None, [(drones, rod)])
     assert m.rod_broke is broke
     assert m.summary().max_pivot_separation_m == pytest.approx(separation)
 
@@ -242,7 +242,7 @@ def test_a_fresh_monitor_reports_nothing_measured():
     m = SafetyMonitor(MonitorConfig(), ["cf1"], {"cf1": (1, 0, 1)})
     s = m.summary()
     assert s.sim_time_s == 0.0 and s.arrival_time_s is None and s.crash_reason is None
-    assert m.pivot_separation is None and not s.arrived and s.phases == {}
+    assert m.rods == [] and not s.arrived and s.phases == {}
     m.update(0.5, np.array([[0.0, 0.0, 1.0]]), [LEVEL])
     s = m.summary()             # no humans, no rod: None, never inf
     assert s.min_clearance_m is None and s.min_clearance_margin_m is None
@@ -254,9 +254,9 @@ def test_snapshot_is_the_summary_rounded_under_the_published_keys():
     m = _monitor(goal_tolerance_m=0.01)
     drones = np.array([[0.1234567, 0.0, 1.0], [0.0, 0.5123456, 1.0]])
     humans = np.array([[1.7654321, 0.3, 1.0], [-2.2222222, 1.1111111, 1.0]])
-    pivots = (drones, drones + [[0, 0, 0.0123456], [0, 0, 0]])
+    pivots = [(drones, drones + [[0, 0, 0.0123456], [0, 0, 0]])]
     m.update(1.23456789, drones, [LEVEL, LEVEL], humans, pivots,
-             [[0, 0.0312345, 0.04], [0, 0, 0.049]], {"cf1": "streaming", "cf2": "hold"})
+             [[[0, 0.0312345, 0.04], [0, 0, 0.049]]], {"cf1": "streaming", "cf2": "hold"})
     s, snap = m.summary(), m.snapshot()
 
     def r5(v):
@@ -265,6 +265,11 @@ def test_snapshot_is_the_summary_rounded_under_the_published_keys():
             "min_clearance_m": r5(s.min_clearance_m),
             "min_clearance_margin_m": r5(s.min_clearance_margin_m),
             "min_human_distance_m": r5(s.min_human_distance_m),
+            "min_drone_distance_m": r5(s.min_drone_distance_m),
+            "drone_distances_m": {"cf1-cf2": r5(s.drone_distances_m["cf1-cf2"])},
+            "contacts": [], "left_arena": None, "arena_exits": {},
+            "rods": {"rod:cf1-cf2": {k: r5(v) if isinstance(v, float) else v
+                                     for k, v in s.rods["rod:cf1-cf2"].items()}},
             "rod_error_m": r5(s.rod_error_m), "max_rod_error_m": r5(s.max_rod_error_m),
             "rod_broke": s.rod_broke, "rod_force_n": r5(s.rod_force_n),
             "max_rod_force_n": r5(s.max_rod_force_n),
@@ -322,10 +327,10 @@ def test_rod_maxima_keep_the_largest_and_the_break_is_strictly_beyond_the_limit(
     rod = drones + [[0.004, 0.0, 0.003], [0.0, 0.0, 0.0]]
     sep = float(np.linalg.norm(drones - rod, axis=1).max())
     m = _monitor(rod_break_m=sep)
-    m.update(0.0, drones, [LEVEL, LEVEL], None, (drones, rod))
+    m.update(0.0, drones, [LEVEL, LEVEL], None, [(drones, rod)])
     assert not m.rod_broke                                   # exactly at the limit
-    m.update(0.1, drones, [LEVEL, LEVEL], None, (drones, drones))
-    assert m.summary().max_pivot_separation_m == pytest.approx(sep) and m.pivot_separation == 0
+    m.update(0.1, drones, [LEVEL, LEVEL], None, [(drones, drones)])
+    assert m.summary().max_pivot_separation_m == pytest.approx(sep) and m.rods[0].separation == 0
 
 
 def test_arrival_is_the_first_one_and_goal_errors_keep_updating_after_it():
@@ -347,13 +352,13 @@ def test_rod_load_in_flight_leaves_out_the_floor_phases():
     """Lifting the rod off the floor is not flight: its load counts only in max_rod_force_n."""
     m = _monitor(goal_tolerance_m=0.01)
     drones = np.array([[0.0, 0.0, 0.02], [0.5, 0.0, 0.02]])
-    pivots = (drones, drones)
-    m.update(0.1, drones, [LEVEL, LEVEL], None, pivots, [[0, 0, 0.3], [0, 0, 0.2]],
+    pivots = [(drones, drones)]
+    m.update(0.1, drones, [LEVEL, LEVEL], None, pivots, [[[0, 0, 0.3], [0, 0, 0.2]]],
              {"cf1": "taking_off", "cf2": "streaming"})
     assert m.summary().max_rod_force_n == pytest.approx(0.3)
     assert m.summary().max_rod_force_flight_n is None
-    m.update(0.2, drones + [0, 0, 1], [LEVEL, LEVEL], None, (drones + [0, 0, 1],) * 2,
-             [[0, 0, 0.05], [0, 0, 0.04]], {"cf1": "streaming", "cf2": "streaming"})
+    m.update(0.2, drones + [0, 0, 1], [LEVEL, LEVEL], None, [(drones + [0, 0, 1],) * 2],
+             [[[0, 0, 0.05], [0, 0, 0.04]]], {"cf1": "streaming", "cf2": "streaming"})
     s = m.summary()
     assert s.max_rod_force_n == pytest.approx(0.3)
     assert s.max_rod_force_flight_n == pytest.approx(0.05)

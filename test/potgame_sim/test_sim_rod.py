@@ -12,13 +12,13 @@ RATE = 240
 def _pair(axis="y", **rod_kw):
     b = (0.0, 0.5, 1.0) if axis == "y" else (0.5, 0.0, 1.0)
     cfg = WorldConfig(drones=[DroneConfig("cf1", (0.0, 0.0, 1.0)), DroneConfig("cf2", b)],
-                      rod=RodConfig(("cf1", "cf2"), **rod_kw))
+                      rods=[RodConfig(("cf1", "cf2"), **rod_kw)])
     return Simulation(cfg)
 
 
 def test_rod_body_and_filters():
     with _pair() as sim:
-        rod = sim.rod
+        (rod,) = sim.rods.values()
         cid = sim.world.client
         assert pb.getDynamicsInfo(rod.body, -1, physicsClientId=cid)[0] == pytest.approx(0.010)
         drone_pts, rod_pts = rod.pivots()
@@ -41,7 +41,7 @@ def test_hover_with_rod_holds_altitude():
             z += [sim.drone_state(n).position[2] for n in sim.drone_names]
         assert np.max(np.abs(np.array(z) - 1.0)) < 0.005
         # rod weight hangs on the joints: about 0.05 N each
-        forces = sim.rod.constraint_forces()
+        forces = sim.rods["cf1", "cf2"].constraint_forces()
         assert np.linalg.norm(forces, axis=1) == pytest.approx([0.049, 0.049], rel=0.1)
 
 
@@ -74,7 +74,7 @@ def test_rod_pair_translation_keeps_rod_attached(axis, offset):
                                              acc * direction))
             sim.step()
             dist_err.append(sim.monitor.rod_error)
-            sep.append(sim.monitor.pivot_separation)
+            sep.append(sim.monitor.rods[0].separation)
         summary = sim.monitor.summary()
         assert max(dist_err) <= 0.03
         assert max(sep) < 0.005
@@ -99,7 +99,7 @@ def test_rod_resists_disagreeing_setpoints():
 def test_rod_start_distance_is_validated():
     from potgame_sim import ConfigError
     cfg = WorldConfig(drones=[DroneConfig("cf1", (0, 0, 1)), DroneConfig("cf2", (0, 0.8, 1))],
-                      rod=RodConfig(("cf1", "cf2"), length=0.5))
+                      rods=[RodConfig(("cf1", "cf2"), length=0.5)])
     with pytest.raises(ConfigError) as err:
         cfg.validate()
-    assert err.value.field == "rod.length"
+    assert err.value.field == "rods[0].length"

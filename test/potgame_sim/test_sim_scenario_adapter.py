@@ -46,7 +46,8 @@ def test_adapter_maps_agents_rod_and_cylinders():
         ((0.3, -2.2), (0.3, 2.5), 0.632, 2.0, 1.2)
     # h2 is in no cylinder constraint: default radius, height 2 r
     assert h2.radius == pytest.approx(math.sqrt(0.4)) and h2.height == 2.0
-    assert cfg.rod.drones == ("cf1", "cf2") and cfg.rod.length == 0.5 and cfg.rod.mass == 0.012
+    (rod,) = cfg.rods
+    assert rod.drones == ("cf1", "cf2") and rod.length == 0.5 and rod.mass == 0.012
 
 
 def test_only_the_scenario_drones_get_a_body():
@@ -64,4 +65,4 @@ def test_adapter_global_speed_and_waypoints():
 
 
 def test_planar_fixed_distance_is_not_a_rod():
-    assert world_config_from_scenario(_spec(rod_dims=(0, 1))).rod is None
+    assert world_config_from_scenario(_spec(rod_dims=(0, 1))).rods == []

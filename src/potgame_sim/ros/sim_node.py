@@ -1,14 +1,17 @@
 """``sim_node``: the PyBullet world on ROS 2, standing in for a Crazyflie swarm.
 
-Reads the world (drones, humans, rod, keep-out cylinders) from the scenario
-file the planner plans with (``potgame_planner.scenario.load_scenario``),
+Reads the world (drones, humans, rods, keep-out cylinders, arena boxes) from
+the scenario file the planner plans with (``potgame_planner.scenario.load_scenario``),
 then steps the simulation on a wall-clock timer and
 
 - publishes ``/<cf>/pose`` and ``/<human>/pose`` (``geometry_msgs/PoseStamped``,
   frame ``world``, sensor-data QoS, stamped with sim time) at
   ``pose_rate_hz`` of sim time, ``/clock`` every control step, and
-  ``/sim/monitor`` (``std_msgs/String`` JSON, including the rod load
-  ``rod_force_n`` / ``max_rod_force_n``) at ``monitor_rate_hz``; the drone
+  ``/sim/monitor`` (``std_msgs/String`` JSON,
+  :meth:`potgame_sim.monitor.SafetyMonitor.snapshot`:
+  per rod in ``rods``, the rod load ``rod_force_n`` / ``max_rod_force_n``
+  over all rods, ``min_drone_distance_m``, ``contacts``, ``left_arena`` /
+  ``arena_exits``) at ``monitor_rate_hz``; the drone
   poses are the *measured* ones (with the ``disturbance.*`` pose noise; the
   onboard controllers use the true state);
 - subscribes ``/<cf>/cmd_full_state`` (``trajectory_msgs/MultiDOFJointTrajectory``)
@@ -82,9 +85,12 @@ a second SIGINT during shutdown, as ``ros2 launch`` sends, is ignored).
 :func:`main` returns the code (the ``sim_node`` console script exits with it).
 A one-line summary is
 printed and, if ``summary_path`` is set, written as JSON: ``{arrived,
-arrival_time_s, min_clearance_m, min_human_distance_m, max_rod_error_m,
+arrival_time_s, min_clearance_m, min_human_distance_m, min_drone_distance_m,
+drone_distances_m, contacts, left_arena, arena_exits, rods, max_rod_error_m,
 rod_broke, max_rod_force_n, crashed, crash_reason, sim_time_s, connect_wait_s,
-phases, phase_log, commands, watchdog_trips, watchdog_shutdowns, ...}``.
+phases, phase_log, commands, watchdog_trips, watchdog_shutdowns, ...}``
+(:class:`potgame_sim.monitor.MonitorSummary`: per rod in ``rods``, the
+single-rod keys are the aggregate over the rods).
 """
 
 from __future__ import annotations
@@ -166,8 +172,8 @@ class SimNode(Node):
         rtf = cfg.real_time_factor
         self.get_logger().info(
             f"scenario {spec.name!r} ({scenario_path}): drones {self.sim.drone_names}, "
-            f"humans {self.sim.human_names}, rod "
-            f"{'none' if self.sim.rod is None else self.sim.config.rod.drones}; "
+            f"humans {self.sim.human_names}, rods "
+            f"{[r.name for r in self.sim.rods.values()] or 'none'}; "
             f"real_time_factor {rtf}, timeout {self.timeout_s} s")
         dist = self.sim.config.disturbance
         if dist.forces_enabled or dist.noise_enabled:
@@ -435,6 +441,8 @@ class SimNode(Node):
             f"min_human_distance={fmt(s['min_human_distance_m'])} m "
             f"max_rod_error={fmt(s['max_rod_error_m'])} m rod_broke={s['rod_broke']} "
             f"max_rod_force={fmt(s['max_rod_force_n'])} N "
+            f"min_drone_distance={fmt(s['min_drone_distance_m'])} m "
+            f"contacts={len(s['contacts'])} left_arena={s['left_arena']} "
             f"crashed={s['crashed']} speed={s['speed_x_real_time']}x")
         if self.config.summary_path:
             Path(self.config.summary_path).write_text(json.dumps(summary, indent=2) + "\n")
