@@ -362,3 +362,122 @@ def test_rod_load_in_flight_leaves_out_the_floor_phases():
     s = m.summary()
     assert s.max_rod_force_n == pytest.approx(0.3)
     assert s.max_rod_force_flight_n == pytest.approx(0.05)
+
+
+# ---------------------------------------------- several rods, drone pairs, contacts, arena
+def test_drone_distances_per_pair_and_overall_match_a_hand_computation():
+    m = SafetyMonitor(MonitorConfig(), ["cf1", "cf2", "cf3"], {})
+    m.update(0.0, np.array([[0, 0, 1], [3, 4, 1], [0, 0, 3]]), [LEVEL] * 3)
+    m.update(0.1, np.array([[0, 0, 1], [1, 2, 3], [6, 8, 1]]), [LEVEL] * 3)
+    s = m.summary()
+    # cf1-cf2: min(5, 3); cf1-cf3: min(2, 10); cf2-cf3: min(sqrt(9 + 16 + 4), sqrt(25 + 36 + 4))
+    assert s.drone_distances_m == pytest.approx({"cf1-cf2": 3.0, "cf1-cf3": 2.0,
+                                                 "cf2-cf3": math.sqrt(29.0)})
+    assert s.min_drone_distance_m == pytest.approx(2.0)
+    assert m.snapshot()["min_drone_distance_m"] == 2.0
+
+
+def test_one_drone_has_no_drone_distance():
+    m = SafetyMonitor(MonitorConfig(), ["cf1"], {})
+    m.update(0.0, np.array([[0, 0, 1]]), [LEVEL])
+    assert m.summary().min_drone_distance_m is None and m.summary().drone_distances_m == {}
+
+
+def test_each_rod_is_watched_on_its_own_and_the_old_keys_are_the_aggregate():
+    rods = [RodConfig(("cf1", "cf2"), length=0.5), RodConfig(("cf3", "cf4"), length=0.4)]
+    m = SafetyMonitor(MonitorConfig(rod_break_m=0.03), ["cf1", "cf2", "cf3", "cf4"], {},
+                      rods=rods)
+    pos = np.array([[0, 0, 1], [0, 0.51, 1], [2, 0, 1], [2, 0.4, 1]], dtype=float)
+    pivots = [(pos[:2], pos[:2]), (pos[2:], pos[2:] + [[0, 0, 0.05], [0, 0, 0]])]
+    forces = [[[0, 0, 0.05], [0, 0, 0.05]], [[0, 0, 0.2], [0, 0, 0.1]]]
+    m.update(0.0, pos, [LEVEL] * 4, None, pivots, forces)
+    s = m.summary()
+    a, b = s.rods["rod:cf1-cf2"], s.rods["rod:cf3-cf4"]
+    assert a["error_m"] == pytest.approx(0.01) and not a["broke"]
+    assert b["error_m"] == pytest.approx(0.0) and b["broke"]             # 5 cm at one end
+    assert a["max_force_n"] == pytest.approx(0.05) and b["max_force_n"] == pytest.approx(0.2)
+    assert b["drones"] == ["cf3", "cf4"] and b["length_m"] == 0.4
+    assert s.rod_error_m == pytest.approx(0.01) and s.rod_broke
+    assert s.max_rod_force_n == pytest.approx(0.2)
+    assert s.max_pivot_separation_m == pytest.approx(0.05)
+
+
+def test_rod_load_in_flight_counts_only_the_rods_own_drones():
+    rods = [RodConfig(("cf1", "cf2")), RodConfig(("cf3", "cf4"))]
+    m = SafetyMonitor(MonitorConfig(), ["cf1", "cf2", "cf3", "cf4"], {}, rods=rods)
+    pos = np.zeros((4, 3)) + [0, 0, 1]
+    m.update(0.0, pos, [LEVEL] * 4, None, None, [[[0, 0, 0.1]] * 2, [[0, 0, 0.2]] * 2],
+             {"cf1": "streaming", "cf2": "streaming", "cf3": "landing", "cf4": "streaming"})
+    s = m.summary()
+    assert s.rods["rod:cf1-cf2"]["max_force_flight_n"] == pytest.approx(0.1)
+    assert s.rods["rod:cf3-cf4"]["max_force_flight_n"] is None
+    assert s.max_rod_force_flight_n == pytest.approx(0.1)
+
+
+def test_contacts_keep_the_first_time_of_each_pair():
+    m = _monitor()
+    pos = np.array([[0, 0, 1], [0, 0.5, 1]])
+    m.update(0.1, pos, [LEVEL, LEVEL], contacts=[("cf1", "h1")])
+    m.update(0.2, pos, [LEVEL, LEVEL], contacts=[("cf1", "h1"), ("rod:cf1-cf2", "h2")])
+    m.update(0.3, pos, [LEVEL, LEVEL])
+    assert m.summary().contacts == [["cf1", "h1", 0.1], ["rod:cf1-cf2", "h2", 0.2]]
+
+
+BOX = ((-1.0, -2.0, 0.5), (1.0, 2.0, 2.0))
+HALF = (0.06, 0.0125)
+
+
+def _arena_monitor():
+    return SafetyMonitor(MonitorConfig(), ["cf1", "cf2"], {},
+                         arenas=[ArenaConfig(("cf1",), *BOX)], drone_half_extents=HALF)
+
+
+@pytest.mark.parametrize("axis, side, face", [(0, 0, "x_min"), (0, 1, "x_max"), (1, 0, "y_min"),
+                                              (1, 1, "y_max"), (2, 0, "z_min"), (2, 1, "z_max")])
+@pytest.mark.parametrize("beyond", [EPS, -EPS])
+def test_arena_exit_is_the_body_crossing_a_face(axis, side, face, beyond):
+    """The body's edge (centre +- 0.06 m horizontally, +- 0.0125 m vertically) just out / in."""
+    half = HALF[0] if axis < 2 else HALF[1]
+    p = np.array([0.0, 0.0, 1.0])
+    wall = BOX[side][axis]
+    if side == 0:
+        p[axis] = wall + half - beyond          # body's low edge at wall - beyond
+    else:
+        p[axis] = wall - half + beyond          # body's high edge at wall + beyond
+    m = _arena_monitor()
+    m.update(0.0, np.array([[0.0, 0.0, 1.0]]).repeat(2, axis=0), [LEVEL] * 2)
+    far = np.array([[5.0, 5.0, 5.0]])            # cf2 is in no arena: never an exit
+    m.update(0.25, np.vstack([p, far]), [LEVEL] * 2)
+    s = m.summary()
+    if beyond > 0:
+        assert s.left_arena and s.arena_exits == {"cf1": {"t": 0.25, "face": face}}
+    else:
+        assert s.left_arena is False and s.arena_exits == {}
+
+
+def test_arena_exit_latches_the_first_time_and_face():
+    m = _arena_monitor()
+    m.update(0.1, np.array([[1.5, 0.0, 1.0], [0, 0, 1]]), [LEVEL] * 2)
+    m.update(0.2, np.array([[0.0, 0.0, 3.0], [0, 0, 1]]), [LEVEL] * 2)
+    assert m.summary().arena_exits == {"cf1": {"t": 0.1, "face": "x_max"}}
+
+
+def test_the_most_crossed_face_names_a_corner_exit():
+    m = _arena_monitor()
+    m.update(0.1, np.array([[1.1, 2.5, 1.0], [0, 0, 1]]), [LEVEL] * 2)
+    assert m.summary().arena_exits["cf1"]["face"] == "y_max"
+
+
+def test_below_the_arena_floor_is_no_exit_while_on_the_ground():
+    m = _arena_monitor()
+    on_floor = np.array([[0.0, 0.0, 0.02], [0, 0, 1]])
+    m.update(0.0, on_floor, [LEVEL] * 2, phases={"cf1": "on_ground", "cf2": "streaming"})
+    m.update(0.1, on_floor, [LEVEL] * 2, phases={"cf1": "taking_off", "cf2": "streaming"})
+    assert m.summary().arena_exits == {}
+    m.update(0.2, on_floor + [0, 0, 0.2], [LEVEL] * 2,
+             phases={"cf1": "streaming", "cf2": "streaming"})
+    assert m.summary().arena_exits == {"cf1": {"t": 0.2, "face": "z_min"}}
+
+
+def test_without_an_arena_left_arena_is_none():
+    assert _monitor().summary().left_arena is None and _monitor().snapshot()["left_arena"] is None

@@ -83,6 +83,52 @@ def test_rod_pair_translation_keeps_rod_attached(axis, offset):
         np.testing.assert_allclose(final, starts["cf1"] + d * direction, atol=0.02)
 
 
+def test_two_rods_in_one_world_both_hold_their_length_while_flying():
+    """Two rod pairs (0.5 m along y, 0.4 m along x) fly 2 m apart-ways; a free drone hovers."""
+    starts = {"cf1": (0.0, 0.0, 1.0), "cf2": (0.0, 0.5, 1.0), "cf3": (2.0, 0.0, 1.0),
+              "cf4": (2.4, 0.0, 1.0), "cf5": (1.0, -1.0, 1.0)}
+    cfg = WorldConfig(drones=[DroneConfig(n, p) for n, p in starts.items()],
+                      rods=[RodConfig(("cf1", "cf2")), RodConfig(("cf3", "cf4"), length=0.4)])
+    with Simulation(cfg) as sim:
+        assert list(sim.rods) == [("cf1", "cf2"), ("cf3", "cf4")]
+        starts = {n: np.array(p) for n, p in starts.items()}
+        heading = {"cf1": (-1, 1, 0), "cf2": (-1, 1, 0), "cf3": (1, 1, 0.2), "cf4": (1, 1, 0.2)}
+        worst = {name: 0.0 for name in ("rod:cf1-cf2", "rod:cf3-cf4")}
+        v, a, d = 1.0, 2.0, 2.0
+        ta = v / a
+        total = d / v + ta
+        while sim.time < total + 1.0:
+            t = sim.time
+            if t < ta:
+                s, vel, acc = 0.5 * a * t * t, a * t, a
+            elif t < total - ta:
+                s, vel, acc = 0.5 * a * ta * ta + v * (t - ta), v, 0.0
+            elif t < total:
+                r = total - t
+                s, vel, acc = d - 0.5 * a * r * r, a * r, -a
+            else:
+                s, vel, acc = d, 0.0, 0.0
+            for n, h in heading.items():
+                u = np.array(h, dtype=float) / np.linalg.norm(h)
+                sim.set_setpoint(n, Setpoint(starts[n] + s * u, vel * u, acc * u))
+            sim.step()
+            for rod in sim.monitor.rods:            # each rod's drones, nominal length
+                worst[rod.name] = max(worst[rod.name], rod.error)
+        summary = sim.monitor.summary()
+        for name, rod in summary.rods.items():
+            assert worst[name] <= 0.03 and rod["max_error_m"] == pytest.approx(worst[name])
+            assert rod["max_pivot_separation_m"] < 0.005 and not rod["broke"]
+            assert 0.0 < rod["max_force_flight_n"] < 1.0
+        assert not summary.rod_broke and not summary.crashed and summary.contacts == []
+        for n, h in heading.items():                # both pairs got where they were sent
+            u = np.array(h, dtype=float) / np.linalg.norm(h)
+            np.testing.assert_allclose(sim.drone_state(n).position, starts[n] + d * u, atol=0.03)
+        assert np.linalg.norm(sim.drone_state("cf5").position - starts["cf5"]) < 0.01
+        # the feed-forward: half a rod on each rod drone, none on the free one
+        assert sim.controllers["cf3"].mass_ff == pytest.approx(0.027 + 0.005)
+        assert sim.controllers["cf5"].mass_ff == pytest.approx(0.027)
+
+
 def test_rod_resists_disagreeing_setpoints():
     """Setpoints 0.6 m apart: the joints hold the drones 0.5 m apart."""
     with _pair("x") as sim:

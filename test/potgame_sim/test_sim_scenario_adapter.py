@@ -1,10 +1,11 @@
 """Scenario -> WorldConfig, through the scenario's roles (``spec.drones``, ``.people``, ``.rods``)."""
 
 import math
+from pathlib import Path
 
 import pytest
 
-from potgame_planner.scenario import parse_scenario
+from potgame_planner.scenario import load_scenario, parse_scenario
 from potgame_sim import RodConfig, world_config_from_scenario
 
 
@@ -66,3 +67,41 @@ def test_adapter_global_speed_and_waypoints():
 
 def test_planar_fixed_distance_is_not_a_rod():
     assert world_config_from_scenario(_spec(rod_dims=(0, 1))).rods == []
+
+
+def _drone(name, x, y):
+    return {"name": name, "dynamics": "integrator", "dim": 6,
+            "x0": [x, y, 1, 0, 0, 0], "goal": [x + 3, y, 1, 0, 0, 0]}
+
+
+def test_every_rod_and_arena_of_a_swarm_scenario_reaches_the_world():
+    spec = parse_scenario({
+        "name": "two_rods",
+        "agents": [_drone("cf1", 0, 0), _drone("cf2", 0, 0.5), _drone("cf3", 2, 0),
+                   _drone("cf4", 2, 0.4), _drone("cf5", 4, 0),
+                   {"name": "p3", "dynamics": "integrator", "dim": 3,
+                    "x0": [5, 5, 1], "goal": [6, 6, 1]}],
+        "constraints": [
+            {"type": "fixed_distance", "agents": ["cf1", "cf2"], "distance": 0.5,
+             "dims": [0, 1, 2]},
+            {"type": "fixed_distance", "agents": ["cf3", "cf4"], "distance": 0.4,
+             "dims": [0, 1, 2]},
+            {"type": "arena", "agents": ["cf1", "cf5", "p3"], "min": [-1, -1, 0.3],
+             "max": [8, 2, 2.5]},
+            {"type": "arena", "agents": ["p3"], "min": [0, 0, 0], "max": [9, 9, 9]},
+        ],
+    })
+    cfg = world_config_from_scenario(spec, rod=RodConfig(mass=0.012)).validate()
+    assert [(r.drones, r.length, r.mass) for r in cfg.rods] == \
+        [(("cf1", "cf2"), 0.5, 0.012), (("cf3", "cf4"), 0.4, 0.012)]
+    # the arena binds the drones among its agents; one of no drone is not watched
+    (arena,) = cfg.arenas
+    assert arena.drones == ("cf1", "cf5")
+    assert arena.lower == (-1, -1, 0.3) and arena.upper == (8, 2, 2.5)
+
+
+def test_the_shipped_arena_scenario_is_watched():
+    path = Path(__file__).resolve().parents[2] / "config/scenarios/rod_two_humans_arena.yaml"
+    cfg = world_config_from_scenario(load_scenario(path)).validate()
+    assert [(a.drones, a.lower, a.upper) for a in cfg.arenas] == \
+        [(("cf1", "cf2"), (-3.5, -2.5, 0.3), (3.5, 2.5, 2.2))]
