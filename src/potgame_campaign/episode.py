@@ -14,9 +14,9 @@ Outcome (one line of ``episodes.jsonl``, see :func:`run_episode`):
   physics step) between a drone or the rod and a person or another drone
   (``contacts``: ``[a, b, first time]``);
 - ``crashed`` (the simulator's monitor: below 3 cm or tilted > 80 deg),
-  ``rod_broke``, ``left_arena`` (a drone centre outside the box of the
-  scenario's ``arena`` constraints, first time in ``left_arena_time_s``;
-  ``null``: the scenario has no arena);
+  ``rod_broke``, ``left_arena`` (the simulator's monitor: a drone's body
+  beyond a face of the box of one of the scenario's ``arena`` constraints,
+  first time in ``left_arena_time_s``; ``null``: the scenario has no arena);
 - ``deadline_misses``: cycles whose latency exceeded ``period_s``;
   ``modes``: cycles per planner mode after the cycle; ``statuses``: per
   solver status; ``latency_s``: p50/p95/max of the applied latencies.
@@ -112,10 +112,7 @@ def draw_episode(preset: Preset, base: adapter.BaseScene, seed: int, index: int)
 class OutcomeRecorder:
     """Accumulates clearance, collisions and the paths, one control step at a time."""
 
-    def __init__(self, arena=None):
-        # arena: (lower (3,), upper (3,)) box of the drone centres (m), or None
-        self.arena = arena
-        self.left_arena_t = None
+    def __init__(self):
         self.geometry: Dict[str, tuple] = {}
         self.min_clear: Dict[str, float] = {}
         self.inside_keepout_t = None
@@ -140,10 +137,6 @@ class OutcomeRecorder:
                     self.min_clear[name] = dist
                 if dist < radius and self.inside_keepout_t is None:
                     self.inside_keepout_t = rec.t
-        if self.arena is not None and self.left_arena_t is None:
-            lo, hi = self.arena
-            if any(np.any(dp[:3] < lo) or np.any(dp[:3] > hi) for dp in rec.drones.values()):
-                self.left_arena_t = rec.t
         for pair in rec.contacts:
             self.contacts.setdefault(pair, rec.t)
         if rec.t >= self._next_track - 1e-9:
@@ -184,12 +177,11 @@ def run_episode(preset: Preset, seed: int, index: int) -> tuple[dict, dict, dict
     draw = draw_episode(preset, base, seed, index)
     spec = adapter.episode_scenario(base, draw.starts, draw.goals, draw.named_people)
     config = effective_config(adapter.planner_config(data["planner"]), preset.latency)
-    arena = [c for c in spec.constraints if c.type == "arena"]
-    rec = OutcomeRecorder((np.max([c.lower for c in arena], axis=0),
-                           np.min([c.upper for c in arena], axis=0)) if arena else None)
+    rec = OutcomeRecorder()
     res = run_lockstep(spec, draw.named_people, config, preset.latency, data["time_limit_s"],
                        draw.disturbance, on_step=rec, sim_setup=rec.setup)
     mon = res.monitor
+    exits = mon["arena_exits"]
     lat = [c["latency_s"] for c in res.cycles if c["latency_s"] > 0]
     modes: Dict[str, int] = {}
     statuses: Dict[str, int] = {}
@@ -222,8 +214,8 @@ def run_episode(preset: Preset, seed: int, index: int) -> tuple[dict, dict, dict
         "crashed": bool(mon["crashed"]), "crash_reason": mon["crash_reason"],
         "rod_broke": bool(mon["rod_broke"]),
         "max_rod_error_m": _sig(mon["max_rod_error_m"]),
-        "left_arena": None if rec.arena is None else rec.left_arena_t is not None,
-        "left_arena_time_s": None if rec.left_arena_t is None else _sig(rec.left_arena_t),
+        "left_arena": mon["left_arena"],
+        "left_arena_time_s": _sig(min(e["t"] for e in exits.values())) if exits else None,
         "cycles": len(res.cycles),
         "deadline_misses": sum(1 for c in res.cycles
                                if c["latency_s"] > config.period_s + 1e-12),

@@ -1,26 +1,36 @@
-"""The campaign's arena watch: ``left_arena`` from the scenario's ``arena`` box."""
+"""The campaign's arena watch: ``left_arena`` from the simulator's monitor of the arena box."""
+from pathlib import Path
+
 import numpy as np
 
-from potgame_campaign.episode import OutcomeRecorder
-from potgame_campaign.lockstep import StepRecord
+from potgame_campaign import adapter
+from potgame_campaign.paths import TimedPath
 from potgame_campaign.stats import rates
 
-
-def _feed(rec, path):
-    for t, p in path:
-        rec(StepRecord(t, {"cf1": np.array(p, float), "cf2": np.array([0.0, 0.0, 1.0])},
-                       {}, []))
+ARENA_SCENARIO = (Path(__file__).resolve().parents[2]
+                  / "config/scenarios/rod_two_humans_arena.yaml")
 
 
-def test_a_drone_centre_outside_the_box_is_recorded_once_with_its_time():
-    box = (np.array([-1.0, -1.0, 0.3]), np.array([1.0, 1.0, 2.0]))
-    rec = OutcomeRecorder(box)
-    _feed(rec, [(0.0, [0.0, 0.0, 1.0]), (0.1, [0.0, 0.0, 0.29]), (0.2, [1.5, 0.0, 1.0])])
-    assert rec.left_arena_t == 0.1          # through the floor first
-    inside = OutcomeRecorder(box)
-    _feed(inside, [(0.0, [0.99, -0.99, 1.99]), (0.1, [-0.99, 0.99, 0.31])])
-    assert inside.left_arena_t is None
-    assert OutcomeRecorder().left_arena_t is None     # no arena: nothing watched
+def _episode_spec():
+    base = adapter.parse_base_scenario(ARENA_SCENARIO.read_text(), str(ARENA_SCENARIO))
+    walker = TimedPath.from_list([[0.0, 3.0, 0.0], [5.0, -2.0, 0.0]])
+    return base, adapter.episode_scenario(base, base.starts, base.goals, [("h1", walker)]), walker
+
+
+def test_the_episode_simulation_watches_the_scenarios_arena():
+    """The episode's world carries the box to the monitor; drones sent through the floor leave."""
+    base, spec, walker = _episode_spec()
+    with adapter.make_simulation(spec, [("h1", walker)]) as sim:
+        assert sim.monitor.summary().left_arena is False        # watched, inside
+        low = np.array(base.starts["cf1"]) - [0.0, 0.0, 0.9]     # 0.1 m, below z_min 0.3
+        for _ in range(480):
+            for n in sim.drone_names:
+                offset = low - base.starts["cf1"]
+                sim.set_setpoint(n, adapter.SimSetpoint.position_only(base.starts[n] + offset))
+            sim.step()
+        exits = sim.monitor.summary().arena_exits
+        assert set(exits) == {"cf1", "cf2"}
+        assert {e["face"] for e in exits.values()} == {"z_min"}
 
 
 def test_left_arena_gets_a_rate():
@@ -29,14 +39,7 @@ def test_left_arena_gets_a_rate():
 
 
 def test_the_arena_scenario_keeps_its_box_in_every_episode():
-    from pathlib import Path
-
-    from potgame_campaign import adapter
-    from potgame_campaign.paths import TimedPath
-    path = Path(__file__).resolve().parents[2] / "config/scenarios/rod_two_humans_arena.yaml"
-    base = adapter.parse_base_scenario(path.read_text(), str(path))
-    walker = TimedPath.from_list([[0.0, 3.0, 0.0], [5.0, -2.0, 0.0]])
-    spec = adapter.episode_scenario(base, base.starts, base.goals, [("h1", walker)])
+    _, spec, _ = _episode_spec()
     arena = [c for c in spec.constraints if c.type == "arena"]
     assert len(arena) == 1 and arena[0].agents == ["cf1", "cf2"]
     assert arena[0].lower == [-3.5, -2.5, 0.3] and arena[0].upper == [3.5, 2.5, 2.2]
