@@ -45,6 +45,7 @@ agents:
 constraints:
   - {type: fixed_distance, agents: [cf1, cf2], distance: 0.5, dims: [0, 1, 2]}
   - {type: cylinder_clearance, agents: [cf1, cf2], around: [h1], radius: 0.6, height: 2.0}
+  - {type: arena, agents: [cf1, cf2], min: [-2.0, -2.0, 0.3], max: [2.0, 2.0, 2.0]}
 """
 GOALS = {"cf1": (0.3, -0.25, 1.0), "cf2": (0.3, 0.25, 1.0)}
 
@@ -323,7 +324,11 @@ def test_bad_disturbance_parameter_exits_2_naming_it(tmp_path, param, message):
 
 
 def test_monitor_carries_the_rod_force_and_poses_are_measured(ros, tmp_path):
-    """Pose noise 1 cm: /cf1/pose scatters around the (hovering) true pose."""
+    """Pose noise 1 cm: /cf1/pose scatters around the (hovering) true pose.
+
+    The status also carries the per-rod measures, the drone pair distance,
+    the contacts and the arena watch (the drones hover inside the box).
+    """
     node, executor = ros
     monitor, poses = [], []
     node.create_subscription(String, "/sim/monitor",
@@ -350,8 +355,13 @@ def test_monitor_carries_the_rod_force_and_poses_are_measured(ros, tmp_path):
     for snap in running:
         assert snap["rod_force_n"] == pytest.approx(0.049, abs=0.002)   # half the 10 g rod
         assert snap["max_rod_force_n"] >= snap["rod_force_n"]
+        assert snap["rods"]["rod:cf1-cf2"]["force_n"] == snap["rod_force_n"]
+        assert snap["left_arena"] is False and snap["contacts"] == []
     summary = json.loads(summary_path.read_text())
     assert summary["max_rod_force_n"] == pytest.approx(0.049, abs=0.002)
+    assert summary["rods"]["rod:cf1-cf2"]["max_force_n"] == summary["max_rod_force_n"]
+    assert summary["min_drone_distance_m"] == pytest.approx(0.5, abs=0.005)
+    assert summary["left_arena"] is False and summary["arena_exits"] == {}
     z = np.array([p.pose.position.z for p in poses
                   if p.header.stamp.sec or p.header.stamp.nanosec])
     assert len(z) > 50, len(z)
