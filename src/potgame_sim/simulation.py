@@ -263,9 +263,12 @@ class Simulation:
 
     def _contact_pairs(self) -> list:
         """Named body pairs touching (contact distance <= 0) after the last physics step."""
+        points = pb.getContactPoints(physicsClientId=self.world.client)
+        if not points:
+            return []
         names, order = self._body_names, self._body_order
         pairs = set()
-        for pt in pb.getContactPoints(physicsClientId=self.world.client):
+        for pt in points:
             # PyBullet also lists points up to its contact threshold apart: touching
             # means a contact distance (index 8) of zero or less
             a, b = names.get(pt[1]), names.get(pt[2])
