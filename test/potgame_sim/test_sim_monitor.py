@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from potgame_sim import MonitorConfig, SafetyMonitor
+from potgame_sim import ArenaConfig, MonitorConfig, RodConfig, SafetyMonitor
 
 LEVEL = np.eye(3)
 
@@ -18,7 +18,7 @@ def _tilted(deg):
 def _monitor(**kw):
     return SafetyMonitor(MonitorConfig(**kw), ["cf1", "cf2"],
                          {"cf1": (1, 0, 1), "cf2": (1, 0.5, 1)}, ["h1", "h2"],
-                         [0.6, 0.6], [2.0, 2.0], rod_length=0.5)
+                         [0.6, 0.6], [2.0, 2.0], rods=[RodConfig(("cf1", "cf2"), length=0.5)])
 
 
 def test_clearance_and_human_distance():
@@ -42,15 +42,15 @@ def test_rod_error_and_break():
     m = _monitor(rod_break_m=0.03)
     a, b = np.array([0, 0, 1.0]), np.array([0, 0.52, 1.0])
     rod = np.array([[0, 0.01, 1.0], [0, 0.51, 1.0]])
-    m.update(0.0, np.array([a, b]), [LEVEL, LEVEL], None, (np.array([a, b]), rod))
+    m.update(0.0, np.array([a, b]), [LEVEL, LEVEL], None, [(np.array([a, b]), rod)])
     assert m.rod_error == pytest.approx(0.02)
-    assert m.pivot_separation == pytest.approx(0.01)
+    assert m.rods[0].separation == pytest.approx(0.01)
     assert not m.rod_broke
     rod_far = np.array([[0, 0.05, 1.0], [0, 0.55, 1.0]])
-    m.update(0.1, np.array([a, b]), [LEVEL, LEVEL], None, (np.array([a, b]), rod_far))
+    m.update(0.1, np.array([a, b]), [LEVEL, LEVEL], None, [(np.array([a, b]), rod_far)])
     assert m.rod_broke
     m.update(0.2, np.array([a, a + [0, 0.5, 0]]), [LEVEL, LEVEL], None,
-             (np.array([a, a + [0, 0.5, 0]]), np.array([a, a + [0, 0.5, 0]])))
+             [(np.array([a, a + [0, 0.5, 0]]), np.array([a, a + [0, 0.5, 0]]))])
     s = m.summary()
     assert s.rod_broke and s.rod_error_m == pytest.approx(0.0)        # latched
     assert s.max_rod_error_m == pytest.approx(0.02)
@@ -100,9 +100,9 @@ def test_rod_force_is_the_larger_joint_load_and_its_maximum_latches():
     pts = np.array([[0, 0, 1.0], [0, 0.5, 1.0]])
     drones = np.array([[0, 0, 1], [0, 0.5, 1]])
     assert m.summary().rod_force_n is None and m.snapshot()["max_rod_force_n"] is None
-    m.update(0.0, drones, [LEVEL, LEVEL], None, (pts, pts), [[0, 0.03, 0.04], [0, 0, 0.049]])
+    m.update(0.0, drones, [LEVEL, LEVEL], None, [(pts, pts)], [[[0, 0.03, 0.04], [0, 0, 0.049]]])
     assert m.rod_force == pytest.approx(0.05)                    # |(0, 0.03, 0.04)|
-    m.update(0.1, drones, [LEVEL, LEVEL], None, (pts, pts), [[0, 0, 0.049], [0, 0, 0.049]])
+    m.update(0.1, drones, [LEVEL, LEVEL], None, [(pts, pts)], [[[0, 0, 0.049], [0, 0, 0.049]]])
     s = m.summary()
     assert s.rod_force_n == pytest.approx(0.049) and s.max_rod_force_n == pytest.approx(0.05)
     snap = m.snapshot()
@@ -181,7 +181,7 @@ def test_rod_break_boundary(separation, broke):
     m = _monitor(rod_break_m=0.03)
     drones = np.array([[0, 0, 1.0], [0, 0.5, 1.0]])
     rod = drones + [[0, 0, separation], [0, 0, 0]]
-    m.update(0.0, drones, [LEVEL, LEVEL], None, (drones, rod))
+    m.update(0.0, drones, [LEVEL, LEVEL], None, [(drones, rod)])
     assert m.rod_broke is broke
     assert m.summary().max_pivot_separation_m == pytest.approx(separation)
 
@@ -242,7 +242,7 @@ def test_a_fresh_monitor_reports_nothing_measured():
     m = SafetyMonitor(MonitorConfig(), ["cf1"], {"cf1": (1, 0, 1)})
     s = m.summary()
     assert s.sim_time_s == 0.0 and s.arrival_time_s is None and s.crash_reason is None
-    assert m.pivot_separation is None and not s.arrived and s.phases == {}
+    assert m.rods == [] and not s.arrived and s.phases == {}
     m.update(0.5, np.array([[0.0, 0.0, 1.0]]), [LEVEL])
     s = m.summary()             # no humans, no rod: None, never inf
     assert s.min_clearance_m is None and s.min_clearance_margin_m is None
@@ -254,9 +254,9 @@ def test_snapshot_is_the_summary_rounded_under_the_published_keys():
     m = _monitor(goal_tolerance_m=0.01)
     drones = np.array([[0.1234567, 0.0, 1.0], [0.0, 0.5123456, 1.0]])
     humans = np.array([[1.7654321, 0.3, 1.0], [-2.2222222, 1.1111111, 1.0]])
-    pivots = (drones, drones + [[0, 0, 0.0123456], [0, 0, 0]])
+    pivots = [(drones, drones + [[0, 0, 0.0123456], [0, 0, 0]])]
     m.update(1.23456789, drones, [LEVEL, LEVEL], humans, pivots,
-             [[0, 0.0312345, 0.04], [0, 0, 0.049]], {"cf1": "streaming", "cf2": "hold"})
+             [[[0, 0.0312345, 0.04], [0, 0, 0.049]]], {"cf1": "streaming", "cf2": "hold"})
     s, snap = m.summary(), m.snapshot()
 
     def r5(v):
@@ -265,6 +265,11 @@ def test_snapshot_is_the_summary_rounded_under_the_published_keys():
             "min_clearance_m": r5(s.min_clearance_m),
             "min_clearance_margin_m": r5(s.min_clearance_margin_m),
             "min_human_distance_m": r5(s.min_human_distance_m),
+            "min_drone_distance_m": r5(s.min_drone_distance_m),
+            "drone_distances_m": {"cf1-cf2": r5(s.drone_distances_m["cf1-cf2"])},
+            "contacts": [], "left_arena": None, "arena_exits": {},
+            "rods": {"rod:cf1-cf2": {k: r5(v) if isinstance(v, float) else v
+                                     for k, v in s.rods["rod:cf1-cf2"].items()}},
             "rod_error_m": r5(s.rod_error_m), "max_rod_error_m": r5(s.max_rod_error_m),
             "rod_broke": s.rod_broke, "rod_force_n": r5(s.rod_force_n),
             "max_rod_force_n": r5(s.max_rod_force_n),
@@ -322,10 +327,10 @@ def test_rod_maxima_keep_the_largest_and_the_break_is_strictly_beyond_the_limit(
     rod = drones + [[0.004, 0.0, 0.003], [0.0, 0.0, 0.0]]
     sep = float(np.linalg.norm(drones - rod, axis=1).max())
     m = _monitor(rod_break_m=sep)
-    m.update(0.0, drones, [LEVEL, LEVEL], None, (drones, rod))
+    m.update(0.0, drones, [LEVEL, LEVEL], None, [(drones, rod)])
     assert not m.rod_broke                                   # exactly at the limit
-    m.update(0.1, drones, [LEVEL, LEVEL], None, (drones, drones))
-    assert m.summary().max_pivot_separation_m == pytest.approx(sep) and m.pivot_separation == 0
+    m.update(0.1, drones, [LEVEL, LEVEL], None, [(drones, drones)])
+    assert m.summary().max_pivot_separation_m == pytest.approx(sep) and m.rods[0].separation == 0
 
 
 def test_arrival_is_the_first_one_and_goal_errors_keep_updating_after_it():
@@ -347,13 +352,132 @@ def test_rod_load_in_flight_leaves_out_the_floor_phases():
     """Lifting the rod off the floor is not flight: its load counts only in max_rod_force_n."""
     m = _monitor(goal_tolerance_m=0.01)
     drones = np.array([[0.0, 0.0, 0.02], [0.5, 0.0, 0.02]])
-    pivots = (drones, drones)
-    m.update(0.1, drones, [LEVEL, LEVEL], None, pivots, [[0, 0, 0.3], [0, 0, 0.2]],
+    pivots = [(drones, drones)]
+    m.update(0.1, drones, [LEVEL, LEVEL], None, pivots, [[[0, 0, 0.3], [0, 0, 0.2]]],
              {"cf1": "taking_off", "cf2": "streaming"})
     assert m.summary().max_rod_force_n == pytest.approx(0.3)
     assert m.summary().max_rod_force_flight_n is None
-    m.update(0.2, drones + [0, 0, 1], [LEVEL, LEVEL], None, (drones + [0, 0, 1],) * 2,
-             [[0, 0, 0.05], [0, 0, 0.04]], {"cf1": "streaming", "cf2": "streaming"})
+    m.update(0.2, drones + [0, 0, 1], [LEVEL, LEVEL], None, [(drones + [0, 0, 1],) * 2],
+             [[[0, 0, 0.05], [0, 0, 0.04]]], {"cf1": "streaming", "cf2": "streaming"})
     s = m.summary()
     assert s.max_rod_force_n == pytest.approx(0.3)
     assert s.max_rod_force_flight_n == pytest.approx(0.05)
+
+
+# ---------------------------------------------- several rods, drone pairs, contacts, arena
+def test_drone_distances_per_pair_and_overall_match_a_hand_computation():
+    m = SafetyMonitor(MonitorConfig(), ["cf1", "cf2", "cf3"], {})
+    m.update(0.0, np.array([[0, 0, 1], [3, 4, 1], [0, 0, 3]]), [LEVEL] * 3)
+    m.update(0.1, np.array([[0, 0, 1], [1, 2, 3], [6, 8, 1]]), [LEVEL] * 3)
+    s = m.summary()
+    # cf1-cf2: min(5, 3); cf1-cf3: min(2, 10); cf2-cf3: min(sqrt(9 + 16 + 4), sqrt(25 + 36 + 4))
+    assert s.drone_distances_m == pytest.approx({"cf1-cf2": 3.0, "cf1-cf3": 2.0,
+                                                 "cf2-cf3": math.sqrt(29.0)})
+    assert s.min_drone_distance_m == pytest.approx(2.0)
+    assert m.snapshot()["min_drone_distance_m"] == 2.0
+
+
+def test_one_drone_has_no_drone_distance():
+    m = SafetyMonitor(MonitorConfig(), ["cf1"], {})
+    m.update(0.0, np.array([[0, 0, 1]]), [LEVEL])
+    assert m.summary().min_drone_distance_m is None and m.summary().drone_distances_m == {}
+
+
+def test_each_rod_is_watched_on_its_own_and_the_old_keys_are_the_aggregate():
+    rods = [RodConfig(("cf1", "cf2"), length=0.5), RodConfig(("cf3", "cf4"), length=0.4)]
+    m = SafetyMonitor(MonitorConfig(rod_break_m=0.03), ["cf1", "cf2", "cf3", "cf4"], {},
+                      rods=rods)
+    pos = np.array([[0, 0, 1], [0, 0.51, 1], [2, 0, 1], [2, 0.4, 1]], dtype=float)
+    pivots = [(pos[:2], pos[:2]), (pos[2:], pos[2:] + [[0, 0, 0.05], [0, 0, 0]])]
+    forces = [[[0, 0, 0.05], [0, 0, 0.05]], [[0, 0, 0.2], [0, 0, 0.1]]]
+    m.update(0.0, pos, [LEVEL] * 4, None, pivots, forces)
+    s = m.summary()
+    a, b = s.rods["rod:cf1-cf2"], s.rods["rod:cf3-cf4"]
+    assert a["error_m"] == pytest.approx(0.01) and not a["broke"]
+    assert b["error_m"] == pytest.approx(0.0) and b["broke"]             # 5 cm at one end
+    assert a["max_force_n"] == pytest.approx(0.05) and b["max_force_n"] == pytest.approx(0.2)
+    assert b["drones"] == ["cf3", "cf4"] and b["length_m"] == 0.4
+    assert s.rod_error_m == pytest.approx(0.01) and s.rod_broke
+    assert s.max_rod_force_n == pytest.approx(0.2)
+    assert s.max_pivot_separation_m == pytest.approx(0.05)
+
+
+def test_rod_load_in_flight_counts_only_the_rods_own_drones():
+    rods = [RodConfig(("cf1", "cf2")), RodConfig(("cf3", "cf4"))]
+    m = SafetyMonitor(MonitorConfig(), ["cf1", "cf2", "cf3", "cf4"], {}, rods=rods)
+    pos = np.zeros((4, 3)) + [0, 0, 1]
+    m.update(0.0, pos, [LEVEL] * 4, None, None, [[[0, 0, 0.1]] * 2, [[0, 0, 0.2]] * 2],
+             {"cf1": "streaming", "cf2": "streaming", "cf3": "landing", "cf4": "streaming"})
+    s = m.summary()
+    assert s.rods["rod:cf1-cf2"]["max_force_flight_n"] == pytest.approx(0.1)
+    assert s.rods["rod:cf3-cf4"]["max_force_flight_n"] is None
+    assert s.max_rod_force_flight_n == pytest.approx(0.1)
+
+
+def test_contacts_keep_the_first_time_of_each_pair():
+    m = _monitor()
+    pos = np.array([[0, 0, 1], [0, 0.5, 1]])
+    m.update(0.1, pos, [LEVEL, LEVEL], contacts=[("cf1", "h1")])
+    m.update(0.2, pos, [LEVEL, LEVEL], contacts=[("cf1", "h1"), ("rod:cf1-cf2", "h2")])
+    m.update(0.3, pos, [LEVEL, LEVEL])
+    assert m.summary().contacts == [["cf1", "h1", 0.1], ["rod:cf1-cf2", "h2", 0.2]]
+
+
+BOX = ((-1.0, -2.0, 0.5), (1.0, 2.0, 2.0))
+HALF = (0.06, 0.0125)
+
+
+def _arena_monitor():
+    return SafetyMonitor(MonitorConfig(), ["cf1", "cf2"], {},
+                         arenas=[ArenaConfig(("cf1",), *BOX)], drone_half_extents=HALF)
+
+
+@pytest.mark.parametrize("axis, side, face", [(0, 0, "x_min"), (0, 1, "x_max"), (1, 0, "y_min"),
+                                              (1, 1, "y_max"), (2, 0, "z_min"), (2, 1, "z_max")])
+@pytest.mark.parametrize("beyond", [EPS, -EPS])
+def test_arena_exit_is_the_body_crossing_a_face(axis, side, face, beyond):
+    """The body's edge (centre +- 0.06 m horizontally, +- 0.0125 m vertically) just out / in."""
+    half = HALF[0] if axis < 2 else HALF[1]
+    p = np.array([0.0, 0.0, 1.0])
+    wall = BOX[side][axis]
+    if side == 0:
+        p[axis] = wall + half - beyond          # body's low edge at wall - beyond
+    else:
+        p[axis] = wall - half + beyond          # body's high edge at wall + beyond
+    m = _arena_monitor()
+    m.update(0.0, np.array([[0.0, 0.0, 1.0]]).repeat(2, axis=0), [LEVEL] * 2)
+    far = np.array([[5.0, 5.0, 5.0]])            # cf2 is in no arena: never an exit
+    m.update(0.25, np.vstack([p, far]), [LEVEL] * 2)
+    s = m.summary()
+    if beyond > 0:
+        assert s.left_arena and s.arena_exits == {"cf1": {"t": 0.25, "face": face}}
+    else:
+        assert s.left_arena is False and s.arena_exits == {}
+
+
+def test_arena_exit_latches_the_first_time_and_face():
+    m = _arena_monitor()
+    m.update(0.1, np.array([[1.5, 0.0, 1.0], [0, 0, 1]]), [LEVEL] * 2)
+    m.update(0.2, np.array([[0.0, 0.0, 3.0], [0, 0, 1]]), [LEVEL] * 2)
+    assert m.summary().arena_exits == {"cf1": {"t": 0.1, "face": "x_max"}}
+
+
+def test_the_most_crossed_face_names_a_corner_exit():
+    m = _arena_monitor()
+    m.update(0.1, np.array([[1.1, 2.5, 1.0], [0, 0, 1]]), [LEVEL] * 2)
+    assert m.summary().arena_exits["cf1"]["face"] == "y_max"
+
+
+def test_below_the_arena_floor_is_no_exit_while_on_the_ground():
+    m = _arena_monitor()
+    on_floor = np.array([[0.0, 0.0, 0.02], [0, 0, 1]])
+    m.update(0.0, on_floor, [LEVEL] * 2, phases={"cf1": "on_ground", "cf2": "streaming"})
+    m.update(0.1, on_floor, [LEVEL] * 2, phases={"cf1": "taking_off", "cf2": "streaming"})
+    assert m.summary().arena_exits == {}
+    m.update(0.2, on_floor + [0, 0, 0.2], [LEVEL] * 2,
+             phases={"cf1": "streaming", "cf2": "streaming"})
+    assert m.summary().arena_exits == {"cf1": {"t": 0.2, "face": "z_min"}}
+
+
+def test_without_an_arena_left_arena_is_none():
+    assert _monitor().summary().left_arena is None and _monitor().snapshot()["left_arena"] is None
