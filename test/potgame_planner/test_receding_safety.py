@@ -130,6 +130,19 @@ def test_evasion_keeps_clear_of_people_and_prefers_the_goal_when_safe():
     assert ev.safe and ev.velocity[0] == pytest.approx(1.2)
 
 
+def test_evasion_inside_a_keepout_takes_the_quickest_way_out():
+    """Already inside a (margin-inflated) keep-out, every candidate "enters" at
+    once and the window's worst clearance is the present one for all: the
+    choice must still be the way out, not an arbitrary candidate."""
+    drones, still = _pair(), {n: np.zeros(3) for n in ("cf1", "cf2")}
+    goals = {n: p + [4.0, 0, 0] for n, p in drones.items()}
+    person = [Person(np.array([0.3, -0.9]), np.array([0.0, 0.0]), RADIUS + 0.25)]
+    ev = choose_evasion(drones, still, goals, person, 1.2, 3.0, 2.0, 0.1)
+    assert not ev.safe and ev.violation_s == 0.0
+    away = np.array([-0.3, 0.9]) / np.hypot(0.3, 0.9)
+    assert ev.velocity[:2] @ away > 0.9 * 1.2        # straight out, at full speed
+
+
 def test_evasion_stays_in_the_arena():
     # the walker comes head-on slightly left of centre: the natural escape is
     # to the right (-y), which the arena's wall 0.5 m away forbids

@@ -19,8 +19,11 @@ current velocity to the candidate:
    over the whole window, the one that ends closest to the goals wins, so
    the evasion keeps making progress when it can;
 3. if none does, the one that enters a keep-out latest wins (it buys the
-   most time for the next cycles' solves), ties broken by the largest
-   worst-case clearance (the least-violating escape).
+   most time for the next cycles' solves), ties broken by the least total
+   penetration into the keep-outs over the window (the quickest way out
+   when the drones are inside one already: every candidate then "enters"
+   at once, and the worst-case clearance, set by the present, ties them
+   all).
 
 Scoring by the window's minimum clearance alone (the first version) let
 the drones run ahead of a group walking slightly faster than they fly:
@@ -219,8 +222,12 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
         idx = np.flatnonzero(safe)
         best = int(idx[np.argmin(progress[idx])])
     else:
+        # the latest entry buys the next solves the most time; among equally late
+        # ones (e.g. all at once: the drones are inside already) the least total
+        # penetration over the window, i.e. the quickest way out
         latest = np.flatnonzero(first_bad == first_bad.max())
-        best = int(latest[np.argmax(clearance[latest])])
+        penetration = np.clip(-clear[latest], 0.0, None).sum(axis=1)
+        best = int(latest[np.argmin(penetration)])
     c = float(clearance[best])
     when = math.inf if first_bad[best] >= len(times) else float(times[first_bad[best]])
     return Evasion(cand[best].copy(), c, c >= 0, when)
