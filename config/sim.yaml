@@ -33,6 +33,9 @@ sim_node:
     connect_timeout_s: 30.0
     human_speed_mps: 1.0        # all humans (<= 1.5); per human: humans.<name>.speed_mps
     human_start_delay_s: 0.0    # humans wait this long before walking
+    # YAML/JSON file: person name -> [[t, x, y], ...] (s, m, m) knots of a timed
+    # walk (pauses allowed), followed instead of start -> goal; empty = none.
+    human_paths_file: ""
     rod_mass_kg: 0.01
     # The Crazyflie firmware's commander watchdog, s of sim time after the last
     # streamed setpoint: level attitude, altitude kept (x/y drift) ...

@@ -15,23 +15,14 @@ is absorbed here:
   same agents and constraints needs no new build: 1.6 ms instead of 0.6 s,
   18 s for the first altro compile);
 - :func:`make_simulation`: the :class:`~potgame_sim.Simulation` of an episode,
-  with the people driven along time-stamped paths;
+  with the people driven along time-stamped paths
+  (``HumanConfig.timed_path``: :class:`~potgame_sim.humans.TimedPath`);
 - :func:`to_sim_setpoint`, :func:`drone_pose`, :func:`human_pose`: what the
   ROS conversions do on the wire, without ROS;
 - :func:`contacts`: physical contact pairs from PyBullet.
 
 Hooks used (and what the simulator should offer instead)
 --------------------------------------------------------
-People follow a :class:`~potgame_campaign.paths.TimedPath` (stop-and-go
-needs pauses, which ``HumanConfig``'s constant-speed ``waypoints`` cannot
-express).  The simulator has no option for that yet, so after building the
-:class:`~potgame_sim.Simulation` this module replaces each
-``sim.humans[name].path`` (a :class:`~potgame_sim.humans.WalkPath`) by the
-timed path: :class:`~potgame_sim.humans.HumanBody` only calls
-``path.at(t) -> (position, velocity, heading)``.  Wanted in the simulator:
-``HumanConfig.timed_path`` (knots ``(t, x, y)``), also readable from a file
-by ``sim_node`` for the ROS replay.
-
 Contacts are read with ``pybullet.getContactPoints`` on the body ids the
 simulation holds (``sim.world.client``, ``sim.drones[n].body``,
 ``sim.humans[n].body``, ``sim.rod.body``).  Wanted in the simulator:
@@ -151,7 +142,7 @@ def episode_scenario(base: BaseScene, starts: Mapping[str, np.ndarray],
 
     Parameters
     ----------
-    people : sequence of (name, :class:`~potgame_campaign.paths.TimedPath`)
+    people : sequence of (name, :class:`~potgame_sim.humans.TimedPath`)
     """
     src = {a.name: a for a in base.spec.agents}
     agents: List[AgentSpec] = []
@@ -237,15 +228,12 @@ def make_simulation(spec: ScenarioSpec, people: Sequence[tuple],
     disturbance : mapping, optional
         :class:`potgame_sim.DisturbanceConfig` fields.
     """
-    speeds = {name: min(max(path.max_speed(), 0.1), 1.5) for name, path in people}
-    cfg = world_config_from_scenario(spec, human_speed_mps=speeds,
+    cfg = world_config_from_scenario(spec,
                                      disturbance=DisturbanceConfig(**dict(disturbance or {})))
-    sim = Simulation(cfg)
-    for name, path in people:
-        body = sim.humans[name]
-        body.path = path            # the hook: HumanBody only calls path.at(t)
-        body.update(sim.time)
-    return sim
+    knots = {name: tuple(map(tuple, path.to_list())) for name, path in people}
+    for h in cfg.humans:
+        h.timed_path = knots[h.name]
+    return Simulation(cfg)
 
 
 def person_geometry(sim: Simulation) -> Dict[str, tuple]:

@@ -1,7 +1,7 @@
 """Families of human behaviour: scripted people who do not react to the drones.
 
 Every family turns a random generator and its parameter ranges into one or
-more people, each a :class:`~potgame_campaign.paths.TimedPath` plus the
+more people, each a :class:`~potgame_sim.humans.TimedPath` plus the
 parameters drawn for it.  Ranges are ``[low, high]`` (uniform draws; equal
 ends = a constant); angles in degrees, distances in m, speeds in m/s, times
 in s.  Geometry is relative to the drones' **corridor**: from the centroid
@@ -63,7 +63,9 @@ from typing import Callable, Dict, List, Mapping, Sequence
 
 import numpy as np
 
-from .paths import TimedPath, walk
+from potgame_sim.humans import TimedPath
+
+from .paths import walk
 
 SINGLE = ("crossing", "head_on", "overtaking", "standing", "stop_and_go", "sudden_turn")
 """Families of one person (the default ``members`` of ``mixed``)."""

@@ -86,13 +86,44 @@ class DroneConfig:
         _number(f"{prefix}.goal_yaw", self.goal_yaw)
 
 
+def check_knots(field_name: str, knots, error=ConfigError) -> tuple:
+    """Knots ``(t, x, y)`` of a timed human path, checked; as a tuple of float triples.
+
+    Rules: at least one knot; every knot three finite numbers (s, m, m);
+    times strictly increasing; no leg faster than :data:`MAX_HUMAN_SPEED`.
+
+    Raises
+    ------
+    ConfigError
+        (or ``error(field, message)``) naming ``field_name[k]`` of the bad knot.
+    """
+    if isinstance(knots, (str, bytes, dict)) or not isinstance(knots, (list, tuple)):
+        raise error(field_name, f"expected a list of [t, x, y] knots, got {knots!r}")
+    if not knots:
+        raise error(field_name, "needs at least one [t, x, y] knot")
+    out = tuple(tuple(F.vector(f"{field_name}[{k}]", knot, 3, error=error))
+                for k, knot in enumerate(knots))
+    for k in range(1, len(out)):
+        (t0, x0, y0), (t1, x1, y1) = out[k - 1], out[k]
+        if not t1 > t0:
+            raise error(f"{field_name}[{k}]", f"time {t1:g} s must be after the previous "
+                                              f"knot's {t0:g} s (times increase strictly)")
+        speed = math.hypot(x1 - x0, y1 - y0) / (t1 - t0)
+        if speed > MAX_HUMAN_SPEED * (1.0 + 1e-9):
+            raise error(f"{field_name}[{k}]", f"reaching it walks at {speed:.3g} m/s, "
+                                              f"above the {MAX_HUMAN_SPEED:g} m/s limit")
+    return out
+
+
 @dataclass
 class HumanConfig:
     """A scripted, kinematic human: a vertical cylinder standing on the ground.
 
     The human walks at constant ``speed_mps`` from ``start`` through the
-    ``waypoints`` to ``goal`` and then stands still. It does not react to the
-    drones.
+    ``waypoints`` to ``goal`` and then stands still -- or, with
+    ``timed_path``, follows those time-stamped knots (pauses included; then
+    ``start``, ``goal``, ``waypoints``, ``speed_mps`` and ``start_delay_s``
+    are not used). It does not react to the drones.
 
     Attributes
     ----------
@@ -110,6 +141,12 @@ class HumanConfig:
         Cylinder height in m; the body centre is at ``height / 2``.
     start_delay_s : float
         Sim time in s the human waits at ``start`` before walking.
+    timed_path : tuple of tuple, each ``(t, x, y)``, optional
+        Knots of a piecewise-linear walk (:class:`potgame_sim.humans.TimedPath`):
+        sim time in s (finite, strictly increasing, at least one knot) and
+        horizontal position in m; the human stands at the first knot until
+        its time and at the last one after it, and walks no faster than
+        :data:`MAX_HUMAN_SPEED` between knots (:func:`check_knots`).
     """
 
     name: str
@@ -120,10 +157,13 @@ class HumanConfig:
     radius: float = math.sqrt(0.4)
     height: float = 2.0
     start_delay_s: float = 0.0
+    timed_path: tuple | None = None
 
     def validate(self, prefix: str) -> None:
         """Raise :class:`ConfigError` on a bad field (``prefix`` names self)."""
         _name(f"{prefix}.name", self.name)
+        if self.timed_path is not None:
+            self.timed_path = check_knots(f"{prefix}.timed_path", self.timed_path)
         _vector(f"{prefix}.start", self.start, 2)
         _vector(f"{prefix}.goal", self.goal, 2)
         if not isinstance(self.waypoints, (list, tuple)):

@@ -11,12 +11,15 @@ check them again as part of the world (e.g. ``rates.physics_rate_hz``).
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
-from typing import Any, Callable, Dict, Tuple
+from pathlib import Path
+from typing import Any, Callable, Dict, Sequence, Tuple
+
+import yaml
 
 from potgame_shared import fields as F
 
 from .config import (MAX_HUMAN_SPEED, ConfigError, DisturbanceConfig, HumanConfig,
-                     MonitorConfig, RatesConfig, RodConfig)
+                     MonitorConfig, RatesConfig, RodConfig, check_knots)
 from .commander import SHUTDOWN_TIMEOUT_S, STABILIZE_TIMEOUT_S
 
 COMMAND_INTERFACES = ("standard", "crazyswarm2")
@@ -70,6 +73,12 @@ class SimNodeConfig:
         (``humans.<name>.speed_mps`` overrides it per human).
     human_start_delay_s : float
         Sim time (s, >= 0) the humans stand at their start before walking.
+    human_paths_file : str
+        YAML or JSON file mapping person names of the scenario to the knots
+        ``[[t, x, y], ...]`` of a timed walk (``HumanConfig.timed_path``; read
+        by :func:`load_human_paths`); those people follow it (no start delay,
+        no speed: the knots hold both), the others walk start -> goal.
+        Empty = nobody follows a timed walk.
     rod_mass_kg : float
         Mass of the carried rod, kg (:class:`~potgame_sim.config.RodConfig`).
     watchdog_stabilize_s, watchdog_shutdown_s : float
@@ -131,6 +140,9 @@ class SimNodeConfig:
     human_start_delay_s: float = _param(
         HumanConfig.start_delay_s, "sim time the humans stand at their start before walking",
         minimum=0)
+    human_paths_file: str = _param(
+        "", "YAML/JSON: person name -> [[t, x, y], ...] knots of a timed walk, "
+            "followed instead of start -> goal (empty = none)")
     rod_mass_kg: float = _param(RodConfig.mass, "mass of the carried rod", above=0)
     watchdog_stabilize_s: float = _param(
         STABILIZE_TIMEOUT_S, "firmware watchdog: no streamed setpoint for this long (sim "
@@ -202,3 +214,41 @@ class SimNodeConfig:
                               f"({self.watchdog_stabilize_s:g}), got "
                               f"{self.watchdog_shutdown_s:g}")
         return self
+
+
+def load_human_paths(path: str, people: Sequence[str]) -> Dict[str, tuple]:
+    """The timed walks of ``human_paths_file``: ``{name: ((t, x, y), ...)}``.
+
+    Parameters
+    ----------
+    path : str
+        A YAML (or JSON) mapping of person name to a list of ``[t, x, y]``
+        knots (s, m, m; :func:`~potgame_sim.config.check_knots`).
+    people : sequence of str
+        The scenario's people: every name of the file must be one of them.
+
+    Raises
+    ------
+    ConfigError
+        One line naming ``human_paths_file`` (and the person and knot, e.g.
+        ``human_paths_file[h1][2]``), the file's path in the message.
+    """
+    def error(field_name, message):
+        return ConfigError(field_name, f"{message} (in {path})")
+
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except OSError as e:
+        raise error("human_paths_file", f"cannot read: {e.strerror or e}") from None
+    except (yaml.YAMLError, UnicodeDecodeError):
+        raise error("human_paths_file", "not valid YAML or JSON") from None
+    if not isinstance(data, dict):
+        raise error("human_paths_file", "expected a mapping of person name -> "
+                                        "[[t, x, y], ...]")
+    out = {}
+    for name, knots in data.items():
+        if name not in people:
+            raise error(f"human_paths_file[{name}]", f"no such person in the scenario "
+                        f"(people: {', '.join(people) or 'none'})")
+        out[name] = check_knots(f"human_paths_file[{name}]", knots, error=error)
+    return out

@@ -42,7 +42,7 @@ from .controller import CascadedController, ControllerGains
 from .crazyflie import CrazyflieParams
 from .disturbances import Disturbances
 from .drone_body import DroneBody, DroneState
-from .humans import HumanBody, WalkPath
+from .humans import HumanBody, path_for
 from .monitor import SafetyMonitor
 from .rod import Rod
 from .rotations import matrix_to_yaw
@@ -130,8 +130,7 @@ class Simulation:
         self.human_names = [h.name for h in config.humans]
         self.humans: dict[str, HumanBody] = {}
         for h in config.humans:
-            path = WalkPath(h.start, h.goal, h.waypoints, h.speed_mps, h.start_delay_s)
-            self.humans[h.name] = HumanBody(cid, path, h.radius, h.height)
+            self.humans[h.name] = HumanBody(cid, path_for(h), h.radius, h.height)
         self.monitor = SafetyMonitor(
             config.monitor, self.drone_names, {d.name: d.goal for d in config.drones},
             self.human_names, [h.radius for h in config.humans],

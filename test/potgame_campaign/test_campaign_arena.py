@@ -32,7 +32,7 @@ def test_the_arena_scenario_keeps_its_box_in_every_episode():
     from pathlib import Path
 
     from potgame_campaign import adapter
-    from potgame_campaign.paths import TimedPath
+    from potgame_sim.humans import TimedPath
     path = Path(__file__).resolve().parents[2] / "config/scenarios/rod_two_humans_arena.yaml"
     base = adapter.parse_base_scenario(path.read_text(), str(path))
     walker = TimedPath.from_list([[0.0, 3.0, 0.0], [5.0, -2.0, 0.0]])

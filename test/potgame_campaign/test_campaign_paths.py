@@ -1,8 +1,9 @@
-"""Time-stamped paths: pauses hold still, walking legs keep their speed."""
+"""The campaign's walks: pauses hold still, walking legs keep their speed."""
 import numpy as np
 import pytest
 
-from potgame_campaign.paths import TimedPath, walk
+from potgame_campaign.paths import walk
+from potgame_sim.humans import TimedPath
 
 
 def test_walk_with_pause_stands_still_then_resumes():
@@ -35,8 +36,8 @@ def test_path_is_continuous_and_round_trips():
         assert np.allclose(again.at(t)[0], path.at(t)[0])
 
 
-def test_bad_knots_are_refused():
-    with pytest.raises(ValueError, match="decrease"):
-        TimedPath([0, 2, 1], [[0, 0], [1, 0], [2, 0]])
-    with pytest.raises(ValueError, match="non-finite"):
-        TimedPath([0, 1], [[0, 0], [np.nan, 0]])
+def test_repeated_points_add_no_knot():
+    # a zero-length leg would repeat a knot time, which a timed path refuses
+    path = walk([[0, 0], [0, 0], [1, 0], [1, 0]], 0.5, 0.0, [(2, 1.0)])
+    assert np.all(np.diff(path.times) > 0)
+    assert path.duration == pytest.approx(3.0) and np.allclose(path.end, [1, 0])

@@ -56,7 +56,11 @@ when the run starts.
 Parameters: one per field of :class:`potgame_sim.node_config.SimNodeConfig`
 (the one source of their defaults and descriptions; ``config/sim.yaml`` lists
 them), plus ``humans.<name>.speed_mps`` per human of the scenario.  A
-parameter the node does not declare (a typo) is refused.
+parameter the node does not declare (a typo) is refused.  ``human_paths_file``
+gives people of the scenario a scripted, time-stamped walk (knots ``[t, x,
+y]``, e.g. a campaign episode's; :func:`potgame_sim.node_config.load_human_paths`):
+a name that is not a person of the scenario or a bad knot exits 2 with one
+line naming it.
 
 Disturbances (``disturbance.*`` parameters, all off by default; see
 :mod:`potgame_sim.disturbances`): a steady wind force and Ornstein-Uhlenbeck
@@ -117,7 +121,7 @@ from potgame_shared.ros.share import default_scenario_path
 from potgame_shared.ros.stamps import time_msg
 
 from ..config import MAX_HUMAN_SPEED, ConfigError, MonitorConfig, RatesConfig, RodConfig
-from ..node_config import SimNodeConfig
+from ..node_config import SimNodeConfig, load_human_paths
 from ..pacing import Pacer
 from ..scenario_adapter import world_config_from_scenario
 from ..simulation import Simulation
@@ -228,8 +232,11 @@ class SimNode(Node):
                                   arrival_dwell_s=cfg.arrival_dwell_s),
             gui=cfg.gui, disturbance=cfg.disturbance)
         world.start_on_ground = cfg.start_on_ground
+        timed = (load_human_paths(cfg.human_paths_file, [p.name for p in spec.people])
+                 if cfg.human_paths_file else {})
         for h in world.humans:
             h.start_delay_s = cfg.human_start_delay_s
+            h.timed_path = timed.get(h.name)
         return world.validate()
 
     def _make_interfaces(self) -> None:
