@@ -5,6 +5,7 @@ Usage::
     python -m potgame_campaign PRESET.yaml [--episodes N] [--seed S]
         [--workers K | --scheduler tcp://HOST:PORT] [--out DIR] [--resume]
     python -m potgame_campaign replay OUT/episodes.jsonl --episode K [--plot PNG]
+        [--ros [--ros-out DIR] [--domain-id D]]
 
 Output folder (default ``out/campaign/<preset name>``):
 
@@ -16,6 +17,12 @@ Output folder (default ``out/campaign/<preset name>``):
 - ``tracks/episode_NNNNN.npz``: the sampled paths;
 - ``summary.json``, ``clearance_hist.png``, ``outcomes_per_family.png``,
   ``solve_time_cdf.png``, ``gallery/episode_NNNNN.png`` (the worst episodes).
+
+``replay`` re-runs one episode from its seed in lockstep, or with ``--ros``
+through the real ``sim_node`` + ``planner_node`` over DDS
+(:mod:`potgame_campaign.ros.replay`, loaded by name only then, so that the
+rest of the campaign needs no ROS), and prints the replayed and the stored
+outcome as one JSON line.
 
 Exit status: 0 done without safety failures; 1 some episode collided,
 crashed or broke the rod (or an episode raised); 2 bad input (preset, output
@@ -58,12 +65,27 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _replay_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog=f"{PROG} replay",
-                                description="Re-run one episode of a campaign in lockstep.")
+    p = argparse.ArgumentParser(prog=f"{PROG} replay", description="Re-run one episode of "
+                                "a campaign in lockstep, or through the ROS nodes (--ros).")
     p.add_argument("episodes_jsonl", help="OUT/episodes.jsonl of a campaign")
     p.add_argument("--episode", type=int, required=True, help="episode index")
     p.add_argument("--plot", help="write the top-view paths to this PNG")
+    p.add_argument("--ros", action="store_true", help="fly it through sim_node + planner_node "
+                   "(+ guardian_node) over DDS, in real time")
+    p.add_argument("--ros-out", help="--ros: the run's folder (scenario, human paths, node "
+                   "logs, demo.mcap; default OUT/ros_replay/episode_NNNNN)")
+    p.add_argument("--domain-id", type=int, help="--ros: ROS_DOMAIN_ID (default: the demo "
+                   "runner's, 60 + pid %% 40)")
     return p
+
+
+ROS_REPLAY = "potgame_campaign.ros.replay"
+"""The ROS layer of ``replay --ros``, imported by name only when asked for."""
+
+OUTCOME_KEYS = ("family", "arrived", "arrival_time_s", "end", "collision", "crashed",
+                "rod_broke", "clearance", "min_clearance_margin_m", "deadline_misses", "modes")
+"""What ``replay`` prints of the replayed and the stored outcome."""
+SAME_OUTCOME_KEYS = ("arrived", "collision", "crashed")
 
 
 class _ArgError(Exception):
@@ -250,16 +272,30 @@ def replay(args) -> int:
         preset = preset_from_data(meta["preset"])
     except PresetError as e:
         raise InputError(f"{meta_path}: {e}") from None
-    record, _, track = run_episode(preset, stored["seed"], stored["index"])
-    if args.plot:
-        from .report import episode_paths
-        episode_paths(track, record, Path(args.plot))
-    keys = ("family", "arrived", "arrival_time_s", "end", "collision", "crashed", "rod_broke",
-            "min_clearance_margin_m", "deadline_misses", "modes")
-    print(json.dumps({"replayed": {k: record[k] for k in keys},
-                      "stored": {k: stored[k] for k in keys},
-                      "same_outcome": all(record[k] == stored[k]
-                                          for k in ("arrived", "collision", "crashed"))}))
+    if args.ros:
+        if args.domain_id is not None and not 0 <= args.domain_id <= 101:
+            raise InputError(f"--domain-id: must be in 0..101, got {args.domain_id}")
+        import importlib
+        ros = importlib.import_module(ROS_REPLAY)
+        run_dir = Path(args.ros_out or path.parent / "ros_replay" / f"episode_{args.episode:05d}")
+        try:
+            record = ros.replay_ros(preset, stored["seed"], stored["index"], run_dir,
+                                    args.domain_id, Path(args.plot) if args.plot else None,
+                                    log=lambda m: print(m, file=sys.stderr, flush=True))
+        except ros.DemoError as e:
+            print(f"{PROG} replay --ros: {e}", file=sys.stderr)
+            return EXIT_SAFETY
+        extra = {"ros": record["ros"]}
+    else:
+        record, _, track = run_episode(preset, stored["seed"], stored["index"])
+        if args.plot:
+            from .report import episode_paths
+            episode_paths(track, record, Path(args.plot))
+        extra = {}
+    print(json.dumps({"replayed": {k: record.get(k) for k in OUTCOME_KEYS},
+                      "stored": {k: stored.get(k) for k in OUTCOME_KEYS},
+                      "same_outcome": all(record[k] == stored[k] for k in SAME_OUTCOME_KEYS),
+                      "mode": "ros" if args.ros else "lockstep", **extra}))
     return EXIT_SAFETY if record["collision"] or record["crashed"] else EXIT_OK
 
 
