@@ -1,7 +1,9 @@
 """Randomized closed-loop safety campaigns: planner and simulator in lockstep, on Dask.
 
 This package sits above :mod:`potgame_planner` and :mod:`potgame_sim` (it
-imports both; neither imports it) and uses no ROS:
+imports both; neither imports it) and uses no ROS outside its ``ros/``
+subpackage (:mod:`potgame_campaign.ros.replay`: ``replay --ros``, one
+episode through the ROS nodes):
 
 - :mod:`~potgame_campaign.adapter`: the one module that touches the planner's
   and the simulator's APIs;
