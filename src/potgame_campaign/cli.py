@@ -272,6 +272,8 @@ def replay(args) -> int:
         preset = preset_from_data(meta["preset"])
     except PresetError as e:
         raise InputError(f"{meta_path}: {e}") from None
+    if not args.ros and (args.ros_out is not None or args.domain_id is not None):
+        raise InputError("--ros-out/--domain-id: only with --ros")
     if args.ros:
         if args.domain_id is not None and not 0 <= args.domain_id <= 101:
             raise InputError(f"--domain-id: must be in 0..101, got {args.domain_id}")

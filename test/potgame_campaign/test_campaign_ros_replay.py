@@ -207,7 +207,7 @@ def test_overlapping_bodies_are_found():
     assert ("cf1", "cf2") in body_overlaps(close, {}, {}, ())
 
 
-def test_replay_ros_bad_domain_id_is_one_line(tmp_path, capsys):
+def test_replay_bad_ros_options_are_one_line(tmp_path, capsys):
     jsonl = tmp_path / "episodes.jsonl"
     jsonl.write_text(json.dumps({"index": 0, "seed": 0}) + "\n")
     (tmp_path / "campaign.json").write_text(json.dumps(
@@ -216,3 +216,7 @@ def test_replay_ros_bad_domain_id_is_one_line(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2
     assert err == "potgame campaign: --domain-id: must be in 0..101, got 300\n"
+    code = cli.main(["replay", str(jsonl), "--episode", "0", "--domain-id", "42"])
+    assert code == 2
+    assert capsys.readouterr().err == ("potgame campaign: --ros-out/--domain-id: only with "
+                                       "--ros\n")

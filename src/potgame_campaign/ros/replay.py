@@ -50,7 +50,7 @@ from potgame_sim.crazyflie import CrazyflieParams
 from potgame_sim.config import RodConfig
 
 from .. import adapter
-from ..episode import OutcomeRecorder, draw_episode
+from ..episode import OutcomeRecorder, _sig, draw_episode
 from ..lockstep import StepRecord
 from ..preset import Preset
 
@@ -157,10 +157,6 @@ def measure_recording(mcap_path, drones: List[str], geometry: Dict[str, tuple],
     return out
 
 
-def _sig(x, digits: int = 6):
-    return None if x is None or not math.isfinite(x) else float(f"{x:.{digits}g}")
-
-
 def replay_ros(preset: Preset, seed: int, index: int, out_dir, domain_id: Optional[int] = None,
                plot: Optional[Path] = None, log=print) -> dict:
     """Fly episode ``index`` of the campaign ``(preset, seed)`` through the ROS nodes.
@@ -189,7 +185,7 @@ def replay_ros(preset: Preset, seed: int, index: int, out_dir, domain_id: Option
     Raises
     ------
     potgame_planner.ros.demo.DemoError
-        A node is missing or failed to start.
+        A node is missing or failed to start, or the recording holds no poses.
     """
     data = preset.data
     base = adapter.parse_base_scenario(data["base_scenario_text"], data["base_scenario"])
@@ -215,8 +211,11 @@ def replay_ros(preset: Preset, seed: int, index: int, out_dir, domain_id: Option
     box = ((np.max([c.lower for c in arena], axis=0), np.min([c.upper for c in arena], axis=0))
            if arena else None)
     rod = tuple(spec.rods[0].drones) if spec.rods else ()
-    rec = measure_recording(summary["recording"]["mcap"], [a.name for a in spec.drones],
-                            geometry, rod, box)
+    try:
+        rec = measure_recording(summary["recording"]["mcap"], [a.name for a in spec.drones],
+                                geometry, rod, box)
+    except ValueError as err:           # AnimationError included: nothing to measure
+        raise DemoError(f"no outcome: {err} (logs in {out}/)") from None
     outcome = _outcome(draw.family, summary, rec)
     if plot is not None:
         from ..report import episode_paths
