@@ -18,10 +18,11 @@ the one 10 above it, or below it near 101).
 
 Planner: set here, not main's defaults (which are changing): people-safe's
 ``human_lookahead_s: 0`` and ``evasive_fallback: true``, and
-``keepout_margin_m: 0.25``.  With main's 0.15 m the standing draws below
-ended, in lockstep, 0.058-0.095 m outside the keep-out cylinder, which
-the drone's own 0.06 m collision radius nearly fills (contact in 3 of 7
-draws), and over DDS 2-4 cm closer still.  Base scenario
+``keepout_margin_m: 0.25``.  With main's 0.15 m the in-corridor standing
+draws of this preset (episodes 2-6 and 8) ended, in lockstep, 0.029-0.095 m
+outside the keep-out cylinder, which the drone's own 0.06 m collision
+radius nearly fills (a collision in 4 of the 6), and over DDS 2-4 cm
+closer still.  Base scenario
 ``rod_two_humans_arena.yaml``; no gusts or pose noise (the recorded drone
 poses are the measured ones); the lockstep with a fixed 10 ms latency (a
 deterministic reference; the nodes solve in 3-10 ms).
