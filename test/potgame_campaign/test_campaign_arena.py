@@ -4,7 +4,7 @@ from pathlib import Path
 import numpy as np
 
 from potgame_campaign import adapter
-from potgame_campaign.paths import TimedPath
+from potgame_sim.humans import TimedPath
 from potgame_campaign.stats import rates
 
 ARENA_SCENARIO = (Path(__file__).resolve().parents[2]
