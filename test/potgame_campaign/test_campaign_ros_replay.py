@@ -69,7 +69,7 @@ PLANNER = {"human_lookahead_s": 0.0, "evasive_fallback": True, "keepout_margin_m
 CLEARANCE_TOL_M = 0.05
 # name -> (family, its ranges (people-safe's elsewhere), preset fields, episode index)
 FLIGHTS = {
-    "head_on": ("head_on", {}, {}, 1),
+    "head_on": ("head_on", {}, {}, 0),
     "standing": ("standing", {"stop_fraction": [0.6, 0.75], "stop_lateral_m": [-0.1, 0.1],
                               "approach_m": [3.0, 3.0], "meet_offset_s": [-1.0, -1.0],
                               "speed_mps": [1.5, 1.5]},

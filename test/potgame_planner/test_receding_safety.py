@@ -379,3 +379,24 @@ def test_a_plan_that_leaves_no_escape_is_refused_while_evading_still_can(rod_two
         gap = np.linalg.norm(res.plan.states[d][:, :2] - walker, axis=1)
         assert np.all(gap >= RADIUS + 0.15)
     assert np.linalg.norm(a[-1] - a[-2]) / 0.1 < 1.2 - 0.3      # not flying on at full speed
+
+
+@pytest.mark.parametrize("stop", [False, True])
+def test_the_escape_check_also_covers_a_person_who_stops_where_they_are(rod_two_humans, stop):
+    """A walker crosses 1.2 m ahead at 1.5 m/s, away from the drones' line.
+    Walking on, they are gone before the (scripted) straight plan arrives;
+    stopping where they are, that plan leaves the drones no escape.  People
+    do stop (the standing and stop-and-go families), so with
+    ``evade_stopping_people`` the plan is refused."""
+    spec = _one_walker(rod_two_humans, (-0.8, -0.2), math.pi / 2)
+    pl = RecedingPlanner(spec, PlannerConfig(evasive_fallback=True, evade_stopping_people=stop,
+                                             human_filter_tau_s=1e-3, certify=False),
+                         solver=_Straight())
+    for i in range(2):
+        t = 0.1 * i
+        drones = {a.name: PoseSample(t, np.array(a.x0[:3], float), yaw_to_quaternion(0.0))
+                  for a in spec.drones}
+        walker = np.array([-0.8, -0.2 + 1.5 * t, 1.0])
+        res = pl.update(t, drones, {"h1": PoseSample(t, walker, yaw_to_quaternion(math.pi / 2))})
+    assert res.mode == ("evade" if stop else "plan")
+    assert ("no escape" in res.reason) == stop

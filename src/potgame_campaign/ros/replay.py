@@ -135,7 +135,7 @@ def body_overlaps(drones: Dict[str, np.ndarray], people: Dict[str, np.ndarray],
 
 
 def measure_recording(mcap_path, drones: List[str], geometry: Dict[str, tuple],
-                      rod: tuple = (), arena=None) -> OutcomeRecorder:
+                      rod: tuple = ()) -> OutcomeRecorder:
     """Feed the recorded poses to the lockstep's :class:`OutcomeRecorder`.
 
     Every drone pose stamp is one step: the people's positions interpolated
@@ -146,7 +146,7 @@ def measure_recording(mcap_path, drones: List[str], geometry: Dict[str, tuple],
     missing = [n for n in list(drones) + list(geometry) if n not in rec.tracks]
     if missing:
         raise ValueError(f"{mcap_path}: no poses recorded for {', '.join(missing)}")
-    out = OutcomeRecorder(arena)
+    out = OutcomeRecorder()
     out.geometry = dict(geometry)
     out.min_clear = {n: math.inf for n in geometry}
     stamps = rec.tracks[drones[0]][0]
@@ -207,23 +207,24 @@ def replay_ros(preset: Preset, seed: int, index: int, out_dir, domain_id: Option
                        from_floor=False, plot=False, record=True, gif=False, log=log)
     world = world_config_from_scenario(spec)
     geometry = {h.name: (float(h.radius), float(h.height)) for h in world.humans}
-    arena = [c for c in spec.constraints if c.type == "arena"]
-    box = ((np.max([c.lower for c in arena], axis=0), np.min([c.upper for c in arena], axis=0))
-           if arena else None)
     rod = tuple(spec.rods[0].drones) if spec.rods else ()
     try:
         rec = measure_recording(summary["recording"]["mcap"], [a.name for a in spec.drones],
-                                geometry, rod, box)
+                                geometry, rod)
     except ValueError as err:           # AnimationError included: nothing to measure
         raise DemoError(f"no outcome: {err} (logs in {out}/)") from None
-    outcome = _outcome(draw.family, summary, rec)
+    sim_file = out / "sim_summary.json"
+    monitor = json.loads(sim_file.read_text()) if sim_file.exists() else {}
+    for a, b, t in monitor.get("contacts") or ():      # the simulator's own contacts
+        rec.contacts.setdefault((a, b), float(t))
+    outcome = _outcome(draw.family, summary, rec, monitor.get("left_arena"))
     if plot is not None:
         from ..report import episode_paths
         episode_paths(rec.track(), dict(outcome, index=index), Path(plot))
     return outcome
 
 
-def _outcome(family: str, s: dict, rec: OutcomeRecorder) -> dict:
+def _outcome(family: str, s: dict, rec: OutcomeRecorder, left_arena=None) -> dict:
     clearance = {n: {"min_m": _sig(d), "margin_m": _sig(d - rec.geometry[n][0])}
                  for n, d in rec.min_clear.items()}
     finite = [d - rec.geometry[n][0] for n, d in rec.min_clear.items() if math.isfinite(d)]
@@ -248,7 +249,7 @@ def _outcome(family: str, s: dict, rec: OutcomeRecorder) -> dict:
         "crashed": bool(s.get("crashed")),
         "crash_reason": result[len("crash: "):] if result.startswith("crash: ") else None,
         "rod_broke": bool(s.get("rod_broke")),
-        "left_arena": None if rec.arena is None else rec.left_arena_t is not None,
+        "left_arena": left_arena,
         "cycles": s.get("cycles"), "deadline_misses": s.get("deadline_misses"),
         "fallbacks": s.get("fallbacks"), "modes": s.get("modes"),
         "ros": {"sim_exit_code": s.get("sim_exit_code"),

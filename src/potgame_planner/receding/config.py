@@ -149,6 +149,11 @@ class PlannerConfig:
         escape exists (mode ``evade``; counted in ``no_escape_plans``).  0 =
         off.  Covers the next cycle's latency: a plan that walks the drones
         into a closing gap is refused before the gap closes.
+    evade_stopping_people : bool
+        The evasion and the escape check predict every walking person twice:
+        walking on at constant velocity, and stopping where they are now
+        (people stop abruptly, e.g. at a point of the corridor; the OCP's
+        ``bounded`` prediction never slows down).
     evasive_guess : bool
         When the warm-started solve fails and people are present, solve once
         more from the evasive plan as the initial guess (the side of the
@@ -284,6 +289,8 @@ class PlannerConfig:
     escape_check_s: float = field(default=0.3, metadata=_doc(
         "evasive fallback: refuse a plan that leaves no escape this far (s) along it "
         "(0 = off)", "double"))
+    evade_stopping_people: bool = field(default=True, metadata=_doc(
+        "evasion and escape check: every walking person may also stop where they are", "bool"))
     evasive_guess: bool = field(default=False, metadata=_doc(
         "a failed solve is retried once from the evasive plan as initial guess", "bool"))
     human_speed_tol_mps: float = field(default=0.1, metadata=_doc(

@@ -443,10 +443,16 @@ class RecedingPlanner:
 
         ``margin`` (m) is added to each keep-out radius (default ``keepout_margin_m``).
         """
-        margin = self.config.keepout_margin_m if margin is None else margin
-        return [Person(np.asarray(x0[h][:2], float) + ahead_s * self.estimators[h].velocity,
-                       self.estimators[h].velocity.copy(), self.keepout.get(h, 0.0) + margin)
-                for h in self.humans]
+        cfg = self.config
+        margin = cfg.keepout_margin_m if margin is None else margin
+        out = []
+        for h in self.humans:
+            p, v = np.asarray(x0[h][:2], float), self.estimators[h].velocity.copy()
+            r = self.keepout.get(h, 0.0) + margin
+            out.append(Person(p + ahead_s * v, v, r))
+            if cfg.evade_stopping_people and float(np.linalg.norm(v)) > 0.0:
+                out.append(Person(p, np.zeros(2), r))    # ... or stops where they are
+        return out
 
     def _choose_evasion(self, positions, velocities, people):
         cfg = self.config
