@@ -64,7 +64,8 @@ from potgame_shared import fields as F  # noqa: E402
 SCENES = ("unicycles_circle", "drones_people")
 _TOP_KEYS = {"description", "backends", "limit_s", "repeats", "certify_repeats", "seed",
              "families", "json", "plot"}
-_FAMILY_KEYS = {"name", "scene", "horizon", "sizes", "perturb"}
+_FAMILY_KEYS = {"name", "scene", "horizon", "sizes", "perturb", "skip"}
+_SKIP_KEYS = {"from", "reason"}
 
 
 class ScalingError(ValueError):
@@ -92,6 +93,9 @@ class Family:
     perturb : float
         Start perturbation of the timed repetitions: U(-perturb, perturb) m
         per position component (and rad on unicycle headings).
+    skip : dict backend -> (from_n, reason)
+        Sizes ``>= from_n`` of that backend are not run; the result lists
+        them as ``skipped`` with the reason (a cut stated, never silent).
     """
 
     name: str
@@ -99,6 +103,7 @@ class Family:
     horizon: int
     sizes: tuple
     perturb: float
+    skip: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -168,7 +173,24 @@ def parse_preset(data, source: str = "<dict>") -> Preset:
             raise err(f"{where}.sizes", f"must increase strictly, got {sizes}")
         perturb = F.number(f"{where}.perturb", f.get("perturb", 0.02), minimum=0, maximum=0.1,
                            error=err)
-        families.append(Family(name, scene, horizon, tuple(sizes), perturb))
+        raw_skip = f.get("skip", {})
+        if not isinstance(raw_skip, dict):
+            raise err(f"{where}.skip", f"expected a mapping backend -> {{from, reason}}, "
+                      f"got {raw_skip!r}")
+        skip = {}
+        for b, rule in raw_skip.items():
+            at = f"{where}.skip.{b}"
+            if b not in backends:
+                raise err(at, f"{b!r} is not one of the preset's backends")
+            if not isinstance(rule, dict):
+                raise err(at, f"expected a mapping with from, reason, got {rule!r}")
+            F.unknown_keys(at, rule, _SKIP_KEYS, error=err)
+            for key in _SKIP_KEYS:
+                if key not in rule:
+                    raise err(f"{at}.{key}", "is required")
+            skip[b] = (F.integer(f"{at}.from", rule["from"], minimum=1, error=err),
+                       F.text(f"{at}.reason", rule["reason"], nonempty=True, error=err))
+        families.append(Family(name, scene, horizon, tuple(sizes), perturb, skip))
     base = Path(source).parent if source != "<dict>" else Path.cwd()
     paths = {}
     for key in ("json", "plot"):
@@ -302,7 +324,7 @@ class Point:
     n: int
     agents: int
     backend: str
-    status: str = "measured"          # "measured" | "exceeded"
+    status: str = "measured"          # "measured" | "exceeded" | "skipped"
     build_s: float = float("nan")
     warmup_s: float = float("nan")
     warmup_status: str = ""
@@ -313,6 +335,7 @@ class Point:
     certified: List[bool] = field(default_factory=list)
     nash_gaps: List[float | None] = field(default_factory=list)
     certify_time_s: float = 0.0
+    codegen: dict | None = None       # altro: compiled/cached/compile_time_s
     note: str = ""
 
     def to_dict(self) -> dict:
@@ -321,6 +344,7 @@ class Point:
                 "backend": self.backend, "status": self.status, "note": self.note,
                 "build_s": self.build_s, "warmup_s": self.warmup_s,
                 "warmup_status": self.warmup_status, "repeats": len(self.times_s),
+                "codegen": self.codegen,
                 "times_s": self.times_s, "solver_times_s": self.solver_times_s,
                 "statuses": self.statuses, "iterations": self.iterations,
                 "median_s": stats["median_s"], "p95_s": stats["p95_s"], "max_s": stats["max_s"],
@@ -338,6 +362,9 @@ def run_point(family: Family, n: int, backend: str, preset: Preset, log) -> Poin
     t0 = time.perf_counter()
     ocp = PotentialOCP(game, settings)
     pt.build_s = time.perf_counter() - t0
+    info = getattr(ocp.backend, "codegen", None)
+    if isinstance(info, dict):
+        pt.codegen = {k: info.get(k) for k in ("compiled", "cached", "compile_time_s")}
     t0 = time.perf_counter()
     sol = ocp.solve(x0, goals)
     pt.warmup_s, pt.warmup_status = time.perf_counter() - t0, sol.status
@@ -407,7 +434,12 @@ def run_sweep(preset: Preset, log=lambda m: None) -> dict:
         active = list(preset.backends)
         for n in fam.sizes:
             for b in list(active):
-                pt = run_point(fam, n, b, preset, log)
+                if b in fam.skip and n >= fam.skip[b][0]:
+                    game, _, _ = build_scene(fam, n)
+                    pt = Point(fam.name, n, len(game.agents), b, status="skipped",
+                               note=f"skipped: {fam.skip[b][1]}")
+                else:
+                    pt = run_point(fam, n, b, preset, log)
                 d = pt.to_dict()
                 points.append(d)
                 log(f"{fam.name} N={n} {b}: {d['status']}, median "
@@ -441,10 +473,13 @@ def format_table(result: dict) -> str:
     def ms(v):
         return "-" if v is None or not math.isfinite(v) else f"{1e3 * v:.1f}"
 
+    def sec(v):
+        return "-" if v is None or not math.isfinite(v) else f"{v:.1f}"
+
     for p in result["points"]:
         lines.append(f"| {p['family']} | {p['n']} | {p['agents']} | {p['backend']} | "
                      f"{ms(p['median_s'])} | {ms(p['p95_s'])} | {p['solved']}/{p['repeats']} | "
-                     f"{p['certified']}/{p['certify_attempted']} | {p['warmup_s']:.1f} | "
+                     f"{p['certified']}/{p['certify_attempted']} | {sec(p['warmup_s'])} | "
                      f"{p['note'] or p['status']} |")
     return "\n".join(lines)
 

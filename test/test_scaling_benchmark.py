@@ -29,7 +29,7 @@ sb = _load_script()
 POINT_KEYS = {"family", "n", "agents", "backend", "status", "note", "build_s", "warmup_s",
               "warmup_status", "repeats", "times_s", "solver_times_s", "statuses", "iterations",
               "median_s", "p95_s", "max_s", "solved", "certify_attempted", "certified",
-              "nash_gaps", "certify_time_s"}
+              "nash_gaps", "certify_time_s", "codegen"}
 
 
 def test_smoke_sweep_writes_every_key_and_the_plot(tmp_path):
@@ -74,6 +74,18 @@ def test_a_backend_over_the_limit_is_dropped_for_larger_sizes():
     assert res["exponents"]["u"]["ipopt"] is None
 
 
+def test_skipped_sizes_are_listed_with_their_reason_and_not_run():
+    preset = sb.parse_preset({
+        "backends": ["ipopt"], "repeats": 1, "certify_repeats": 0,
+        "families": [{"name": "u", "scene": "unicycles_circle", "horizon": 5, "sizes": [2, 3],
+                      "skip": {"ipopt": {"from": 3, "reason": "too slow to build"}}}]})
+    res = sb.run_sweep(preset)
+    assert [(p["n"], p["status"]) for p in res["points"]] == [(2, "measured"), (3, "skipped")]
+    skipped = res["points"][1]
+    assert skipped["repeats"] == 0 and "too slow to build" in skipped["note"]
+    assert skipped["agents"] == 3
+
+
 def test_drone_scene_starts_feasible_and_couples_people_and_drones():
     for n in (4, 8, 16):
         game, x0, goals = sb.drones_with_people(n, horizon=5, rng=np.random.default_rng(n),
@@ -106,6 +118,10 @@ def test_the_full_preset_loads():
     ({"repeats": True}, "repeats"),
     ({"certify_repeats": -1}, "certify_repeats"),
     ({"extra": 1}, "extra"),
+    ({"families": [{"name": "u", "scene": "unicycles_circle", "horizon": 5, "sizes": [2],
+                    "skip": {"altro": {"from": 2, "reason": "x"}}}]}, "families[0].skip.altro"),
+    ({"families": [{"name": "u", "scene": "unicycles_circle", "horizon": 5, "sizes": [2],
+                    "skip": {"ipopt": {"from": 2}}}]}, "families[0].skip.ipopt.reason"),
     ({"families": [{"name": "u", "scene": "boats", "horizon": 5, "sizes": [2]}]},
      "families[0].scene"),
     ({"families": [{"name": "u", "scene": "unicycles_circle", "horizon": 5, "sizes": [4, 2]}]},
