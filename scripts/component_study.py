@@ -7,6 +7,7 @@ Usage::
     nice -n 19 .venv/bin/python scripts/component_study.py [--drones 100]
         [--arena 20,20,3 --arena 10,10,3] [--horizons 5,10] [--duration 60]
         [--seed 0] [--scaling docs/data/scaling.json] [--json OUT] [--plot OUT.png]
+    .venv/bin/python scripts/component_study.py --from-json OUT --scaling ... [--json OUT2]
 
 A kinematic simulation, no physics: ``N`` drones start at random points of
 the arena (at least 0.3 m apart), each flies straight to a random goal at
@@ -30,6 +31,8 @@ With ``--scaling`` (the JSON of scripts/scaling_benchmark.py) the power law
 fitted to the median solve times of the ``drones_people`` family of the same
 horizon (per backend) predicts the solve time of each component: the
 largest component's is what a one-host-per-component planner waits for.
+``--from-json`` takes the component sizes and events of an earlier run's
+JSON instead of simulating again (same summaries; add ``--scaling`` later).
 """
 from __future__ import annotations
 
@@ -269,6 +272,7 @@ def parse_args(argv):
     ap.add_argument("--duration", type=float, default=60.0, help="simulated seconds")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--scaling", help="JSON of scripts/scaling_benchmark.py")
+    ap.add_argument("--from-json", help="reuse the runs of an earlier --json output")
     ap.add_argument("--json")
     ap.add_argument("--plot")
     args = ap.parse_args(argv)
@@ -286,6 +290,17 @@ def parse_args(argv):
     if any(h < 1 for h in args.horizons):
         raise StudyError(f"--horizons: every horizon must be >= 1, got {args.horizons}")
     args.arena = [_arena(a) for a in (args.arena or ["20,20,3", "10,10,3"])]
+    if args.from_json:
+        try:
+            old = json.loads(Path(args.from_json).read_text())
+            args.from_json = (old, [Run(tuple(r["arena_m"]), int(r["horizon"]), sizes, m, s,
+                                        float(r["graph_time_s"]))
+                                    for r, sizes, m, s in zip(old["runs"], old["sizes"],
+                                                              old["merges"], old["splits"])])
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            raise StudyError(f"--from-json: not a component_study JSON: {e}") from None
+        old = args.from_json[0]
+        args.drones, args.duration, args.seed = old["drones"], old["duration_s"], old["seed"]
     if args.scaling:
         try:
             args.scaling = json.loads(Path(args.scaling).read_text())
@@ -302,32 +317,39 @@ def main(argv=None) -> int:
         print(f"component_study: {e}", file=sys.stderr)
         return 2
     runs, rows = [], []
-    for arena in args.arena:
-        for horizon in args.horizons:
+    if args.from_json:
+        todo = args.from_json[1]
+    else:
+        todo = ((arena, horizon) for arena in args.arena for horizon in args.horizons)
+    for item in todo:
+        if isinstance(item, Run):
+            run, arena, horizon = item, item.arena, item.horizon
+        else:
+            arena, horizon = item
             try:
                 run = study(args.drones, arena, horizon, args.duration, args.seed)
             except StudyError as e:
                 print(f"component_study: {e}", file=sys.stderr)
                 return 2
-            row = run.summary(args.drones, args.duration)
-            if args.scaling:
-                row["predicted_solve"] = predicted_times(run, power_laws(args.scaling, horizon))
-            runs.append(run)
-            rows.append(row)
-            lg, cs = row["largest"], row["agent_component_size"]
-            print(f"arena {'x'.join(f'{v:g}' for v in arena)} m, T = {horizon} "
-                  f"(reach {row['reach_m']:.2f} m): largest component median {lg['median']:.0f}"
-                  f", p95 {lg['p95']:.0f}, max {lg['max']}; a drone's component median "
-                  f"{cs['median']:.0f}, p95 {cs['p95']:.0f}, singletons "
-                  f"{100 * cs['singletons']:.0f} %; merges {row['merges_per_s']:.2f}/s, "
-                  f"splits {row['splits_per_s']:.2f}/s; graph {1e3 * row['graph_time_s']:.1f}"
-                  f" ms/step")
-            for b, p in row.get("predicted_solve", {}).items():
-                print(f"    {b}: largest component's predicted solve median "
-                      f"{1e3 * p['median_s']:.0f} ms, p95 {1e3 * p['p95_s']:.0f} ms, "
-                      f"> {DT:g} s in {100 * p['over_period']:.0f} % of periods "
-                      f"(N^{p['exponent']:.2f}, extrapolated in "
-                      f"{100 * p['extrapolated_steps']:.0f} %)")
+        row = run.summary(args.drones, args.duration)
+        if args.scaling:
+            row["predicted_solve"] = predicted_times(run, power_laws(args.scaling, horizon))
+        runs.append(run)
+        rows.append(row)
+        lg, cs = row["largest"], row["agent_component_size"]
+        print(f"arena {'x'.join(f'{v:g}' for v in arena)} m, T = {horizon} "
+              f"(reach {row['reach_m']:.2f} m): largest component median {lg['median']:.0f}"
+              f", p95 {lg['p95']:.0f}, max {lg['max']}; a drone's component median "
+              f"{cs['median']:.0f}, p95 {cs['p95']:.0f}, singletons "
+              f"{100 * cs['singletons']:.0f} %; merges {row['merges_per_s']:.2f}/s, "
+              f"splits {row['splits_per_s']:.2f}/s; graph {1e3 * row['graph_time_s']:.1f}"
+              f" ms/step")
+        for b, p in row.get("predicted_solve", {}).items():
+            print(f"    {b}: largest component's predicted solve median "
+                  f"{1e3 * p['median_s']:.0f} ms, p95 {1e3 * p['p95_s']:.0f} ms, "
+                  f"> {DT:g} s in {100 * p['over_period']:.0f} % of periods "
+                  f"(N^{p['exponent']:.2f}, extrapolated in "
+                  f"{100 * p['extrapolated_steps']:.0f} %)")
     result = {"drones": args.drones, "duration_s": args.duration, "seed": args.seed,
               "speed_mps": SPEED, "separation_m": SEPARATION, "dt_s": DT, "runs": rows,
               "sizes": [r.sizes for r in runs], "merges": [r.merges for r in runs],

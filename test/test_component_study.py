@@ -111,6 +111,11 @@ def test_smoke_run_outputs(tmp_path):
     for a, b in zip(res["sizes"][0], res["sizes"][1]):
         assert b[0] >= a[0] and len(b) <= len(a)
     assert out_plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # replaying the stored runs gives the same summaries without simulating
+    again = tmp_path / "again.json"
+    assert cs.main(["--from-json", str(out_json), "--json", str(again)]) == 0
+    replay = json.loads(again.read_text())
+    assert replay["runs"] == res["runs"] and replay["sizes"] == res["sizes"]
 
 
 @pytest.mark.parametrize("argv, option", [
@@ -120,6 +125,8 @@ def test_smoke_run_outputs(tmp_path):
     (["--drones", "1"], "--drones"),
     (["--horizons", "5,0"], "--horizons"),
     (["--duration", "0"], "--duration"),
+    (["--from-json", "/nonexistent/study.json"], "--from-json"),
+    (["--scaling", "/nonexistent/scaling.json"], "--scaling"),
     (["--drones", "50", "--arena", "0.5,0.5,0.5", "--duration", "0.1"], "--arena"),
 ])
 def test_bad_input_is_one_line_naming_the_option(argv, option, capsys, tmp_path):
