@@ -17,7 +17,8 @@ family, size ``N`` and backend (all backends in the same run):
    each whole ``solve`` call is the sample (median, p95);
 3. certify the first ``certify_repeats`` solved samples with
    :class:`~potgame_planner.certificate.EquilibriumCertifier` (outside the
-   timed region).
+   timed region).  Each sample also records the process's CPU time: on a
+   shared machine the wall time grows with the load, the CPU time much less.
 
 A backend whose warm-up or any timed solve takes longer than ``limit_s`` is
 dropped for the larger sizes of that family (the point is kept and marked
@@ -329,6 +330,7 @@ class Point:
     warmup_s: float = float("nan")
     warmup_status: str = ""
     times_s: List[float] = field(default_factory=list)
+    cpu_times_s: List[float] = field(default_factory=list)
     solver_times_s: List[float] = field(default_factory=list)
     statuses: List[str] = field(default_factory=list)
     iterations: List[int] = field(default_factory=list)
@@ -339,13 +341,15 @@ class Point:
     note: str = ""
 
     def to_dict(self) -> dict:
-        stats = time_stats(self.times_s)
+        stats, cpu = time_stats(self.times_s), time_stats(self.cpu_times_s)
         return {"family": self.family, "n": self.n, "agents": self.agents,
                 "backend": self.backend, "status": self.status, "note": self.note,
                 "build_s": self.build_s, "warmup_s": self.warmup_s,
                 "warmup_status": self.warmup_status, "repeats": len(self.times_s),
                 "codegen": self.codegen,
-                "times_s": self.times_s, "solver_times_s": self.solver_times_s,
+                "times_s": self.times_s, "cpu_times_s": self.cpu_times_s,
+                "solver_times_s": self.solver_times_s,
+                "cpu_median_s": cpu["median_s"], "cpu_p95_s": cpu["p95_s"],
                 "statuses": self.statuses, "iterations": self.iterations,
                 "median_s": stats["median_s"], "p95_s": stats["p95_s"], "max_s": stats["max_s"],
                 "solved": sum(s == "solved" for s in self.statuses),
@@ -377,10 +381,11 @@ def run_point(family: Family, n: int, backend: str, preset: Preset, log) -> Poin
     certifier = None
     for rep in range(preset.repeats):
         _, x0r, goals_r = build_scene(family, n, rng)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         sol = ocp.solve(x0r, goals_r)
         wall = time.perf_counter() - t0
         pt.times_s.append(wall)
+        pt.cpu_times_s.append(time.process_time() - c0)
         pt.solver_times_s.append(float(sol.solve_time_s))
         pt.statuses.append(sol.status)
         pt.iterations.append(int(sol.iterations))
@@ -410,9 +415,11 @@ def fit_exponent(ns: Sequence[float], times: Sequence[float]) -> float | None:
     return float(np.polyfit(x, y, 1)[0])
 
 
-def exponents(points: Sequence[dict]) -> Dict[str, Dict[str, float | None]]:
+def exponents(points: Sequence[dict], key: str = "median_s"
+              ) -> Dict[str, Dict[str, float | None]]:
     """family -> backend -> fitted exponent over its points that completed
-    (``measured``, at least one timed repetition) -- median time vs N."""
+    (``measured``, at least one timed repetition) -- ``key`` (median wall
+    time, or ``cpu_median_s``) vs N."""
     out: Dict[str, Dict[str, float | None]] = {}
     for p in points:
         out.setdefault(p["family"], {}).setdefault(p["backend"], None)
@@ -420,7 +427,7 @@ def exponents(points: Sequence[dict]) -> Dict[str, Dict[str, float | None]]:
         for b in per:
             rows = [p for p in points if p["family"] == fam and p["backend"] == b
                     and p["status"] == "measured" and p["repeats"]]
-            per[b] = fit_exponent([p["n"] for p in rows], [p["median_s"] for p in rows])
+            per[b] = fit_exponent([p["n"] for p in rows], [p[key] for p in rows])
     return out
 
 
@@ -461,14 +468,15 @@ def run_sweep(preset: Preset, log=lambda m: None) -> dict:
                                        "sizes": list(f.sizes), "perturb": f.perturb}
                                       for f in preset.families]},
             "machine": info, "points": points, "dropped": dropped,
-            "exponents": exponents(points)}
+            "exponents": exponents(points), "exponents_cpu": exponents(points, "cpu_median_s")}
 
 
 # ------------------------------------------------------------------ output
 def format_table(result: dict) -> str:
     """One Markdown row per point (times in ms)."""
-    lines = ["| family | N | agents | backend | median [ms] | p95 [ms] | solved | certified "
-             "| warm-up [s] | note |", "|---|---:|---:|---|---:|---:|---:|---:|---:|---|"]
+    lines = ["| family | N | agents | backend | median [ms] | p95 [ms] | CPU median [ms] | solved "
+             "| certified | warm-up [s] | note |",
+             "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---|"]
 
     def ms(v):
         return "-" if v is None or not math.isfinite(v) else f"{1e3 * v:.1f}"
@@ -478,7 +486,8 @@ def format_table(result: dict) -> str:
 
     for p in result["points"]:
         lines.append(f"| {p['family']} | {p['n']} | {p['agents']} | {p['backend']} | "
-                     f"{ms(p['median_s'])} | {ms(p['p95_s'])} | {p['solved']}/{p['repeats']} | "
+                     f"{ms(p['median_s'])} | {ms(p['p95_s'])} | {ms(p['cpu_median_s'])} | "
+                     f"{p['solved']}/{p['repeats']} | "
                      f"{p['certified']}/{p['certify_attempted']} | {sec(p['warmup_s'])} | "
                      f"{p['note'] or p['status']} |")
     return "\n".join(lines)
@@ -503,10 +512,14 @@ def plot_sweep(result: dict, path) -> Path:
             ok = [p for p in rows if p["status"] == "measured" and p["repeats"]]
             over = [p for p in rows if p["status"] == "exceeded"]
             k = result["exponents"][fam].get(b)
-            label = f"{b}" + (f" (~N^{k:.2f})" if k is not None else "")
+            kc = result["exponents_cpu"][fam].get(b)
+            label = f"{b}" + (f" wall ~N^{k:.2f}" if k is not None else "") + \
+                (f", CPU ~N^{kc:.2f}" if kc is not None else "")
             col = colors[i % len(colors)]
             ax.plot([p["n"] for p in ok], [1e3 * p["median_s"] for p in ok], "o-", color=col,
                     label=label)
+            ax.plot([p["n"] for p in ok], [1e3 * p["cpu_median_s"] for p in ok], "x--",
+                    color=col, lw=0.8)
             if over:
                 ax.plot([p["n"] for p in over],
                         [1e3 * (p["max_s"] if p["repeats"] else p["warmup_s"]) for p in over],
@@ -515,7 +528,7 @@ def plot_sweep(result: dict, path) -> Path:
         ax.set_xscale("log", base=2)
         ax.set_yscale("log")
         ax.set_xlabel("N (agents / drones)")
-        ax.set_ylabel("median solve [ms]")
+        ax.set_ylabel("median solve [ms] (dashed: CPU)")
         ax.set_title(fam, fontsize=10)
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
@@ -551,9 +564,10 @@ def main(argv=None) -> int:
 
     result = run_sweep(preset, log)
     print(format_table(result))
-    for fam, per in result["exponents"].items():
-        print(f"exponents {fam}: " + ", ".join(
-            f"{b} {'-' if k is None else f'{k:.2f}'}" for b, k in per.items()))
+    for what, key in (("wall", "exponents"), ("CPU", "exponents_cpu")):
+        for fam, per in result[key].items():
+            print(f"exponents ({what}) {fam}: " + ", ".join(
+                f"{b} {'-' if k is None else f'{k:.2f}'}" for b, k in per.items()))
     for d in result["dropped"]:
         print(f"dropped {d['backend']} after N = {d['after_n']} in {d['family']}: "
               f"skipped N = {d['skipped_sizes']}")

@@ -29,6 +29,7 @@ sb = _load_script()
 POINT_KEYS = {"family", "n", "agents", "backend", "status", "note", "build_s", "warmup_s",
               "warmup_status", "repeats", "times_s", "solver_times_s", "statuses", "iterations",
               "median_s", "p95_s", "max_s", "solved", "certify_attempted", "certified",
+              "cpu_times_s", "cpu_median_s", "cpu_p95_s",
               "nash_gaps", "certify_time_s", "codegen"}
 
 
@@ -38,7 +39,7 @@ def test_smoke_sweep_writes_every_key_and_the_plot(tmp_path):
                     "--quiet"]) == 0
     res = json.loads(out_json.read_text())
     assert set(res) == {"preset", "description", "settings", "machine", "points", "dropped",
-                        "exponents"}
+                        "exponents", "exponents_cpu"}
     for key in ("cpu", "cores", "load_average_start", "load_average_end", "blas",
                 "wall_time_s"):
         assert key in res["machine"]
@@ -57,6 +58,7 @@ def test_smoke_sweep_writes_every_key_and_the_plot(tmp_path):
     for f in preset.families:
         for b in preset.backends:
             assert res["exponents"][f.name][b] is not None     # >= 2 measured sizes
+            assert res["exponents_cpu"][f.name][b] is not None
     assert out_plot.stat().st_size > 0
     assert out_plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
