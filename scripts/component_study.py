@@ -28,9 +28,12 @@ merges, an old component whose agents go to ``k > 1`` new ones counts
 ``k - 1`` splits (so merges - splits = old count - new count, each step).
 
 With ``--scaling`` (the JSON of scripts/scaling_benchmark.py) the power law
-fitted to the median solve times of the ``drones_people`` family of the same
-horizon (per backend) predicts the solve time of each component: the
-largest component's is what a one-host-per-component planner waits for.
+fitted to the median solve times (``--time cpu``, the default: the process
+CPU time, less distorted by a loaded machine; or ``wall``) of the
+``drones_people`` family of the same horizon (per backend) predicts the
+solve time of each component: the largest component's is what a
+one-host-per-component planner waits for.  A fit whose exponent is not
+positive (noise on two points) is not used and says so.
 ``--from-json`` takes the component sizes and events of an earlier run's
 JSON instead of simulating again (same summaries; add ``--scaling`` later).
 """
@@ -189,10 +192,12 @@ def study(n: int, arena: Sequence[float], horizon: int, duration_s: float, seed:
 
 
 # --------------------------------------------------------------- solve time
-def power_laws(scaling: dict, horizon: int) -> Dict[str, dict]:
-    """backend -> {"coef", "exponent", "n_max", "family"}: ``t(N) = coef N^exponent`` (s),
-    fitted (least squares in log-log) to the measured medians of the
-    ``drones_people`` family with this horizon (N = drones)."""
+def power_laws(scaling: dict, horizon: int, key: str = "cpu_median_s") -> Dict[str, dict]:
+    """backend -> {"coef", "exponent", "n_max", "family", "points"}: ``t(N) = coef N^exponent``
+    (s), fitted (least squares in log-log) to the measured medians ``key``
+    (``cpu_median_s`` or ``median_s``) of the ``drones_people`` family with
+    this horizon (N = drones).  A fit with exponent <= 0 is returned with
+    ``"rejected"`` set instead of a usable law."""
     fams = [f for f in scaling["settings"]["families"]
             if f["scene"] == "drones_people" and f["horizon"] == horizon]
     out = {}
@@ -200,13 +205,16 @@ def power_laws(scaling: dict, horizon: int) -> Dict[str, dict]:
         for b in scaling["settings"]["backends"]:
             rows = [p for p in scaling["points"] if p["family"] == fam["name"]
                     and p["backend"] == b and p["status"] == "measured" and p["repeats"]
-                    and p["median_s"]]
+                    and p.get(key)]
             if len(rows) < 2:
                 continue
-            x, y = np.log([p["n"] for p in rows]), np.log([p["median_s"] for p in rows])
+            x, y = np.log([p["n"] for p in rows]), np.log([p[key] for p in rows])
             k, c = np.polyfit(x, y, 1)
             out[b] = {"coef": float(math.exp(c)), "exponent": float(k),
-                      "n_max": max(p["n"] for p in rows), "family": fam["name"]}
+                      "n_max": max(p["n"] for p in rows), "family": fam["name"],
+                      "points": len(rows), "time": key}
+            if not k > 0:
+                out[b]["rejected"] = f"exponent {k:.2f} <= 0 over {len(rows)} points (noise)"
     return out
 
 
@@ -216,6 +224,9 @@ def predicted_times(run: Run, laws: Dict[str, dict], period_s: float = DT) -> Di
     out = {}
     largest = np.array([s[0] for s in run.sizes], float)
     for b, law in laws.items():
+        if "rejected" in law:
+            out[b] = {"rejected": law["rejected"]}
+            continue
         t = law["coef"] * largest ** law["exponent"]
         out[b] = {"median_s": float(np.median(t)), "p95_s": float(np.percentile(t, 95)),
                   "max_s": float(t.max()), "over_period": float(np.mean(t > period_s)),
@@ -272,6 +283,8 @@ def parse_args(argv):
     ap.add_argument("--duration", type=float, default=60.0, help="simulated seconds")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--scaling", help="JSON of scripts/scaling_benchmark.py")
+    ap.add_argument("--time", choices=("cpu", "wall"), default="cpu",
+                    help="which measured median the --scaling fit uses")
     ap.add_argument("--from-json", help="reuse the runs of an earlier --json output")
     ap.add_argument("--json")
     ap.add_argument("--plot")
@@ -333,7 +346,8 @@ def main(argv=None) -> int:
                 return 2
         row = run.summary(args.drones, args.duration)
         if args.scaling:
-            row["predicted_solve"] = predicted_times(run, power_laws(args.scaling, horizon))
+            key = "cpu_median_s" if args.time == "cpu" else "median_s"
+            row["predicted_solve"] = predicted_times(run, power_laws(args.scaling, horizon, key))
         runs.append(run)
         rows.append(row)
         lg, cs = row["largest"], row["agent_component_size"]
@@ -345,6 +359,9 @@ def main(argv=None) -> int:
               f"splits {row['splits_per_s']:.2f}/s; graph {1e3 * row['graph_time_s']:.1f}"
               f" ms/step")
         for b, p in row.get("predicted_solve", {}).items():
+            if "rejected" in p:
+                print(f"    {b}: fit not used: {p['rejected']}")
+                continue
             print(f"    {b}: largest component's predicted solve median "
                   f"{1e3 * p['median_s']:.0f} ms, p95 {1e3 * p['p95_s']:.0f} ms, "
                   f"> {DT:g} s in {100 * p['over_period']:.0f} % of periods "

@@ -76,17 +76,20 @@ def test_simulation_keeps_speed_and_arena():
 
 def test_power_law_prediction_recovers_exponent_and_counts_misses():
     pts = [{"family": "d5", "backend": "altro", "status": "measured", "repeats": 3, "n": n,
-            "median_s": 1e-3 * n ** 2} for n in (4, 8, 16)]
+            "cpu_median_s": 1e-3 * n ** 2, "median_s": 1e-2 / n} for n in (4, 8, 16)]
     scaling = {"settings": {"backends": ["altro"], "families": [
         {"name": "d5", "scene": "drones_people", "horizon": 5}]}, "points": pts}
     law = cs.power_laws(scaling, 5)["altro"]
     assert law["exponent"] == pytest.approx(2.0) and law["coef"] == pytest.approx(1e-3)
     assert cs.power_laws(scaling, 10) == {}
+    wall = cs.power_laws(scaling, 5, "median_s")["altro"]       # decreasing: not a law
+    assert wall["exponent"] == pytest.approx(-1.0) and "rejected" in wall
     run = cs.Run((1, 1, 1), 5, [[4], [16, 1], [8, 8]], [0, 0], [1, 0], 0.0)
     pred = cs.predicted_times(run, {"altro": law})["altro"]
     assert pred["max_s"] == pytest.approx(0.256)
     assert pred["over_period"] == pytest.approx(1 / 3)         # only 16 drones: 0.256 s
     assert pred["extrapolated_steps"] == 0.0
+    assert "rejected" in cs.predicted_times(run, {"altro": wall})["altro"]
 
 
 def test_smoke_run_outputs(tmp_path):
