@@ -83,7 +83,8 @@ def test_power_law_prediction_recovers_exponent_and_counts_misses():
     assert law["exponent"] == pytest.approx(2.0) and law["coef"] == pytest.approx(1e-3)
     assert cs.power_laws(scaling, 10) == {}
     wall = cs.power_laws(scaling, 5, "median_s")["altro"]       # decreasing: not a law
-    assert wall["exponent"] == pytest.approx(-1.0) and "rejected" in wall
+    assert wall["exponent"] == pytest.approx(-1.0)
+    assert "rejected" in wall
     run = cs.Run((1, 1, 1), 5, [[4], [16, 1], [8, 8]], [0, 0], [1, 0], 0.0)
     pred = cs.predicted_times(run, {"altro": law})["altro"]
     assert pred["max_s"] == pytest.approx(0.256)
