@@ -20,6 +20,8 @@ families:
   - {name: drones_people_T5, scene: drones_people, horizon: 5, sizes: [4, 8, 16], perturb: 0.05,
      skip: {altro: {from: 16, reason: "altro C code too large to compile in the run"}}}
   - {name: drones_people_T10, scene: drones_people, horizon: 10, sizes: [4, 8, 16],
-     perturb: 0.05, skip: {altro: {from: 16, reason: "altro C code too large to compile in the run"}}}
+     perturb: 0.05,
+     skip: {altro: {from: 16, reason: "altro C code too large to compile in the run"}}}
   - {name: unicycles_T50, scene: unicycles_circle, horizon: 50, sizes: [2, 4, 8, 16, 32],
-     perturb: 0.02, skip: {altro: {from: 32, reason: "altro C code too large to compile in the run"}}}
+     perturb: 0.02,
+     skip: {altro: {from: 32, reason: "altro C code too large to compile in the run"}}}
