@@ -10,9 +10,9 @@ The preset (``config/bench/*.yaml``, checked on load, one-line errors naming
 the field) lists the backends, the families of scenes and their sizes.  Per
 family, size ``N`` and backend (all backends in the same run):
 
-1. build the joint :class:`~potgame_planner.ocp.PotentialOCP` (``build_s``)
-   and solve the nominal scene once, untimed (``warmup_s``: for ``altro``
-   this includes compiling its C code on a cold cache);
+1. build the joint :class:`~potgame_planner.ocp.PotentialOCP` (``build_s``:
+   for ``altro`` this includes compiling its C code on a cold cache, see
+   ``codegen``) and solve the nominal scene once, untimed (``warmup_s``);
 2. solve ``repeats`` scenes with perturbed starts (seeded); the wall time of
    each whole ``solve`` call is the sample (median, p95);
 3. certify the first ``certify_repeats`` solved samples with
