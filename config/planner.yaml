@@ -26,7 +26,7 @@ planner_node:
     # a sourced Crazyswarm2 workspace).  Same topic names either way.
     command_interface: standard
     pose_timeout_s: 0.3           # older poses are stale -> fallback (s)
-    keepout_margin_m: 0.15        # added to the keep-out radius in the planner (m)
+    keepout_margin_m: 0.25        # added to the keep-out radius in the planner (m)
     backend: altro                # ipopt | fatrop | altro; empty = the scenario's
     fallback_backend: ipopt       # second attempt when backend fails (empty = none)
     tol: 1.0e-4                   # KKT tolerance of each solve (0 = the scenario's)
@@ -51,14 +51,20 @@ planner_node:
     # No solved plan and people present: fly the rigid evasion that keeps
     # the most clearance from everyone's constant-velocity prediction over
     # evasion_window_s (inside the arena) instead of the tail or a hover.
-    evasive_fallback: false
-    evasion_window_s: 2.0
+    evasive_fallback: true
+    evasion_window_s: 3.0
+    # With evasive_fallback: a solved plan is flown only if, 0.3 s along it,
+    # some evasion still keeps the drones out of every keep-out; otherwise
+    # the planner evades now, while it can (0 = off).
+    escape_check_s: 0.3
+    # Evasion and escape check: a walking person may also stop where they are.
+    evade_stopping_people: true
     evasive_guess: false          # retry a failed solve from the evasive plan
     human_speed_tol_mps: 0.1
     human_turn_rate_max: 0.0
     # Swept keep-out: the drones stay out of where a person walks within the
     # next human_lookahead_s (0 = the paper's constraints only).
-    human_lookahead_s: 4.0
+    human_lookahead_s: 0.0
     human_lookahead_points: 8
     human_lookahead_min_speed_mps: 1.0
     # human_Q: [0.1, 0.1, 0.0, 0.0]   # cost overrides; default: the scenario's

@@ -4,7 +4,7 @@
 # Written out field by field so that the row stays the old planner whatever
 # planner_node's defaults become.
 description: people.yaml with the planner's pre-issue-9 defaults
-base_scenario: ../scenarios/rod_two_humans.yaml
+base_scenario: ../scenarios/rod_two_humans_arena.yaml
 episodes: 1000
 seed: 0
 time_limit_s: 20.0           # sim seconds; not arrived by then = timeout
@@ -19,6 +19,7 @@ planner:                     # the pre-issue-9 defaults, explicit
   human_lookahead_min_speed_mps: 1.0
   horizon_steps: 0             # the scenario's 5 x 0.1 s
   evasive_fallback: false
+  keepout_margin_m: 0.15
 drones: {start_xy_m: 0.2, start_z_m: 0.1, goal_xy_m: 0.2, goal_z_m: 0.1}
 disturbance: {probability: 0.2, gust_std_n: [0.0, 0.02], gust_tau_s: 0.5,
               pose_noise_std_m: [0.0, 0.005], yaw_noise_std_rad: [0.0, 0.01]}

@@ -4,7 +4,7 @@
 # swept keep-out), the paper's 0.5 s horizon, hover as the last resort.
 # The simulated people do not yield.
 description: people.yaml with the paper's model (people as players who yield)
-base_scenario: ../scenarios/rod_two_humans.yaml
+base_scenario: ../scenarios/rod_two_humans_arena.yaml
 episodes: 1000
 seed: 0
 time_limit_s: 20.0           # sim seconds; not arrived by then = timeout
@@ -17,6 +17,7 @@ planner:                     # the paper's model
   human_lookahead_s: 0.0
   horizon_steps: 0             # the scenario's 5 x 0.1 s
   evasive_fallback: false
+  keepout_margin_m: 0.15
 drones: {start_xy_m: 0.2, start_z_m: 0.1, goal_xy_m: 0.2, goal_z_m: 0.1}
 disturbance: {probability: 0.2, gust_std_n: [0.0, 0.02], gust_tau_s: 0.5,
               pose_noise_std_m: [0.0, 0.005], yaw_noise_std_rad: [0.0, 0.01]}

@@ -4,9 +4,9 @@
 # src/potgame_campaign/families.py, every top-level field in
 # src/potgame_campaign/preset.py.
 description: rod pair among people who do not yield (issue 9)
-base_scenario: ../scenarios/rod_two_humans.yaml
+base_scenario: ../scenarios/rod_two_humans_arena.yaml   # the rod pair in a lab arena box
 episodes: 1000
-seed: 0
+seed: 2026                   # never used while the planner was tuned (seeds 0 and 9; validated on 1 and 5)
 time_limit_s: 20.0           # sim seconds; not arrived by then = timeout
 latency: measured            # the solve's wall time (fixed:SECONDS for identical reruns)
 nominal_drone_speed_mps: 0.8 # people are timed to meet the drones flying at this speed

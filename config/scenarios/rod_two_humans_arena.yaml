@@ -1,7 +1,8 @@
 # rod_two_humans.yaml inside a lab's flight arena (issue 9): the drones must
 # stay in the box x [-3.5, 3.5], y [-2.5, 2.5], z [0.3, 2.2] m (walls, floor,
 # ceiling), planned as a hard constraint and watched by the campaign.  The
-# base scenario of config/campaigns/people-safe.yaml.
+# base scenario of config/campaigns/people.yaml (and its old-defaults and
+# paper-model rows).
 #
 # The paper's hardware experiment: two Crazyflies (6-DOF single integrators,
 # state [px, py, pz, phi, theta, psi]) carry a 0.5 m rod from x = -2 m to

@@ -9,20 +9,18 @@ a user types, ``python -m potgame_campaign replay OUT/episodes.jsonl
 the one 10 above it, or below it near 101).
 
 - **head-on**: a walker along the corridor toward the drones
-  (``head_on`` with people-safe's ranges);
+  (``head_on`` with people.yaml's ranges);
 - **standing**: a person who walks into the corridor and stands there
   before the drones get there (``standing``, people timed for drones at
   1.6 m/s: these fly at most 1.2 m/s, so the person is already standing);
 - **overtaking**: a person from 3 m behind at 1.35 m/s, without delay,
   closing in on the drones until they arrive.
 
-Planner: set here, not main's defaults (which are changing): people-safe's
-``human_lookahead_s: 0`` and ``evasive_fallback: true``, and
-``keepout_margin_m: 0.25``.  With main's 0.15 m the in-corridor standing
-draws of this preset (episodes 2-6 and 8) ended, in lockstep, 0.029-0.095 m
-outside the keep-out cylinder, which the drone's own 0.06 m collision
-radius nearly fills (a collision in 4 of the 6), and over DDS 2-4 cm
-closer still.  Base scenario
+Planner: planner_node's defaults (no sweep, the evasive fallback with its
+escape check, keep-out margin 0.25 m; with the old 0.15 m the in-corridor
+standing draws of this preset (episodes 2-6 and 8) ended, in lockstep,
+0.029-0.095 m outside the keep-out cylinder, which the drone's own 0.06 m
+collision radius nearly fills: a collision in 4 of the 6).  Base scenario
 ``rod_two_humans_arena.yaml``; no gusts or pose noise (the recorded drone
 poses are the measured ones); the lockstep with a fixed 10 ms latency (a
 deterministic reference; the nodes solve in 3-10 ms).
@@ -65,9 +63,9 @@ from potgame_planner.scenario import parse_scenario
 ROOT = Path(__file__).resolve().parents[2]
 SRC = ROOT / "src"
 SEED = 9
-PLANNER = {"human_lookahead_s": 0.0, "evasive_fallback": True, "keepout_margin_m": 0.25}
+PLANNER: dict = {}          # planner_node's defaults
 CLEARANCE_TOL_M = 0.05
-# name -> (family, its ranges (people-safe's elsewhere), preset fields, episode index)
+# name -> (family, its ranges (people.yaml's elsewhere), preset fields, episode index)
 FLIGHTS = {
     "head_on": ("head_on", {}, {}, 0),
     "standing": ("standing", {"stop_fraction": [0.6, 0.75], "stop_lateral_m": [-0.1, 0.1],
@@ -87,7 +85,7 @@ def _domains():
 
 def _preset_file(tmp: Path, name: str) -> Path:
     family, ranges, top, _ = FLIGHTS[name]
-    data = yaml.safe_load((ROOT / "config" / "campaigns" / "people-safe.yaml").read_text())
+    data = yaml.safe_load((ROOT / "config" / "campaigns" / "people.yaml").read_text())
     data.update(top, base_scenario=str(ROOT / "config" / "scenarios" /
                                        "rod_two_humans_arena.yaml"),
                 seed=SEED, latency="fixed:0.01", planner=dict(PLANNER))

@@ -101,7 +101,10 @@ def test_rescue_pass_solves_a_degenerate_receding_instance(rod_two_humans, monke
     data = json.loads((Path(__file__).parent / "data" / "degenerate_projection.json")
                       .read_text())
     arr = lambda d: {k: np.asarray(v, float) for k, v in d.items()}       # noqa: E731
-    prob = build_problem(rod_two_humans, PlannerConfig(solver_process=False))
+    # the problem as recorded (the planner's defaults of the time)
+    prob = build_problem(rod_two_humans, PlannerConfig(solver_process=False,
+                                                       keepout_margin_m=0.15,
+                                                       human_lookahead_s=4.0))
     ocp = PotentialOCP(prob.game, prob.settings)
     request = dict(initial=(arr(data["initial_states"]), arr(data["initial_inputs"])),
                    input_bounds={k: (np.asarray(lo, float), np.asarray(hi, float))

@@ -7,6 +7,9 @@ import pytest
 from potgame_planner.estimation import PoseSample, yaw_to_quaternion
 from potgame_planner.receding import PlannerConfig, RecedingPlanner, SolveOutcome
 
+# the tail/hover fallback, as without people (the evasion: test_receding_safety.py)
+NO_EVASION = PlannerConfig(evasive_fallback=False)
+
 
 def _poses(spec, t, human_offset=None, drone_offset=None, speed=1.0):
     """Drones hovering at their starts; humans walking along their scenario lines."""
@@ -72,6 +75,9 @@ class FakeSolver:
 @pytest.fixture(scope="module")
 def real_planner_factory(rod_two_humans):
     def make(**kw):
+        # this module tests the tail/hover fallback; the evasive fallback (the
+        # default when people are present) is tested in test_receding_safety.py
+        kw.setdefault("evasive_fallback", False)
         return RecedingPlanner(rod_two_humans, PlannerConfig(**kw))
     return make
 
@@ -130,7 +136,7 @@ def test_warm_start_is_the_previous_plan_shifted(rod_two_humans):
 def test_fallback_tail_then_hover_then_recovery(rod_two_humans):
     fake = FakeSolver(["ok", "infeasible", "max_iter", "timeout", "infeasible", "infeasible",
                        "infeasible", "ok"])
-    pl = RecedingPlanner(rod_two_humans, PlannerConfig(), solver=fake)
+    pl = RecedingPlanner(rod_two_humans, NO_EVASION, solver=fake)
     r = pl.update(0.0, *_poses(rod_two_humans, 0.0))
     assert r.mode == "plan"
     good = pl.active_plan
@@ -157,7 +163,7 @@ def test_fallback_tail_then_hover_then_recovery(rod_two_humans):
 
 
 def test_tail_runs_out_between_cycles(rod_two_humans):
-    pl = RecedingPlanner(rod_two_humans, PlannerConfig(), solver=FakeSolver(["ok", "infeasible"]))
+    pl = RecedingPlanner(rod_two_humans, NO_EVASION, solver=FakeSolver(["ok", "infeasible"]))
     pl.update(0.0, *_poses(rod_two_humans, 0.0))
     assert pl.update(0.1, *_poses(rod_two_humans, 0.1)).mode == "tail"
     assert pl.setpoint(0.45)["cf1"].velocity[0] == pytest.approx(0.5)
@@ -239,7 +245,7 @@ def test_deadline_misses_counted_and_late_plans_still_used(rod_two_humans):
 
 def test_failed_solve_with_states_is_never_adopted(rod_two_humans):
     # a first cycle that fails: its iterate (flying -y) is not a plan; hover at the poses
-    pl = RecedingPlanner(rod_two_humans, PlannerConfig(),
+    pl = RecedingPlanner(rod_two_humans, NO_EVASION,
                          solver=FakeSolver(["max_iter", "ok", "infeasible"]))
     r = pl.update(0.0, *_poses(rod_two_humans, 0.0))
     assert r.status == "max_iter" and not r.solved and r.mode == "hover"
@@ -284,9 +290,9 @@ def test_result_later_than_the_horizon_is_discarded(rod_two_humans):
                 time.sleep(self.delay_s)
             return super().solve(req)
 
-    probe = RecedingPlanner(rod_two_humans, PlannerConfig(), solver=FakeSolver([]))
+    probe = RecedingPlanner(rod_two_humans, NO_EVASION, solver=FakeSolver([]))
     horizon_s = probe.horizon * probe.dt
-    pl = RecedingPlanner(rod_two_humans, PlannerConfig(),
+    pl = RecedingPlanner(rod_two_humans, NO_EVASION,
                          solver=LateSecond(horizon_s + 0.05))
     pl.update(0.0, *_poses(rod_two_humans, 0.0))
     first = pl.active_plan

@@ -69,13 +69,13 @@ def test_exogenous_prediction_is_exact_for_a_constant_velocity_walker(rod_two_hu
         pl.close()
 
 
-KEPT = dict(human_lookahead_s=0.0, evasive_fallback=True)     # config/campaigns/people-safe.yaml
+KEPT = dict(human_lookahead_s=0.0, evasive_fallback=True)     # planner_node's defaults
 
 
 @pytest.mark.parametrize("config", [KEPT, SAFE], ids=["kept", "2s-exogenous"])
 def test_head_on_walker_no_longer_makes_the_first_solve_infeasible(rod_two_humans, config):
     spec = _one_walker(rod_two_humans, HEAD_ON["start"], HEAD_ON["heading"])
-    old = RecedingPlanner(spec, PlannerConfig())
+    old = RecedingPlanner(spec, PlannerConfig(human_lookahead_s=4.0, keepout_margin_m=0.15))
     try:       # the measured failure of the old defaults (the 4 s swept keep-out)
         assert _walk(old, spec, 0.0, 1, **HEAD_ON).status != "solved"
     finally:
@@ -312,7 +312,8 @@ class _Scripted:
 def test_a_failed_solve_is_retried_from_the_evasive_guess(rod_two_humans, retry):
     spec = _one_walker(rod_two_humans, HEAD_ON["start"], HEAD_ON["heading"])
     solver = _Scripted()
-    pl = RecedingPlanner(spec, PlannerConfig(evasive_guess=retry), solver=solver)
+    pl = RecedingPlanner(spec, PlannerConfig(evasive_guess=retry, evasive_fallback=False),
+                         solver=solver)
     res = _walk(pl, spec, 0.0, 1, **HEAD_ON)
     if not retry:
         assert len(solver.requests) == 1 and res.mode == "hover"

@@ -68,7 +68,10 @@ class PlannerConfig:
     pose_timeout_s : float
         A pose older than this (s) is stale: the cycle falls back.
     keepout_margin_m : float
-        Added to every keep-out cylinder radius in the planner (m).
+        Added to every keep-out cylinder radius in the planner (m).  0.25:
+        the keep-out radius is the person's body, the drone's own body
+        (0.06 m) and its tracking error come off the margin; with 0.15 the
+        drones grazed people in the safety campaign (docs/safety.md).
     backend : str
         Solver backend; empty = the scenario's.  Default ``altro`` (the
         paper's AL-iLQR method, :mod:`potgame_planner.altro`) with
@@ -254,7 +257,7 @@ class PlannerConfig:
         "setpoint streaming rate (Hz, >= 10)", "double"))
     pose_timeout_s: float = field(default=0.3, metadata=_doc(
         "a pose older than this (s) is stale", "double"))
-    keepout_margin_m: float = field(default=0.15, metadata=_doc(
+    keepout_margin_m: float = field(default=0.25, metadata=_doc(
         "added to every keep-out cylinder radius in the planner (m)", "double"))
     backend: str = field(default="altro", metadata=_doc(
         "solver backend ipopt|fatrop|altro (empty: the scenario's)", "string"))
@@ -281,10 +284,10 @@ class PlannerConfig:
         "(constant-velocity obstacles)", "string"))
     horizon_steps: int = field(default=0, metadata=_doc(
         "planning horizon in steps of the scenario's dt (0: the scenario's)", "integer"))
-    evasive_fallback: bool = field(default=False, metadata=_doc(
+    evasive_fallback: bool = field(default=True, metadata=_doc(
         "no solved plan and people near: fly the clearance-keeping rigid evasion, not "
         "tail/hover", "bool"))
-    evasion_window_s: float = field(default=2.0, metadata=_doc(
+    evasion_window_s: float = field(default=3.0, metadata=_doc(
         "evasive fallback: how far ahead (s) candidates are scored", "double"))
     escape_check_s: float = field(default=0.3, metadata=_doc(
         "evasive fallback: refuse a plan that leaves no escape this far (s) along it "
@@ -297,7 +300,7 @@ class PlannerConfig:
         "bounded: predicted human speed in [estimate, estimate + this] (m/s)", "double"))
     human_turn_rate_max: float = field(default=0.0, metadata=_doc(
         "bounded: largest predicted human turn rate (rad/s)", "double"))
-    human_lookahead_s: float = field(default=4.0, metadata=_doc(
+    human_lookahead_s: float = field(default=0.0, metadata=_doc(
         "sweep each human keep-out this far (s) along its predicted walk (0 = off)", "double"))
     human_lookahead_points: int = field(default=8, metadata=_doc(
         "number of swept keep-out discs per human and step", "integer"))
