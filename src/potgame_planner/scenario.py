@@ -44,7 +44,9 @@ Roles (the one definition the planner, the simulator and the demo use)
   :func:`is_person`, :attr:`ScenarioSpec.people`;
 - a **rod** is a ``fixed_distance`` constraint between two drones over all
   three position components (``dims`` ``[0, 1, 2]``): :class:`RodSpec`,
-  :attr:`ScenarioSpec.rods`.
+  :attr:`ScenarioSpec.rods`.  A scenario may have any number of rods; a
+  drone carries one at most, the drones start at the rod's length (within
+  :data:`ROD_START_TOL_M`), and a person is never in a fixed distance.
 
 Other agents (``unicycle``, integrators of other sizes) belong to offline
 games only; the planner node refuses them and the simulator has no body for
@@ -313,6 +315,8 @@ def parse_scenario(data: Any, source: str = "<dict>") -> ScenarioSpec:
     cons = [_constraint(ctx, f"constraints[{i}]", c, agent_map)
             for i, c in enumerate(raw_cons)]
 
+    _check_rods(ctx, cons, agent_map)
+
     raw_solver = _section(ctx, "solver", data, "solver", dict, {})
     _unknown(ctx, "solver", raw_solver, SolverSettings.field_names())
     try:
@@ -442,6 +446,11 @@ def _constraint(ctx, where, raw, agent_map) -> ConstraintSpec:
     spec = ConstraintSpec(kind, agents)
     if kind == "fixed_distance" and len(agents) != 2:
         ctx.fail(f"{where}.agents", "a fixed distance joins exactly two agents")
+    if kind == "fixed_distance":
+        people = [n for n in agents if is_person(agent_map[n])]
+        if people:
+            ctx.fail(f"{where}.agents", f"{people[0]!r} is a person: a fixed distance (a rod) "
+                                        f"joins two drones or other vehicles, never a person")
     if pairwise:
         spec.distance = _number(ctx, f"{where}.distance", _required(ctx, where, raw, "distance"),
                                 positive=True)
@@ -500,6 +509,39 @@ def _constraint(ctx, where, raw, agent_map) -> ConstraintSpec:
             if len(make_dynamics(agent_map[n].dynamics, agent_map[n].dim).position_indices) < 3:
                 ctx.fail(f"{where}.agents", f"agent {n!r} has no 3-D position")
     return spec
+
+
+ROD_START_TOL_M = 1e-3
+"""How far (m) two drones joined by a ``fixed_distance`` may start from its length."""
+
+
+def _check_rods(ctx, cons: List[ConstraintSpec], agent_map) -> None:
+    """Fixed distances between drones: each drone in one at most, started at its length.
+
+    A drone in two rods would make a chain of rods, which neither the
+    simulator's bodies nor the demo's rod checks model (unsupported, so
+    refused); a start off the length means the rod is already bent or broken
+    and the first planned step would have to jump (the equality holds from
+    step 1 on).  Only drone pairs are checked: offline games may use a fixed
+    distance between other vehicles as they like.
+    """
+    owner: Dict[str, int] = {}
+    for i, c in enumerate(cons):
+        if c.type != "fixed_distance" or not all(is_drone(agent_map[n]) for n in c.agents):
+            continue
+        where = f"constraints[{i}] (fixed_distance)"
+        for n in c.agents:
+            if n in owner:
+                ctx.fail(f"{where}.agents", f"drone {n!r} is already in the fixed distance "
+                                            f"of constraints[{owner[n]}]; a drone carries "
+                                            f"one rod at most")
+            owner[n] = i
+        a, b = (np.asarray(agent_map[n].x0, float)[c.dims] for n in c.agents)
+        gap = float(np.linalg.norm(a - b))
+        if abs(gap - c.distance) > ROD_START_TOL_M:
+            ctx.fail(f"{where}.distance", f"{c.distance:g} m, but {c.agents[0]!r} and "
+                                          f"{c.agents[1]!r} start {gap:.4g} m apart (x0 over "
+                                          f"dims {c.dims}; tolerance {ROD_START_TOL_M:g} m)")
 
 
 # ------------------------------------------------------------------ bench
