@@ -84,3 +84,9 @@ planner_node:
     land_duration_s: 3.0          # descent time of a land (s)
     # human_pose_topics: ["h1=/mocap/h1/pose"]   # per person; default /<person>/pose
     certify_delay_s: 0.0          # TEST HOOK: sleep before each best response (s); keep 0
+    # Solve the reachable-interaction components of each cycle (agents that
+    # can come within a constraint's distance during the horizon, at their
+    # speed bounds) as separate OCPs: exact (docs/scaling.md), and pairs
+    # that cannot interact get no constraint rows.  A component whose solve
+    # fails falls back alone (evades rigidly or holds).  false = one joint OCP.
+    decompose: false

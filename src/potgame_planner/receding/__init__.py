@@ -99,6 +99,34 @@ Fallbacks (``mode``)
 Planning resumes by itself as soon as the inputs are good and a solve
 succeeds.  The reason of the current fallback is reported with the mode.
 
+Components (``decompose``)
+--------------------------
+With ``decompose: true`` each cycle's solve is split into the
+reachable-interaction components of the cycle's initial states
+(:mod:`~potgame_planner.receding.components`: agents that can come within a
+shared constraint's distance during the horizon at their speed bounds --
+drones' input boxes and ``max_speed``, people's per-solve boxes, the swept
+keep-out's sweep -- share a component; a rod pair always does).  Each
+component is its own OCP, built once per component structure and cached,
+solved one after another in the solver's process; their solutions together
+are the joint plan (exact: ``docs/scaling.md``), and pairs that cannot
+interact get no constraint rows.  A component whose solve fails is solved
+again with ``fallback_backend``; if it still fails, **that component alone
+falls back** and the plan of the others is adopted (a *partial plan*, mode
+``plan``): its drones fly the rigid evasion computed for them alone
+(``evasive_fallback`` and people present: one common velocity, so a rod pair
+moves rigidly) or else stop (decelerate to standstill), its people are
+predicted at constant velocity.  Both stay within ``max_setpoint_speed_mps``
+(by default the drones' 1.2 m/s), the speed bound under which no other
+component can meet them within the horizon.  A partial plan is not an
+equilibrium of the whole game and is reported not certified (saying why).
+Only when every component fails does the cycle fall back as above.  The
+status adds ``decompose``, ``component_sizes`` and ``components`` (agents,
+status, solve time, iterations of each), ``pruned_rows``,
+``component_solve_time_s`` (p50/p95 per component size), ``partial_plan``
+(why, in a cycle that adopted one) and the counters ``partial_plans`` and
+``component_fallbacks``.
+
 Deadlines
 ---------
 A cycle whose computation (input checks, solve, test delay) takes longer than ``period_s`` of wall time is a *deadline miss* and is

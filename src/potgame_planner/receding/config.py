@@ -222,6 +222,12 @@ class PlannerConfig:
     certify_delay_s : float
         TEST HOOK: sleep this long (s) before every agent's best responses
         (a slow certifier).  Keep 0 in real use.
+    decompose : bool
+        Solve each cycle's reachable-interaction components as separate
+        OCPs (exact: their solutions together are the joint plan; pairs
+        that cannot interact within the horizon get no constraint rows); a
+        failed component falls back alone (see
+        :mod:`potgame_planner.receding`, "Components").  False = one joint OCP.
     """
 
     scenario: str = field(default="", metadata=_doc(
@@ -333,6 +339,8 @@ class PlannerConfig:
         "string_array"))
     certify_delay_s: float = field(default=0.0, metadata=_doc(
         "TEST HOOK: extra sleep before every agent's best responses (s); keep 0", "double"))
+    decompose: bool = field(default=False, metadata=_doc(
+        "solve the interaction components as separate OCPs (exact)", "bool"))
 
     # ------------------------------------------------------------ loading
     @classmethod

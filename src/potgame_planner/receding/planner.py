@@ -5,6 +5,7 @@ the deadlines.
 """
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import threading
@@ -17,6 +18,7 @@ from ..estimation import HumanEstimator, PoseSample, pose_problem, quaternion_to
 from ..initial_guess import hold_guess
 from ..scenario import ScenarioSpec
 from ..setpoints import Plan, Setpoint, sample
+from .components import failed_agents
 from .config import PlannerConfig, PlannerConfigError
 from .problem import build_problem
 from .result import PlanResult
@@ -77,6 +79,10 @@ class RecedingPlanner:
                                          f"{', '.join(self.drones)}")
         self.rod_length = next((r.length for r in rods if set(r.drones) == set(self.rod)),
                                None)
+        # every rod of the planned drones (markers, reports); ``rod`` is one of them
+        self.rods = tuple((r.drones, r.length) for r in rods)
+        if self.rod and not any(set(d) == set(self.rod) for d, _ in self.rods):
+            self.rods += ((self.rod, None),)
         # The physical keep-out radius per human (without margin), for checks.
         self.keepout = {}
         for c in spec.constraints:
@@ -117,7 +123,8 @@ class RecedingPlanner:
                          "invalid_cycles": 0, "infeasible_starts": 0, "too_late": 0,
                          "second_attempts": 0, "evasive_guesses": 0, "plans_adopted": 0,
                          "plans_certified": 0, "plans_not_certified": 0,
-                         "certification_skipped": 0}
+                         "certification_skipped": 0, "partial_plans": 0,
+                         "component_fallbacks": 0}
         self.failures_by_status: Dict[str, int] = {}
         # why the primary backend failed in the cycles the fallback backend re-solved
         self.first_attempt_failures: Dict[str, int] = {}
@@ -126,6 +133,11 @@ class RecedingPlanner:
         self._certifying: Dict[int, tuple] = {}
         self.certificate: Optional[dict] = None   # the newest plan's certificate that came back
         self.certification_latencies: List[float] = []
+        # decompose: the last solve's components, and solve times per component size
+        self.last_components: Optional[list] = None
+        self.last_pruned_rows = 0
+        self.component_times: Dict[int, List[float]] = {}
+        self._partial = ""       # this cycle's plan has fallen-back components (why)
 
     def close(self) -> None:
         """Release the solver (stops a worker process)."""
@@ -245,6 +257,7 @@ class RecedingPlanner:
                 self.estimators[h].update(s)
         self.counters["cycles"] += 1
         status, sol, reason, token, x0 = "skipped", None, "", 0, None
+        self._partial = ""
         if stale or invalid:
             parts = []
             if stale:
@@ -277,7 +290,11 @@ class RecedingPlanner:
                 self._hover = None
                 self._mode, self._reason = "plan", ""
                 self.counters["plans_adopted"] += 1
-                if cfg.certify:
+                if cfg.certify and self._partial:
+                    # not an equilibrium of the whole game: nothing to certify
+                    self._record(now, time.monotonic(), CertificateOutcome(
+                        token, None, None, f"partial plan: {self._partial}"))
+                elif cfg.certify:
                     self._request_certificate(token, now)
             else:
                 self.counters["fallbacks"] += 1
@@ -365,6 +382,10 @@ class RecedingPlanner:
         if out.states is not None:
             self.solve_times.append(out.solve_time_s)
             del self.solve_times[:-5000]
+        if out.components is not None:
+            self._note_components(out)
+            if out.status != "solved" and out.states is not None:
+                out = self._fill_failed_components(now, x0, out)
         status, reason = out.status, ""
         if status == "solved" and time.perf_counter() - t_start >= self.horizon * self.dt:
             status = "too_late"
@@ -377,6 +398,54 @@ class RecedingPlanner:
         else:
             self.counters["solved"] += 1
         return out, status, reason, token
+
+    # ------------------------------------------------------------ components
+    def _note_components(self, out) -> None:
+        """Keep the decomposed solve's components and their solve times per size."""
+        self.last_components = list(out.components)
+        self.last_pruned_rows = out.pruned_rows
+        for r in out.components:
+            times = self.component_times.setdefault(len(r.agents), [])
+            times.append(r.solve_time_s)
+            del times[:-5000]
+
+    def _fill_failed_components(self, now: float, x0, out):
+        """The plan of the solved components, each failed one in its fallback.
+
+        A failed component's drones fly the rigid evasion of
+        :mod:`.safety_filter` computed for them alone (``evasive_fallback``
+        and people present: one common velocity, so a rod pair moves
+        rigidly), else they stop (decelerate to standstill at
+        ``max_setpoint_accel_mps2``); its people are predicted at constant
+        velocity.  Both stay within the drones' speed bound
+        (``max_setpoint_speed_mps``; the default is the scenario's 1.2 m/s),
+        the bound under which the other components cannot meet them within
+        the horizon.  Returns ``out`` unchanged (a failed cycle) if every
+        component failed.
+        """
+        failed = failed_agents(out.components)
+        if not failed or len(failed) == len(out.components):
+            return out
+        states, inputs = dict(out.states), dict(out.inputs)
+        notes = []
+        for agents in failed:
+            drones = [n for n in agents if n in self.drones]
+            humans = [n for n in agents if n in self.humans]
+            evade = bool(drones) and self.config.evasive_fallback and bool(self.humans)
+            with self._lock:
+                plan, ev = self._evasion(now, x0, drones, humans, stop=not evade)
+            states.update(plan.states)
+            inputs.update(plan.inputs)
+            if drones:
+                notes.append(f"{', '.join(drones)} "
+                             f"{'evade' if evade else 'stop'}")
+        self.counters["partial_plans"] += 1
+        self.counters["component_fallbacks"] += len(failed)
+        bad = [r for r in out.components if r.status != "solved"]
+        self._partial = (f"{len(failed)} of {len(out.components)} components failed "
+                         f"({', '.join(sorted({r.status for r in bad}))}): "
+                         + ("; ".join(notes) or "people only"))
+        return dataclasses.replace(out, status="solved", states=states, inputs=inputs)
 
     def _fallback(self, now: float, reason: str, x0=None) -> None:
         """Evade, keep the last good plan's tail, or hover (call with the lock held).
@@ -400,23 +469,30 @@ class RecedingPlanner:
         self._reason = (f"{reason}; evading at {np.linalg.norm(ev.velocity):.2f} m/s, "
                         f"predicted clearance {ev.clearance_m:+.3f} m")
 
-    def _evasion(self, now: float, x0):
-        """The evasive plan from the initial states ``x0`` and its :class:`Evasion`."""
+    def _evasion(self, now: float, x0, drones=None, humans=None, stop: bool = False):
+        """The evasive plan from the initial states ``x0`` and its :class:`Evasion`.
+
+        ``drones``, ``humans``: the agents it moves and predicts (default
+        all; the evasion keeps out of *every* person's keep-out either way);
+        ``stop``: velocity zero instead of the evasion's choice.
+        """
         cfg = self.config
+        drones = self.drones if drones is None else drones
+        humans = self.humans if humans is None else humans
         margin = cfg.keepout_margin_m
         people = [Person(np.asarray(x0[h][:2], float), self.estimators[h].velocity.copy(),
                          self.keepout.get(h, 0.0) + margin) for h in self.humans]
         vel = {d: (self._last_setpoints[d].velocity if d in self._last_setpoints
-                   else np.zeros(3)) for d in self.drones}
-        pos = {d: np.asarray(x0[d][:3], float) for d in self.drones}
-        goals = {d: self.goals[d][:3] for d in self.drones}
-        ev = choose_evasion(pos, vel, goals, people, cfg.max_setpoint_speed_mps,
-                            cfg.max_setpoint_accel_mps2, cfg.evasion_window_s, self.dt,
-                            self.arena)
-        speeds = {h: self.estimators[h].speed for h in self.humans}
-        plan = evasive_plan(now, self.dt, self.horizon, {d: x0[d] for d in self.drones},
-                            vel, ev.velocity, cfg.max_setpoint_accel_mps2,
-                            {h: x0[h] for h in self.humans}, speeds)
+                   else np.zeros(3)) for d in drones}
+        pos = {d: np.asarray(x0[d][:3], float) for d in drones}
+        goals = {d: self.goals[d][:3] for d in drones}
+        ev = None if stop or not drones else choose_evasion(
+            pos, vel, goals, people, cfg.max_setpoint_speed_mps, cfg.max_setpoint_accel_mps2,
+            cfg.evasion_window_s, self.dt, self.arena)
+        speeds = {h: self.estimators[h].speed for h in humans}
+        plan = evasive_plan(now, self.dt, self.horizon, {d: x0[d] for d in drones},
+                            vel, np.zeros(3) if ev is None else ev.velocity,
+                            cfg.max_setpoint_accel_mps2, {h: x0[h] for h in humans}, speeds)
         return plan, ev
 
     def _enter_hover(self, now: float, reason: str) -> None:
@@ -514,7 +590,21 @@ class RecedingPlanner:
             else None,
             "human_model": self.config.human_model,
             "keepout_margin_m": self.config.keepout_margin_m,
+            "decompose": self.config.decompose,
+            "rods": [list(d) for d, _ in self.rods],
         }
+        if self.last_components is not None:
+            out["component_sizes"] = [len(c.agents) for c in self.last_components]
+            out["components"] = [{"agents": list(c.agents), "status": c.status,
+                                  "solve_time_s": _fmt(c.solve_time_s),
+                                  "iterations": c.iterations} for c in self.last_components]
+            out["pruned_rows"] = self.last_pruned_rows
+            out["component_solve_time_s"] = {
+                str(n): {"n": len(t), "p50": _fmt(float(np.percentile(t, 50))),
+                         "p95": _fmt(float(np.percentile(t, 95)))}
+                for n, t in sorted(self.component_times.items())}
+        if self._partial:
+            out["partial_plan"] = self._partial
         if r is not None:
             out.update({
                 # a time (s) needs every digit: on wall clock 6 significant

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..ocp import PotentialOCP
 from ..scenario import ScenarioSpec
+from .components import ComponentSolver
 from .config import PlannerConfig
 from .problem import PlanningProblem, build_problem
 
@@ -77,6 +78,12 @@ class SolveOutcome:
     first_status : str or None
         With 2 attempts: the first backend's status (e.g.
         ``projection_failed``), else ``None``.
+    components : list of ComponentReport or None
+        ``decompose``: every interaction component of the solve, its agents
+        and status (a failed one's trajectories in ``states``/``inputs``
+        are its failed solver's); ``None`` for a joint solve.
+    pruned_rows : int
+        ``decompose``: shared rows pruned (pairs that cannot interact).
     """
 
     status: str
@@ -89,6 +96,8 @@ class SolveOutcome:
     backend: str = ""
     attempts: int = 1
     first_status: Optional[str] = None
+    components: Optional[list] = None
+    pruned_rows: int = 0
 
 
 @dataclass
@@ -323,9 +332,12 @@ class LocalSolver:
                  on_certificate: Optional[Callable[[CertificateOutcome], None]] = None):
         self.config = config
         t0 = time.perf_counter()
-        self.ocp = PotentialOCP(problem.game, problem.settings)
+        # decompose: component OCPs are built on first use (per structure)
+        self.components = ComponentSolver(problem) if config.decompose else None
+        self.ocp = None if config.decompose else PotentialOCP(problem.game, problem.settings)
         self.fallback_ocp = (PotentialOCP(problem.game, problem.fallback_settings)
-                             if problem.fallback_settings is not None else None)
+                             if problem.fallback_settings is not None and not config.decompose
+                             else None)
         self.second_attempts = 0
         self.certifier = None
         self._results: List[CertificateOutcome] = []
@@ -394,6 +406,8 @@ class LocalSolver:
         t0 = time.perf_counter()
         if self.config.solve_delay_s > 0:
             time.sleep(self.config.solve_delay_s)
+        if self.components is not None:
+            return self._solve_components(req, t0)
         first = None
         try:
             sol = self.ocp.solve(req.x0, req.goals, initial=req.initial,
@@ -418,6 +432,19 @@ class LocalSolver:
                            time.perf_counter() - t0, sol.max_violation, sol.states, sol.inputs,
                            backend=sol.backend, attempts=1 if sol is first else 2,
                            first_status=None if sol is first else first.status)
+        return out, sol
+
+    def _solve_components(self, req: SolveRequest, t0: float):
+        try:
+            sol, reports, pruned = self.components.solve(req.x0, req.goals, req.initial,
+                                                         req.input_bounds)
+        except (ValueError, RuntimeError) as e:     # e.g. non-finite parameters
+            return SolveOutcome("error", solver_status=str(e),
+                                solve_time_s=time.perf_counter() - t0), None
+        out = SolveOutcome(sol.status, sol.solver_status, sol.iterations,
+                           time.perf_counter() - t0, sol.max_violation, sol.states, sol.inputs,
+                           backend=sol.backend, attempts=max(r.attempts for r in reports),
+                           components=reports, pruned_rows=pruned)
         return out, sol
 
     def close(self) -> None:

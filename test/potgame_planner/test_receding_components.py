@@ -1,0 +1,160 @@
+"""``decompose: true``: the receding planner solves its interaction components separately.
+
+Properties: on a scene whose agents fall into separate components, the
+decomposed plan equals the joint plan to solver tolerance, no component OCP
+has a row between agents of two components, and the status reports the
+component sizes; a component whose solve fails falls back alone (its drones
+stop or evade rigidly, so a rod keeps its length) while the others fly
+their solved plans.
+"""
+import math
+import time
+
+import numpy as np
+import pytest
+
+from potgame_planner.estimation import PoseSample, yaw_to_quaternion
+from potgame_planner.receding import PlannerConfig, RecedingPlanner
+from potgame_planner.scenario import parse_scenario
+
+_U = {"u_min": [-1.2, -1.2, -1.2, -1.0, -1.0, -1.0], "u_max": [1.2, 1.2, 1.2, 1.0, 1.0, 1.0]}
+ROD_A, ROD_B, FREE, PERSON = ("ra1", "ra2"), ("rb1", "rb2"), "cf5", "h1"
+
+
+def _scene(obstacle=False):
+    """Rod A far west, rod B far east with a person walking by, a free drone north.
+
+    Reach over the horizon (0.5 s): drones 0.6 m each, the person 0.55 m at
+    most (bounded model, walking 1 m/s): rod B and h1 (1.75 m apart, keep-out
+    0.632 + 0.15 m) can meet, nothing else can.  ``obstacle``: a sphere
+    around rod A's start that it cannot leave in one step (infeasible).
+    """
+    def drone(name, x, y):
+        return {"name": name, "dynamics": "integrator", "dim": 6, "x0": [x, y, 1.0, 0, 0, 0],
+                "goal": [x + (1.0 if x < 0 else -1.0), y, 1.0, 0, 0, 0], **_U}
+    agents = [drone("ra1", -4.0, -0.25), drone("ra2", -4.0, 0.25),
+              drone("rb1", 4.0, -0.25), drone("rb2", 4.0, 0.25), drone(FREE, 0.0, 3.0),
+              {"name": PERSON, "dynamics": "human", "height": 1.0,
+               "x0": [4.0, -2.0, 1.0, math.pi / 2], "goal": [4.0, 3.0, 1.0, math.pi / 2],
+               "Q": [0.1, 0.1, 0, 0], "R": [1, 1], "Qf": [1, 1, 0, 0],
+               "u_min": [0.0, -2.0], "u_max": [1.5, 2.0]}]
+    drones = [a["name"] for a in agents[:5]]
+    cons = [{"type": "fixed_distance", "agents": list(ROD_A), "distance": 0.5},
+            {"type": "fixed_distance", "agents": list(ROD_B), "distance": 0.5},
+            {"type": "min_distance", "agents": drones, "distance": 0.3, "dims": [0, 1, 2]},
+            {"type": "cylinder_clearance", "agents": drones, "around": [PERSON],
+             "radius": 0.6324555320, "height": 2.0},
+            {"type": "max_speed", "agents": drones, "speed": 1.2, "dims": [0, 1, 2]}]
+    if obstacle:
+        cons.append({"type": "sphere_obstacle", "agents": list(ROD_A),
+                     "center": [-4.0, 0.0, 1.0], "radius": 0.6})
+    return parse_scenario({"name": "components", "dt": 0.1, "horizon": 5, "agents": agents,
+                           "constraints": cons, "solver": {"backend": "ipopt"}})
+
+
+def _config(**kw):
+    # every field the test relies on, set (main's safety defaults are changing)
+    base = dict(backend="ipopt", fallback_backend="", tol=1e-9, max_iter=500,
+                max_solve_time_s=0.0, certify=False, human_model="bounded",
+                human_lookahead_s=0.0, keepout_margin_m=0.15, evasive_fallback=False,
+                evasive_guess=False, warm_start=True, human_speed_tol_mps=0.1)
+    base.update(kw)
+    return PlannerConfig(**base)
+
+
+def _poses(spec, t, at=None):
+    """Drones at ``at`` (name -> position) or their starts; the person walking 1 m/s."""
+    drones, humans = {}, {}
+    for a in spec.drones:
+        p = np.asarray((at or {}).get(a.name, a.x0[:3]), float)
+        drones[a.name] = PoseSample(t, p, yaw_to_quaternion(0.0))
+    for a in spec.people:
+        th = a.x0[3]
+        p = np.array([a.x0[0] + t * math.cos(th), a.x0[1] + t * math.sin(th), a.x0[2]])
+        humans[a.name] = PoseSample(t, p, yaw_to_quaternion(th))
+    return drones, humans
+
+
+def _fly(planner, spec, cycles=3):
+    """Lockstep cycles; the drones are where the previous plan put them."""
+    results, at = [], None
+    for k in range(cycles):
+        t = 0.1 * k
+        # the estimator needs two poses for a heading: one pose before the first cycle
+        if k == 0:
+            planner.update(-0.1, *_poses(spec, -0.1))
+        results.append(planner.update(t, *_poses(spec, t, at)))
+        plan = planner.active_plan
+        at = {d: plan.states[d][1][:3] for d in planner.drones}
+    return results
+
+
+def test_decomposed_plan_equals_joint_plan_and_reports_components():
+    spec = _scene()
+    joint = RecedingPlanner(spec, _config(decompose=False))
+    split = RecedingPlanner(spec, _config(decompose=True))
+    try:
+        for rj, rs in zip(_fly(joint, spec), _fly(split, spec)):
+            assert rj.solved and rs.solved
+            for n, X in rj.plan.states.items():
+                assert np.max(np.abs(rs.plan.states[n] - X)) < 1e-5, n
+                assert np.max(np.abs(rs.plan.inputs[n] - rj.plan.inputs[n])) < 1e-4, n
+        st = split.status()
+        assert st["decompose"] is True and "component_sizes" not in joint.status()
+        groups = [set(c["agents"]) for c in st["components"]]
+        assert {frozenset(g) for g in groups} == {frozenset(ROD_A), frozenset(ROD_B + (PERSON,)),
+                                                  frozenset({FREE})}
+        assert st["component_sizes"] == [len(c["agents"]) for c in st["components"]]
+        assert st["pruned_rows"] > 0
+        assert {str(n) for n in st["component_sizes"]} <= set(st["component_solve_time_s"])
+        # pairs that cannot interact get no rows: no kept row spans two components
+        comps = split.solver.components.primary
+        for ocp in comps._cache.values():
+            members = set(ocp.game.names)
+            assert all(set(c.agents) <= members for c in ocp.game.constraints)
+    finally:
+        joint.close()
+        split.close()
+
+
+def test_decomposed_plan_is_certified_in_flight():
+    spec = _scene()
+    planner = RecedingPlanner(spec, _config(decompose=True, certify=True))
+    try:
+        _fly(planner, spec, cycles=1)
+        deadline = time.monotonic() + 120.0
+        while planner.counters["plans_certified"] + planner.counters["plans_not_certified"] \
+                == 0 and time.monotonic() < deadline:
+            time.sleep(0.2)
+            planner.collect_certificates()
+        assert planner.counters["plans_certified"] == 1, planner.certificate
+    finally:
+        planner.close()
+
+
+@pytest.mark.parametrize("evade", [False, True], ids=["stop", "evade"])
+def test_failed_component_falls_back_alone(evade):
+    spec = _scene(obstacle=True)
+    planner = RecedingPlanner(spec, _config(decompose=True, evasive_fallback=evade))
+    reference = RecedingPlanner(_scene(), _config(decompose=True))
+    try:
+        r, ref = _fly(planner, spec, cycles=1)[0], _fly(reference, _scene(), cycles=1)[0]
+        assert r.solved and r.mode == "plan", r.reason
+        st = planner.status()
+        # every cycle (the warm-up pose cycle too): rod A alone fails
+        assert st["partial_plans"] == st["component_fallbacks"] == st["solves"] == 2
+        assert ("evade" if evade else "stop") in st["partial_plan"]
+        failed = [c for c in st["components"] if c["status"] != "solved"]
+        assert [set(c["agents"]) for c in failed] == [set(ROD_A)]
+        # the other components fly exactly what they fly without the obstacle
+        for n in ROD_B + (FREE, PERSON):
+            assert np.max(np.abs(r.plan.states[n] - ref.plan.states[n])) < 1e-5, n
+        # rod A moves rigidly: one displacement for both drones, length kept
+        A, B = (r.plan.states[n][:, :3] for n in ROD_A)
+        np.testing.assert_allclose(A - A[0], B - B[0], atol=1e-12)
+        np.testing.assert_allclose(np.linalg.norm(A - B, axis=1), 0.5, atol=1e-9)
+        moved = np.linalg.norm(A[-1] - A[0])
+        assert (moved > 0.0) if evade else (moved == 0.0)
+    finally:
+        planner.close()
+        reference.close()
