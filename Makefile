@@ -10,6 +10,7 @@ help:
 	@echo "make test      set up, then colcon test + colcon test-result (what CI runs)"
 	@echo "make demo      set up, fly the closed loop (sim + planner + guardian), record out/demo/demo.mcap"
 	@echo "               and demo.gif, then solve the four-unicycle game; replaces the last run's out/demo/"
+	@echo "               SCENARIO=config/scenarios/swarm_eight.yaml flies that scenario instead"
 	@echo "make clean     remove build/ install/ log/ out/ (keeps .venv)"
 	@echo "make distclean clean, and remove .venv too"
 	@echo "make lock      regenerate requirements-lock.txt from requirements.txt in a scratch venv"
@@ -24,8 +25,9 @@ build:
 test:
 	bash scripts/test.sh
 
+# SCENARIO=config/scenarios/swarm_eight.yaml flies another scenario (default rod_two_humans)
 demo:
-	bash scripts/demo.sh
+	bash scripts/demo.sh $(if $(SCENARIO),--scenario $(abspath $(SCENARIO)))
 
 # Not part of CI (minutes per module, see docs/testing.md).
 mutate:

@@ -31,6 +31,10 @@ guardian, then the planner, with SIGINT; write ``<out>/summary.json``,
 ``<out>/paths.png`` and ``<out>/demo.gif`` (top and side view drawn from the
 recording by :mod:`potgame_shared.animation`) and print a summary.
 
+Any scenario: ``--scenario FILE`` (``make demo SCENARIO=FILE``) gives every
+node that scenario; the summary, the plot (a colour and a label per drone,
+every rod) and the planner's markers cover all of its drones and rods.
+
 Output folder: the files of :data:`OUTPUT_FILES` that a previous run left
 there are removed before the run starts, and the log names them ("replacing
 the previous run's ..."); nothing else in the folder is touched.
@@ -52,10 +56,14 @@ in flight with the simulator's clock running -- 0 in a healthy run, else
 the demo exits 1 --, ``handovers_sim_paused`` (the simulator stalled, and
 the planner's sim-time stream with it), ``handovers_after_sim_end``,
 ``alive_at_end``, ``exit_code``),
+``rods`` (the drones of every rod of the scenario), ``components`` (with
+the planner's ``decompose: true``: the last cycle's component sizes, solve
+time p50/p95 per component size, partial plans; else null),
 ``recording`` (``mcap`` path, ``topics``, ``messages``, per-topic
 ``counts``, ``skipped`` topics), ``gif``, ``planner_exit_code``,
 ``sim_exit_code``, plus diagnostics (``recorded``: the same measures
-recomputed from the recorded poses; ``sim_connect_wait_s``: wall time the
+recomputed from the recorded poses, the rod errors per rod in
+``rod_errors_m``; ``sim_connect_wait_s``: wall time the
 simulator held t = 0 until the planner's setpoint publishers were
 discovered, which includes the planner's start and OCP build; log file
 paths; the ROS domain id).
@@ -78,7 +86,7 @@ import numpy as np
 
 from potgame_shared.ros.share import SOURCE_ROOT, default_scenario_path
 
-from ..scenario import load_scenario
+from ..scenario import ScenarioError, load_scenario
 from .demo_report import (certification_summary, guardian_summary, lifecycle_summary,
                           percentiles)
 
@@ -331,9 +339,14 @@ def _tail(path: Path, lines: int = 25) -> str:
         return ""
 
 
-def _recorded_measures(poses, drones, humans, rod, rod_length):
-    """Clearance and rod length error recomputed from the recorded poses."""
-    out = {"min_clearance_m": None, "max_rod_error_m": None, "samples": 0}
+def _recorded_measures(poses, drones, humans, rods):
+    """Clearance and rod length errors recomputed from the recorded poses.
+
+    ``rods``: ``((drone_a, drone_b), length)`` per rod; ``max_rod_error_m`` is
+    the largest over all rods, ``rod_errors_m`` per rod (``"a-b"``).
+    """
+    out = {"min_clearance_m": None, "max_rod_error_m": None, "rod_errors_m": {},
+           "samples": 0}
     common = None
     for b in drones + humans:
         keys = set(poses[b])
@@ -347,22 +360,34 @@ def _recorded_measures(poses, drones, humans, rod, rod_length):
         d = min(float(np.min(np.hypot(*(P[a][:, :2] - P[h][:, :2]).T)))
                 for a in drones for h in humans)
         out["min_clearance_m"] = round(d, 4)
-    if rod and rod_length:
-        err = np.abs(np.linalg.norm(P[rod[0]] - P[rod[1]], axis=1) - rod_length)
-        out["max_rod_error_m"] = round(float(err.max()), 5)
+    for (a, b), length in rods:
+        if length:
+            err = np.abs(np.linalg.norm(P[a] - P[b], axis=1) - length)
+            out["rod_errors_m"][f"{a}-{b}"] = round(float(err.max()), 5)
+    if out["rod_errors_m"]:
+        out["max_rod_error_m"] = max(out["rod_errors_m"].values())
     return out
 
 
-def plot_paths(poses, drones, humans, rod, keepout, goals, path, title="",
+def plot_paths(poses, drones, humans, rods, keepout, goals, path, title="",
                every_s: float = 0.5) -> Path:
-    """Drone and human paths, the rod every ``every_s`` and keep-out circles (PNG)."""
+    """Drone and human paths, every rod every ``every_s`` and keep-out circles (PNG).
+
+    ``rods``: the two drones of each rod.  Readable with a swarm: every drone
+    has its own colour (a qualitative palette of 20; people in reds, dashed)
+    and its name at its start, and the legend sits beside the axes, in
+    columns when there are many bodies.
+    """
     from ..plotting import pyplot, save_figure
     plt = pyplot()
     from matplotlib.patches import Circle
 
-    fig, ax = plt.subplots(figsize=(7.0, 6.5), dpi=120)
-    colors = {"drone": ["tab:blue", "tab:cyan", "tab:purple", "tab:green"],
-              "human": ["tab:red", "tab:orange", "tab:brown", "tab:pink"]}
+    many = len(drones) + len(humans) > 8
+    fig, ax = plt.subplots(figsize=(10.0, 6.5) if many else (7.0, 6.5), dpi=120)
+    palette = plt.get_cmap("tab20").colors
+    # 20 distinct drone colours, pairs of light/dark interleaved so neighbours differ
+    drone_colors = [palette[i] for i in list(range(0, 20, 2)) + list(range(1, 20, 2))]
+    human_colors = ["tab:red", "darkred", "tab:orange", "crimson", "tab:brown", "tab:pink"]
     t_all = sorted(set().union(*[set(poses[b]) for b in drones + humans])) if poses else []
     t_end = t_all[-1] if t_all else 0.0
     marks = np.arange(0.0, t_end + 1e-9, every_s)
@@ -380,9 +405,9 @@ def plot_paths(poses, drones, humans, rod, keepout, goals, path, title="",
     cmap = plt.get_cmap("viridis")
     for i, h in enumerate(humans):
         ts, X = series(h)
-        col = colors["human"][i % 4]
+        col = human_colors[i % len(human_colors)]
         if ts.size:
-            ax.plot(X[:, 0], X[:, 1], "-", color=col, lw=1.5, label=f"{h} (human)")
+            ax.plot(X[:, 0], X[:, 1], "--", color=col, lw=1.5, label=f"{h} (person)")
             ax.plot(X[0, 0], X[0, 1], "o", color=col)
             for t in marks:
                 p = at(ts, X, t)
@@ -391,13 +416,17 @@ def plot_paths(poses, drones, humans, rod, keepout, goals, path, title="",
                                         color=cmap(t / max(t_end, 1e-9)), alpha=0.7))
     for i, d in enumerate(drones):
         ts, X = series(d)
-        col = colors["drone"][i % 4]
+        col = drone_colors[i % len(drone_colors)]
         if ts.size:
             ax.plot(X[:, 0], X[:, 1], "-", color=col, lw=1.5, label=f"{d} (drone)")
             ax.plot(X[0, 0], X[0, 1], "o", color=col)
+            if many:
+                ax.annotate(d, (X[0, 0], X[0, 1]), xytext=(3, 3), textcoords="offset points",
+                            fontsize=6, color=col)
         if d in goals:
-            ax.plot(goals[d][0], goals[d][1], "*", color=col, ms=13, mec="k", mew=0.5)
-    if len(rod) == 2:
+            ax.plot(goals[d][0], goals[d][1], "*", color=col, ms=13 if not many else 9,
+                    mec="k", mew=0.5)
+    for rod in rods:
         (ta, A), (tb, B) = series(rod[0]), series(rod[1])
         for t in marks:
             a, b = at(ta, A, t), at(tb, B, t)
@@ -405,13 +434,19 @@ def plot_paths(poses, drones, humans, rod, keepout, goals, path, title="",
                 ax.plot([a[0], b[0]], [a[1], b[1]], "-", lw=2.5,
                         color=cmap(t / max(t_end, 1e-9)), alpha=0.9)
     sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0.0, max(t_end, 1e-9)))
-    fig.colorbar(sm, ax=ax, label="time [s] (rod, keep-out circles)", shrink=0.8)
+    fig.colorbar(sm, ax=ax, label="time [s] (rods, keep-out circles)", shrink=0.8,
+                 pad=0.02)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper left", fontsize=8)
-    ax.set_title(title or "closed loop: drones carry a rod past walking humans")
+    if many:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.22, 1.0), fontsize=7,
+                  ncol=2 if len(drones) + len(humans) > 14 else 1, frameon=False)
+    else:
+        ax.legend(loc="upper left", fontsize=8)
+    ax.set_title(title or ("closed loop: drones carry rods past walking people" if len(rods) > 1
+                           else "closed loop: drones carry a rod past walking humans"))
     return save_figure(fig, path)
 
 
@@ -423,23 +458,21 @@ class _World:
     path: str
     drones: List[str]
     humans: List[str]
-    rod: tuple
-    rod_length: Optional[float]
+    rods: List[tuple]          # ((drone_a, drone_b), length) per rod
     keepout: Dict[str, float]
     goals: Dict[str, list]
 
     @classmethod
     def load(cls, path: str) -> "_World":
         spec = load_scenario(path)
-        rod = spec.rods[0] if spec.rods else None
         keepout: Dict[str, float] = {}
         for c in spec.constraints:
             if c.type == "cylinder_clearance":
                 for h in c.around:
                     keepout[h] = max(keepout.get(h, 0.0), float(c.radius))
-        return cls(path, [a.name for a in spec.drones], [a.name for a in spec.people],
-                   rod.drones if rod else (), rod.length if rod else None, keepout,
-                   {a.name: a.goal for a in spec.agents})
+        return cls(str(Path(path).resolve()), [a.name for a in spec.drones],
+                   [a.name for a in spec.people], [(r.drones, r.length) for r in spec.rods],
+                   keepout, {a.name: a.goal for a in spec.agents})
 
 
 def _node_commands(cmds, config: Path, scenario: str, sim_summary_path: Path,
@@ -603,8 +636,13 @@ def _summarise(world: _World, status: List[dict], poses, sim_summary: dict, code
         "sim_result": sim_summary.get("result"),
         "watchdog_trips": sim_summary.get("watchdog_trips"),
         "sim_speed_x_real_time": sim_summary.get("speed_x_real_time"),
-        "recorded": _recorded_measures(poses, world.drones, world.humans, world.rod,
-                                       world.rod_length),
+        "rods": [list(d) for d, _ in world.rods],
+        "components": None if "component_solve_time_s" not in last else {
+            "last_sizes": last.get("component_sizes"),
+            "solve_time_s": last["component_solve_time_s"],
+            "partial_plans": last.get("partial_plans", 0),
+            "component_fallbacks": last.get("component_fallbacks", 0)},
+        "recorded": _recorded_measures(poses, world.drones, world.humans, world.rods),
     }
 
 
@@ -623,7 +661,8 @@ def _write_outputs(summary: dict, world: _World, recorder: "_Recorder", out: Pat
                  f", min clearance {_fmt(summary['min_clearance_m'])} m "
                  f"(keep-out {_fmt(summary['keepout_radius_m'])} m)")
         summary["paths_png"] = str(plot_paths(recorder.poses, world.drones, world.humans,
-                                              world.rod, world.keepout, world.goals,
+                                              [d for d, _ in world.rods], world.keepout,
+                                              world.goals,
                                               out / "paths.png", title))
     summary["gif"] = None
     recording = summary.get("recording")
@@ -817,6 +856,23 @@ def _lifecycle_line(life: Optional[dict]) -> str:
             f"by the sim monitor for {len(life['drones'])} drones ({steps})")
 
 
+def _swarm_lines(s: dict) -> List[str]:
+    """Per-rod errors (recorded poses) with several rods; the planner's components."""
+    lines = []
+    errors = (s.get("recorded") or {}).get("rod_errors_m") or {}
+    if len(errors) > 1:
+        lines.append("rod errors:        " + ", ".join(f"{k} {_fmt(v, 4)} m"
+                                                      for k, v in errors.items())
+                     + " (recorded poses; a rod the simulator does not carry is not held)")
+    comp = s.get("components")
+    if comp:
+        times = ", ".join(f"size {n}: p50 {_fmt(v['p50'], 4)} s p95 {_fmt(v['p95'], 4)} s "
+                          f"(n {v['n']})" for n, v in comp["solve_time_s"].items())
+        lines.append(f"components:        last {comp['last_sizes']}, partial plans "
+                     f"{comp['partial_plans']}; {times}")
+    return lines
+
+
 def format_summary(s: dict) -> str:
     """Human-readable lines of a summary."""
     st = s["solve_time_s"]
@@ -831,6 +887,7 @@ def format_summary(s: dict) -> str:
         f"max {_fmt(st['max'], 4)} s",
         f"planning cycles:   {s['cycles']}, deadline misses {s['deadline_misses']}, "
         f"fallbacks {s['fallbacks']}, modes {s['modes']}",
+        *_swarm_lines(s),
         *_certification_lines(s["certification"]),
         _lifecycle_line(s.get("lifecycle")),
         f"guardian:          {g['handovers']} hand-overs in flight{_handover_text(g)}, "
@@ -864,6 +921,9 @@ def main(argv=None) -> int:
     p.add_argument("--timeout", type=float, default=60.0, help="sim-time limit (s)")
     p.add_argument("--rtf", type=float, default=1.0, help="sim real-time factor (default 1)")
     p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default 60 + pid %% 40)")
+    p.add_argument("--scenario", metavar="FILE",
+                   help="scenario YAML every node uses (default: the nodes' default, "
+                        "config/scenarios/rod_two_humans.yaml)")
     p.add_argument("--hover-start", action="store_true",
                    help="start hovering and end on arrival (default: take off from the "
                         "floor, fly, land)")
@@ -874,10 +934,17 @@ def main(argv=None) -> int:
     if args.domain_id is not None and not 0 <= args.domain_id <= 101:
         print("demo: error: --domain-id must be in 0..101", file=sys.stderr)
         return 2
+    if args.scenario is not None:
+        try:
+            load_scenario(args.scenario)       # a bad file: one line, before any node starts
+        except ScenarioError as e:
+            print(f"demo: error: --scenario: {e}", file=sys.stderr)
+            return 2
     try:
         s = run_demo(args.install, args.out, timeout_s=args.timeout,
                      real_time_factor=args.rtf, domain_id=args.domain_id,
-                     source=True if args.source else None, from_floor=not args.hover_start)
+                     source=True if args.source else None, from_floor=not args.hover_start,
+                     scenario=args.scenario)
     except DemoError as e:
         print(f"demo: error: {e}", file=sys.stderr)
         return 1

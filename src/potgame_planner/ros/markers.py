@@ -4,15 +4,17 @@ Namespaces (one ``visualization_msgs/MarkerArray`` per planning cycle, every
 marker with a 1 s lifetime so stale ones disappear):
 
 - ``drones``: a sphere per drone at its measured position;
+- ``drone_labels``: each drone's name above it (a swarm is unreadable without);
 - ``drone_plans``: the drones' planned horizon (line strips);
-- ``rod``: the rod between the two rod drones (measured positions);
+- ``rod``: every rod between its two drones (measured positions), one marker
+  per rod (id = its index);
 - ``keepout``: each human's physical keep-out cylinder (radius, height);
 - ``keepout_margin``: the cylinder inflated by the planner's margin;
 - ``human_predictions``: the humans' predicted paths over the horizon.
 """
 from __future__ import annotations
 
-from typing import Dict, Mapping, Optional
+from typing import Dict, Mapping, Optional, Sequence
 
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point
@@ -45,7 +47,7 @@ def _pt(p) -> Point:
 
 
 def planner_markers(t: float, drones: Mapping[str, PoseSample], humans: Mapping[str, PoseSample],
-                    plan: Optional[Plan], rod: tuple, keepout: Dict[str, float],
+                    plan: Optional[Plan], rods: Sequence[tuple], keepout: Dict[str, float],
                     margin: float, human_heights: Dict[str, float]) -> MarkerArray:
     """Build the marker array of one cycle.
 
@@ -57,8 +59,8 @@ def planner_markers(t: float, drones: Mapping[str, PoseSample], humans: Mapping[
         Latest measured poses (missing names are skipped).
     plan : Plan or None
         Active plan (drone horizons and human predictions).
-    rod : tuple of str
-        The two rod drones, or ``()``.
+    rods : sequence of (str, str)
+        The two drones of every rod (empty: none).
     keepout : dict name -> float
         Physical keep-out radius per human (m).
     margin : float
@@ -74,14 +76,22 @@ def planner_markers(t: float, drones: Mapping[str, PoseSample], humans: Mapping[
         m.scale.x = m.scale.y = m.scale.z = 0.12
         m.color = _color(0.1, 0.3, 0.9, 0.9)
         ms.append(m)
+        m = _marker("drone_labels", i, Marker.TEXT_VIEW_FACING, t)
+        m.pose.position = _pt((s.position[0], s.position[1], s.position[2] + 0.15))
+        m.scale.z = 0.1                    # text height (m)
+        m.color = _color(1.0, 1.0, 1.0, 0.9)
+        m.text = name
+        ms.append(m)
         if plan is not None and name in plan.states:
             m = _marker("drone_plans", i, Marker.LINE_STRIP, t)
             m.points = [_pt(x[:3]) for x in plan.states[name]]
             m.scale.x = 0.02
             m.color = _color(0.1, 0.6, 1.0, 0.9)
             ms.append(m)
-    if len(rod) == 2 and all(n in drones for n in rod):
-        m = _marker("rod", 0, Marker.LINE_LIST, t)
+    for i, rod in enumerate(rods):
+        if len(rod) != 2 or not all(n in drones for n in rod):
+            continue
+        m = _marker("rod", i, Marker.LINE_LIST, t)
         m.points = [_pt(drones[rod[0]].position), _pt(drones[rod[1]].position)]
         m.scale.x = 0.02
         m.color = _color(0.3, 0.3, 0.3, 1.0)

@@ -95,8 +95,10 @@ Published:
   the first drone poses arrive (mode ``idle``).
 - ``/<cf>/plan`` (``nav_msgs/Path``): the drone's part of the active plan,
   each pose stamped with its plan time.
-- ``/planner/markers`` (``visualization_msgs/MarkerArray``): drones, rod,
-  keep-out cylinders (physical and with margin), planned and predicted paths.
+- ``/planner/markers`` (``visualization_msgs/MarkerArray``): every drone
+  (with its name) and every rod (each ``fixed_distance`` drone pair of the
+  scenario), keep-out cylinders (physical and with margin), planned and
+  predicted paths.
 - ``/planner/status`` (``std_msgs/String``, JSON), once per planning cycle:
   ``lifecycle`` (the phase above) and ``lifecycle_since`` (node clock, s),
   ``lifecycle_calls`` (the high-level calls made, with their outcome),
@@ -364,7 +366,8 @@ class PlannerNode(Node):
         sim = self.get_parameter("use_sim_time").value
         self.get_logger().info(
             f"scenario {spec.name!r} ({scenario}): drones {list(p.drones)}, humans "
-            f"{list(p.humans)}, rod {list(p.rod) or 'none'}; T = {p.horizon} x {p.dt:g} s, "
+            f"{list(p.humans)}, rods {', '.join('-'.join(d) for d, _ in p.rods) or 'none'}; "
+            f"T = {p.horizon} x {p.dt:g} s, "
             f"backend {p.settings.backend}, period {self.config.period_s:g} s, setpoints "
             f"{self.config.setpoint_rate_hz:g} Hz on {self._command.topic} "
             f"({self._command.msg_type.__name__}), human model "
@@ -651,7 +654,8 @@ class PlannerNode(Node):
         hold = p.setpoint(now) if plan is None else {}
         for name in p.drones:
             self._plan_pubs[name].publish(path_msg(plan, name, now, hold.get(name)))
-        self._marker_pub.publish(planner_markers(now, drones, humans, plan, p.rod, p.keepout,
+        self._marker_pub.publish(planner_markers(now, drones, humans, plan,
+                                                 [d for d, _ in p.rods], p.keepout,
                                                  self.config.keepout_margin_m,
                                                  p.human_height))
         self._status_pub.publish(String(data=json.dumps(self.status(now))))

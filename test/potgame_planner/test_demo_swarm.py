@@ -1,0 +1,71 @@
+"""The demo with any scenario: every rod measured and drawn, a bad --scenario refused."""
+from pathlib import Path
+
+import numpy as np
+
+from potgame_planner.ros import demo
+from potgame_planner.scenario import load_scenario
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "config" / "scenarios"
+
+
+def _recorded_poses(spec, bend=None, steps=20):
+    """Every body flying from x0 toward its goal; ``bend`` = (drone, m) stretches one rod."""
+    poses = {}
+    for a in spec.agents:
+        x0, g = np.asarray(a.x0[:3], float), np.asarray(a.goal[:3], float)
+        poses[a.name] = {}
+        for k in range(steps):
+            p = x0 + (g - x0) * k / (steps - 1)
+            if bend and a.name == bend[0]:
+                p = p + np.array([0.0, 0.0, bend[1]])
+            poses[a.name][round(0.1 * k, 3)] = p
+    return poses
+
+
+def test_world_knows_every_rod_and_measures_each():
+    path = SCENARIOS / "swarm_sixteen.yaml"
+    world = demo._World.load(str(path))
+    spec = load_scenario(path)
+    assert world.rods == [(r.drones, r.length) for r in spec.rods] and len(world.rods) == 4
+    stretched = world.rods[2][0][1]
+    rec = demo._recorded_measures(_recorded_poses(spec, bend=(stretched, 0.3)), world.drones,
+                                  world.humans, world.rods)
+    errors = rec["rod_errors_m"]
+    assert set(errors) == {f"{a}-{b}" for (a, b), _ in world.rods}
+    bent = f"{world.rods[2][0][0]}-{stretched}"
+    assert errors[bent] > 0.05 and rec["max_rod_error_m"] == errors[bent]
+    assert all(v < 1e-9 for k, v in errors.items() if k != bent)
+
+
+def test_paths_plot_of_sixteen_drones_has_one_colour_and_entry_each(tmp_path, monkeypatch):
+    spec = load_scenario(SCENARIOS / "swarm_sixteen.yaml")
+    world = demo._World.load(str(SCENARIOS / "swarm_sixteen.yaml"))
+    from potgame_planner import plotting
+    figures = []
+    save = plotting.save_figure
+    monkeypatch.setattr(plotting, "save_figure",
+                        lambda fig, path: (figures.append(fig), save(fig, path))[1])
+    out = demo.plot_paths(_recorded_poses(spec), world.drones, world.humans,
+                          [d for d, _ in world.rods], world.keepout, world.goals,
+                          tmp_path / "paths.png")
+    assert out.is_file() and out.stat().st_size > 0
+    ax = figures[0].axes[0]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == [f"{h} (person)" for h in world.humans] + \
+        [f"{d} (drone)" for d in world.drones]
+    colours = {tuple(line.get_color()) if not isinstance(line.get_color(), str)
+               else line.get_color() for line in ax.get_lines()
+               if line.get_label() in {f"{d} (drone)" for d in world.drones}}
+    assert len(colours) == len(world.drones) == 16
+
+
+def test_bad_scenario_is_one_line_before_any_node_starts(tmp_path, capsys, monkeypatch):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text((SCENARIOS / "swarm_eight.yaml").read_text().replace(
+        "x0: [-2.6, -0.75, 1", "x0: [-2.6, -0.70, 1", 1))
+    monkeypatch.setattr(demo, "run_demo", lambda *a, **k: (_ for _ in ()).throw(
+        AssertionError("no node may start")))
+    assert demo.main(["--scenario", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "constraints[0] (fixed_distance).distance" in err
