@@ -75,15 +75,22 @@ def _poses(spec, t, at=None):
     return drones, humans
 
 
-def _fly(planner, spec, cycles=3):
-    """Lockstep cycles; the drones are where the previous plan put them."""
+def _fly(planner, spec, cycles=3, groups=None):
+    """Lockstep cycles; the drones are where the previous plan put them.
+
+    ``groups``: a set collecting every component's agents (decompose only).
+    """
     results, at = [], None
     for k in range(cycles):
         t = 0.1 * k
         # the estimator needs two poses for a heading: one pose before the first cycle
         if k == 0:
             planner.update(-0.1, *_poses(spec, -0.1))
+            if groups is not None:
+                groups.update(tuple(c["agents"]) for c in planner.status()["components"])
         results.append(planner.update(t, *_poses(spec, t, at)))
+        if groups is not None:
+            groups.update(tuple(c["agents"]) for c in planner.status()["components"])
         plan = planner.active_plan
         at = {d: plan.states[d][1][:3] for d in planner.drones}
     return results
@@ -94,7 +101,8 @@ def test_decomposed_plan_equals_joint_plan_and_reports_components():
     joint = RecedingPlanner(spec, _config(decompose=False))
     split = RecedingPlanner(spec, _config(decompose=True))
     try:
-        for rj, rs in zip(_fly(joint, spec), _fly(split, spec)):
+        seen = set()
+        for rj, rs in zip(_fly(joint, spec, cycles=6), _fly(split, spec, cycles=6, groups=seen)):
             assert rj.solved and rs.solved
             for n, X in rj.plan.states.items():
                 assert np.max(np.abs(rs.plan.states[n] - X)) < 1e-5, n
@@ -109,6 +117,9 @@ def test_decomposed_plan_equals_joint_plan_and_reports_components():
         assert {str(n) for n in st["component_sizes"]} <= set(st["component_solve_time_s"])
         # pairs that cannot interact get no rows: no kept row spans two components
         comps = split.solver.components.primary
+        # one OCP per group of agents, whatever rows the cycles pruned
+        assert comps.built == len(seen) == st["component_ocps_built"]
+        assert len(seen) > len(st["components"])     # the groups changed meanwhile
         for ocp in comps._cache.values():
             members = set(ocp.game.names)
             assert all(set(c.agents) <= members for c in ocp.game.constraints)

@@ -107,8 +107,10 @@ reachable-interaction components of the cycle's initial states
 shared constraint's distance during the horizon at their speed bounds --
 drones' input boxes and ``max_speed``, people's per-solve boxes, the swept
 keep-out's sweep -- share a component; a rod pair always does).  Each
-component is its own OCP, built once per component structure and cached,
-solved one after another in the solver's process; their solutions together
+component is its own OCP, built once per group of agents and cached (it
+holds every row among its agents, also those pruned this cycle: the pruned
+set changes almost every cycle, the groups recur), solved one after another
+in the solver's process; their solutions together
 are the joint plan (exact: ``docs/scaling.md``), and pairs that cannot
 interact get no constraint rows.  A component whose solve fails is solved
 again with ``fallback_backend``; if it still fails, **that component alone
@@ -123,6 +125,7 @@ equilibrium of the whole game and is reported not certified (saying why).
 Only when every component fails does the cycle fall back as above.  The
 status adds ``decompose``, ``component_sizes`` and ``components`` (agents,
 status, solve time, iterations of each), ``pruned_rows``,
+``component_ocps_built``,
 ``component_solve_time_s`` (p50/p95 per component size), ``partial_plan``
 (why, in a cycle that adopted one) and the counters ``partial_plans`` and
 ``component_fallbacks``.

@@ -5,11 +5,12 @@ of the planner's game from the cycle's initial states
 (:mod:`potgame_planner.reachability`: every drone's speed bound -- its input
 box and ``max_speed`` rows -- and every person's, the per-solve boxes of the
 bounded human model included, times the horizon; the swept keep-out adds its
-sweep), prunes the shared rows of pairs that cannot interact (they get no
-constraint rows at all) and solves each component as its own potential OCP
-(:class:`~potgame_planner.decomposition.DecomposedOCP`: built once per
-component structure and cached, solved one after another in the solver's
-process -- the worker process with ``solver_process: true``).  Their
+sweep), prunes the shared rows of pairs that cannot interact (rows between two
+components are in no OCP) and solves each component as its own potential
+OCP (:class:`~potgame_planner.decomposition.DecomposedOCP`, built once per
+group of agents and cached -- see :class:`_AgentKeyedOCP` --, solved one
+after another in the solver's process: the worker process with
+``solver_process: true``).  Their
 solutions together are the joint plan: the joint OCP is the product of the
 components' OCPs (``docs/scaling.md``, "Why it is exact").
 
@@ -25,6 +26,7 @@ from dataclasses import dataclass
 from typing import List, Optional, Tuple
 
 from ..decomposition import DecomposedOCP
+from ..reachability import Component
 from ..solution import Solution
 from .problem import PlanningProblem
 
@@ -57,6 +59,29 @@ class ComponentReport:
     attempts: int = 1
 
 
+class _AgentKeyedOCP(DecomposedOCP):
+    """A :class:`DecomposedOCP` whose component OCPs depend on the agents only.
+
+    Each component OCP holds every row among its agents, also those pruned
+    this cycle (redundant: they cannot be active, so the solution is the
+    same).  The set of pruned rows changes almost every cycle as agents
+    move, the set of agents per component far less often, so the OCPs are
+    built once per *group of agents* and reused.  Rows between agents of
+    different components are never in any OCP.
+    """
+
+    def component_ocp(self, comp):
+        key = comp.agents
+        if key not in self._cache:
+            members = set(comp.agents)
+            rows = tuple(i for i, c in enumerate(self.game.constraints)
+                         if members.issuperset(c.agents))
+            self._cache[key] = super().component_ocp(Component(comp.agents, rows))
+            # the parent cached it under (agents, rows): keep one entry per group
+            self._cache.pop((comp.agents, rows), None)
+        return self._cache[key]
+
+
 class ComponentSolver:
     """Solves the planning problem component by component.
 
@@ -67,8 +92,8 @@ class ComponentSolver:
     """
 
     def __init__(self, problem: PlanningProblem):
-        self.primary = DecomposedOCP(problem.game, problem.settings)
-        self.fallback = (DecomposedOCP(problem.game, problem.fallback_settings)
+        self.primary = _AgentKeyedOCP(problem.game, problem.settings)
+        self.fallback = (_AgentKeyedOCP(problem.game, problem.fallback_settings)
                          if problem.fallback_settings is not None else None)
 
     @property

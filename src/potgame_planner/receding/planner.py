@@ -136,6 +136,7 @@ class RecedingPlanner:
         # decompose: the last solve's components, and solve times per component size
         self.last_components: Optional[list] = None
         self.last_pruned_rows = 0
+        self.component_ocps_built = 0
         self.component_times: Dict[int, List[float]] = {}
         self._partial = ""       # this cycle's plan has fallen-back components (why)
 
@@ -404,6 +405,7 @@ class RecedingPlanner:
         """Keep the decomposed solve's components and their solve times per size."""
         self.last_components = list(out.components)
         self.last_pruned_rows = out.pruned_rows
+        self.component_ocps_built = out.ocps_built
         for r in out.components:
             times = self.component_times.setdefault(len(r.agents), [])
             times.append(r.solve_time_s)
@@ -599,6 +601,7 @@ class RecedingPlanner:
                                   "solve_time_s": _fmt(c.solve_time_s),
                                   "iterations": c.iterations} for c in self.last_components]
             out["pruned_rows"] = self.last_pruned_rows
+            out["component_ocps_built"] = self.component_ocps_built
             out["component_solve_time_s"] = {
                 str(n): {"n": len(t), "p50": _fmt(float(np.percentile(t, 50))),
                          "p95": _fmt(float(np.percentile(t, 95)))}

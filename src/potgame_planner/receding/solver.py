@@ -84,6 +84,9 @@ class SolveOutcome:
         are its failed solver's); ``None`` for a joint solve.
     pruned_rows : int
         ``decompose``: shared rows pruned (pairs that cannot interact).
+    ocps_built : int
+        ``decompose``: component OCPs built so far (one per group of agents
+        and backend; a new group's first solve includes its build).
     """
 
     status: str
@@ -98,6 +101,7 @@ class SolveOutcome:
     first_status: Optional[str] = None
     components: Optional[list] = None
     pruned_rows: int = 0
+    ocps_built: int = 0
 
 
 @dataclass
@@ -444,7 +448,8 @@ class LocalSolver:
         out = SolveOutcome(sol.status, sol.solver_status, sol.iterations,
                            time.perf_counter() - t0, sol.max_violation, sol.states, sol.inputs,
                            backend=sol.backend, attempts=max(r.attempts for r in reports),
-                           components=reports, pruned_rows=pruned)
+                           components=reports, pruned_rows=pruned,
+                           ocps_built=self.components.built)
         return out, sol
 
     def close(self) -> None:
