@@ -21,13 +21,15 @@ _U = {"u_min": [-1.2, -1.2, -1.2, -1.0, -1.0, -1.0], "u_max": [1.2, 1.2, 1.2, 1.
 ROD_A, ROD_B, FREE, PERSON = ("ra1", "ra2"), ("rb1", "rb2"), "cf5", "h1"
 
 
-def _scene(obstacle=False):
+def _scene(obstacle=False, all_stuck=False):
     """Rod A far west, rod B far east with a person walking by, a free drone north.
 
     Reach over the horizon (0.5 s): drones 0.6 m each, the person 0.55 m at
     most (bounded model, walking 1 m/s): rod B and h1 (1.75 m apart, keep-out
     0.632 + 0.15 m) can meet, nothing else can.  ``obstacle``: a sphere
     around rod A's start that it cannot leave in one step (infeasible).
+    ``all_stuck``: such a sphere around every drone group, and the person
+    far away (a component of its own, which solves).
     """
     def drone(name, x, y):
         return {"name": name, "dynamics": "integrator", "dim": 6, "x0": [x, y, 1.0, 0, 0, 0],
@@ -45,9 +47,15 @@ def _scene(obstacle=False):
             {"type": "cylinder_clearance", "agents": drones, "around": [PERSON],
              "radius": 0.6324555320, "height": 2.0},
             {"type": "max_speed", "agents": drones, "speed": 1.2, "dims": [0, 1, 2]}]
-    if obstacle:
+    if obstacle or all_stuck:
         cons.append({"type": "sphere_obstacle", "agents": list(ROD_A),
                      "center": [-4.0, 0.0, 1.0], "radius": 0.6})
+    if all_stuck:
+        cons += [{"type": "sphere_obstacle", "agents": list(ROD_B),
+                  "center": [4.0, 0.0, 1.0], "radius": 0.6},
+                 {"type": "sphere_obstacle", "agents": [FREE],
+                  "center": [0.0, 3.0, 1.0], "radius": 0.6}]
+        agents[-1]["x0"][0] = agents[-1]["goal"][0] = 12.0
     return parse_scenario({"name": "components", "dt": 0.1, "horizon": 5, "agents": agents,
                            "constraints": cons, "solver": {"backend": "ipopt"}})
 
@@ -169,3 +177,17 @@ def test_failed_component_falls_back_alone(evade):
     finally:
         planner.close()
         reference.close()
+
+
+def test_a_cycle_without_any_solved_drone_component_falls_back_as_a_whole():
+    spec = _scene(all_stuck=True)
+    planner = RecedingPlanner(spec, _config(decompose=True))
+    try:
+        planner.update(-0.1, *_poses(spec, -0.1))
+        r = planner.update(0.0, *_poses(spec, 0.0))
+        st = planner.status()
+        # only the person's component solved: no partial plan, the usual fallback
+        assert [c["agents"] for c in st["components"] if c["status"] == "solved"] == [[PERSON]]
+        assert not r.solved and r.mode == "hover" and st["partial_plans"] == 0
+    finally:
+        planner.close()

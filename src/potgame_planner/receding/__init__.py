@@ -122,7 +122,8 @@ predicted at constant velocity.  Both stay within ``max_setpoint_speed_mps``
 (by default the drones' 1.2 m/s), the speed bound under which no other
 component can meet them within the horizon.  A partial plan is not an
 equilibrium of the whole game and is reported not certified (saying why).
-Only when every component fails does the cycle fall back as above.  The
+Only when no component with a drone solved does the cycle fall back as
+above (as a whole).  The
 status adds ``decompose``, ``component_sizes`` and ``components`` (agents,
 status, solve time, iterations of each), ``pruned_rows``,
 ``component_ocps_built``,

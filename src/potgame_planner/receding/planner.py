@@ -422,11 +422,13 @@ class RecedingPlanner:
         velocity.  Both stay within the drones' speed bound
         (``max_setpoint_speed_mps``; the default is the scenario's 1.2 m/s),
         the bound under which the other components cannot meet them within
-        the horizon.  Returns ``out`` unchanged (a failed cycle) if every
-        component failed.
+        the horizon.  Returns ``out`` unchanged (a failed cycle, which falls
+        back as a whole) unless some component with a drone solved.
         """
         failed = failed_agents(out.components)
-        if not failed or len(failed) == len(out.components):
+        solved_drones = [n for r in out.components if r.status == "solved"
+                         for n in r.agents if n in self.drones]
+        if not failed or not solved_drones:
             return out
         states, inputs = dict(out.states), dict(out.inputs)
         notes = []
