@@ -125,7 +125,9 @@ def test_decomposed_plan_equals_joint_plan_and_reports_components():
         assert {str(n) for n in st["component_sizes"]} <= set(st["component_solve_time_s"])
         # pairs that cannot interact get no rows: no kept row spans two components
         comps = split.solver.components.primary
-        # one OCP per group of agents, whatever rows the cycles pruned
+        # one OCP per group of agents, whatever rows the cycles pruned (and
+        # those of the scenario's start, built before the first cycle)
+        seen |= {c.agents for c in comps.model.graph(spec.x0).components}
         assert comps.built == len(seen) == st["component_ocps_built"]
         assert len(seen) > len(st["components"])     # the groups changed meanwhile
         for ocp in comps._cache.values():

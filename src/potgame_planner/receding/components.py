@@ -96,6 +96,15 @@ class ComponentSolver:
         self.fallback = (_AgentKeyedOCP(problem.game, problem.fallback_settings)
                          if problem.fallback_settings is not None else None)
 
+    def prebuild(self, x0) -> int:
+        """Build the primary backend's OCPs of the components at ``x0`` (the
+        scenario's start: what the first cycles need), with the agents' own
+        input boxes.  Returns how many were built."""
+        before = self.primary.built
+        for comp in self.primary.model.graph(x0).components:
+            self.primary.component_ocp(comp)
+        return self.primary.built - before
+
     @property
     def built(self) -> int:
         """Component OCPs built so far (both backends)."""

@@ -338,6 +338,9 @@ class LocalSolver:
         t0 = time.perf_counter()
         # decompose: component OCPs are built on first use (per structure)
         self.components = ComponentSolver(problem) if config.decompose else None
+        if self.components is not None:
+            # the start's groups now, not inside the first (time-limited) solves
+            self.components.prebuild(problem.spec.x0)
         self.ocp = None if config.decompose else PotentialOCP(problem.game, problem.settings)
         self.fallback_ocp = (PotentialOCP(problem.game, problem.fallback_settings)
                              if problem.fallback_settings is not None and not config.decompose

@@ -302,6 +302,10 @@ class PlannerNode(Node):
         if cfg.solver_process:
             # certification runs after the outcome is sent: it never lengthens a solve
             timeout = 1.0 + 2.0 * (cfg.max_solve_time_s or 1.0) + cfg.solve_delay_s
+            if cfg.decompose:
+                # a new group of agents is built inside its first solve (seconds):
+                # a worker killed for that would lose every component OCP built
+                timeout += COMPONENT_BUILD_ALLOWANCE_S
             factory = lambda: WorkerSolver(spec, cfg, timeout_s=timeout)  # noqa: E731
         try:
             self.planner = RecedingPlanner(spec, cfg, solver_factory=factory)
@@ -673,6 +677,17 @@ class PlannerNode(Node):
                        lifecycle=self.lifecycle, lifecycle_since=self._lifecycle_since,
                        lifecycle_calls=[dict(c) for c in self.lifecycle_calls[-20:]])
         return out
+
+
+COMPONENT_BUILD_ALLOWANCE_S = 30.0
+"""``decompose``: extra time (s) the solver worker has for a solve before it
+is declared hung and restarted.  A solve that meets a new group of agents
+builds its OCP first (IPOPT: 0.1-4 s measured for 1-12 agents on the loaded
+2-core machine; altro compiles C code: much longer); without the allowance
+the worker was killed in every cycle of a swarm_eight flight and lost
+every OCP it had built.  That cycle is late (a deadline miss, and its plan
+is discarded when later than the horizon); the planner streams the last
+plan's tail, hovers or evades meanwhile."""
 
 
 def main(args=None) -> int:
