@@ -123,7 +123,13 @@ predicted at constant velocity.  Both stay within ``max_setpoint_speed_mps``
 component can meet them within the horizon.  A partial plan is not an
 equilibrium of the whole game and is reported not certified (saying why).
 Only when no component with a drone solved does the cycle fall back as
-above (as a whole).  The
+above (as a whole).  Costs: ``max_solve_time_s`` caps each component's
+solve (not their sum), and a group met for the first time is built inside
+its first solve (IPOPT: 0.1-4 s; the groups of the scenario's start are
+built before the solver reports ready); with the altro backend a new group
+compiles C code (~55 s for 9 agents per issue 10; more than 10 min for
+the 20 of swarm_sixteen, measured under load), so use IPOPT or FATROP with
+``decompose`` until altro's code is shared across sizes (issue 10).  The
 status adds ``decompose``, ``component_sizes`` and ``components`` (agents,
 status, solve time, iterations of each), ``pruned_rows``,
 ``component_ocps_built``,
