@@ -193,3 +193,37 @@ def test_a_cycle_without_any_solved_drone_component_falls_back_as_a_whole():
         assert not r.solved and r.mode == "hover" and st["partial_plans"] == 0
     finally:
         planner.close()
+
+
+class _Slow:
+    """A component OCP whose every solve takes ``delay_s`` longer (a loaded machine)."""
+
+    def __init__(self, ocp, delay_s):
+        self.ocp, self.delay_s = ocp, delay_s
+
+    def solve(self, *args, **kw):
+        time.sleep(self.delay_s)
+        return self.ocp.solve(*args, **kw)
+
+
+def test_components_left_when_the_cycle_budget_is_spent_are_skipped_and_fall_back():
+    spec = _scene()
+    planner = RecedingPlanner(spec, _config(decompose=True, max_solve_time_s=0.25))
+    reference = RecedingPlanner(spec, _config(decompose=True))
+    try:
+        comps = planner.solver.components.primary
+        build = comps.component_ocp
+        comps.component_ocp = lambda comp: _Slow(build(comp), 0.3)
+        r, ref = _fly(planner, spec, cycles=1)[0], _fly(reference, spec, cycles=1)[0]
+        st = planner.status()
+        # the smallest component (the free drone) first; then the budget is spent
+        assert [(c["agents"], c["status"]) for c in st["components"] if c["status"] != "skipped"] \
+            == [([FREE], "solved")]
+        assert r.solved and st["partial_plans"] >= 1
+        assert np.max(np.abs(r.plan.states[FREE] - ref.plan.states[FREE])) < 1e-5
+        for rod in (ROD_A, ROD_B):               # skipped: the rods stop, rigidly
+            for n in rod:
+                assert np.all(r.plan.states[n][:, :3] == r.plan.states[n][0, :3])
+    finally:
+        planner.close()
+        reference.close()

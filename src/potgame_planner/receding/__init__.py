@@ -123,8 +123,11 @@ predicted at constant velocity.  Both stay within ``max_setpoint_speed_mps``
 component can meet them within the horizon.  A partial plan is not an
 equilibrium of the whole game and is reported not certified (saying why).
 Only when no component with a drone solved does the cycle fall back as
-above (as a whole).  Costs: ``max_solve_time_s`` caps each component's
-solve (not their sum), and a group met for the first time is built inside
+above (as a whole).  Components are solved smallest first, each capped by
+``max_solve_time_s``; once the cycle has spent ``max_solve_time_s`` no
+further component starts (status ``skipped``: it falls back as above), so a
+cycle's solves take at most twice the cap.  A group met for the first time
+is built inside
 its first solve (IPOPT: 0.1-4 s; the groups of the scenario's start are
 built before the solver reports ready); with the altro backend a new group
 compiles C code (~55 s for 9 agents per issue 10; more than 10 min for

@@ -22,6 +22,7 @@ part of the plan (see :mod:`potgame_planner.receding`, "Components").
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import List, Optional, Tuple
 
@@ -110,9 +111,13 @@ class ComponentSolver:
         """Component OCPs built so far (both backends)."""
         return self.primary.built + (self.fallback.built if self.fallback else 0)
 
-    def solve(self, x0, goals, initial, input_bounds
-              ) -> Tuple[Solution, List[ComponentReport], int]:
+    def solve(self, x0, goals, initial, input_bounds, budget_s: float = 0.0):
         """Solve every component (a failed one again with the fallback backend).
+
+        Components are solved smallest first; once ``budget_s`` (s of wall
+        time, 0 = none) is spent no further one starts (status
+        ``skipped``), so a cycle takes at most the budget plus one
+        component's capped solve.
 
         Parameters
         ----------
@@ -120,40 +125,56 @@ class ComponentSolver:
         initial : (states, inputs)
             Initial guess per agent, (T+1, n_i) and (T, m_i).
         input_bounds : dict name -> (lo, hi) or None
+        budget_s : float
 
         Returns
         -------
-        solution : Solution
-            The merged joint solution (``status`` ``solved`` only if every
-            component solved; a failed component's trajectories are its
-            failed solver's and must not be flown).
+        solution : Solution or None
+            The merged joint solution when every component was solved (its
+            ``status`` ``solved`` only if all solved), else ``None``.
+        states, inputs : dict name -> ndarray
+            Every agent's trajectories: a solved or failed component's from
+            its solver (a failed one's must not be flown), a skipped one's
+            the initial guess.
         reports : list of ComponentReport
             One per component, in the graph's order.
         pruned : int
             Shared rows pruned (pairs that cannot interact this horizon).
         """
         dec = self.primary
-        merged = dec.solve(x0, goals, initial=initial, input_bounds=input_bounds)
-        last = dec.last
-        sols = list(last.solutions)
-        reports = [ComponentReport(c.agents, s.status, s.iterations, s.solve_time_s,
-                                   s.backend) for c, s in zip(last.graph.components, sols)]
-        retried = False
-        for i, (comp, s) in enumerate(zip(last.graph.components, sols)):
-            if s.success or self.fallback is None:
+        graph = dec.model.graph(x0, input_bounds, dec.margin_m)
+        comps = graph.components
+        sols: List[Optional[Solution]] = [None] * len(comps)
+        reports: List[Optional[ComponentReport]] = [None] * len(comps)
+        t0 = time.perf_counter()
+        for i in sorted(range(len(comps)), key=lambda i: len(comps[i].agents)):
+            comp = comps[i]
+            if budget_s > 0 and time.perf_counter() - t0 >= budget_s:
+                reports[i] = ComponentReport(comp.agents, "skipped", 0, 0.0, "", 0)
                 continue
-            again = self.fallback.component_ocp(comp).solve(
-                x0, goals, initial=({n: initial[0][n] for n in comp.agents},
-                                    {n: initial[1][n] for n in comp.agents}),
-                input_bounds=None if input_bounds is None else
-                {n: b for n, b in input_bounds.items() if n in comp.agents})
-            sols[i], retried = again, True
-            reports[i] = ComponentReport(comp.agents, again.status, again.iterations,
-                                         s.solve_time_s + again.solve_time_s, again.backend, 2)
-        if retried:
-            # the same merge as the primary's, with the re-solved components
-            merged = dec._merge(last.graph, sols, sum(r.solve_time_s for r in reports))
-        return merged, reports, len(last.graph.pruned)
+            kw = {"initial": ({n: initial[0][n] for n in comp.agents},
+                              {n: initial[1][n] for n in comp.agents})}
+            if input_bounds:
+                kw["input_bounds"] = {n: b for n, b in input_bounds.items() if n in comp.agents}
+            sol = dec.component_ocp(comp).solve(x0, goals, **kw)
+            attempts, spent = 1, sol.solve_time_s
+            if not sol.success and self.fallback is not None:
+                sol = self.fallback.component_ocp(comp).solve(x0, goals, **kw)
+                attempts, spent = 2, spent + sol.solve_time_s
+            sols[i] = sol
+            reports[i] = ComponentReport(comp.agents, sol.status, sol.iterations, spent,
+                                         sol.backend, attempts)
+        states = {n: initial[0][n] for n in dec.game.names}
+        inputs = {n: initial[1][n] for n in dec.game.names}
+        for sol in sols:
+            if sol is not None:
+                states.update(sol.states)
+                inputs.update(sol.inputs)
+        merged = None
+        if all(sol is not None for sol in sols):
+            # the library's merge: objective, pruned rows checked on the trajectories
+            merged = dec._merge(graph, sols, sum(r.solve_time_s for r in reports))
+        return merged, states, inputs, reports, len(graph.pruned)
 
 
 def failed_agents(reports: Optional[List[ComponentReport]]) -> List[Tuple[str, ...]]:

@@ -228,9 +228,10 @@ class PlannerConfig:
         that cannot interact within the horizon get no constraint rows); a
         failed component falls back alone (see
         :mod:`potgame_planner.receding`, "Components").  False = one joint OCP.
-        ``max_solve_time_s`` then caps each component's solve, not their
-        sum; a group of agents met for the first time is built inside its
-        first solve.
+        ``max_solve_time_s`` then caps each component's solve, and no
+        component starts after the cycle has spent it (skipped: falls back);
+        a group of agents met for the first time is built inside its first
+        solve.
     """
 
     scenario: str = field(default="", metadata=_doc(

@@ -338,6 +338,7 @@ class LocalSolver:
         t0 = time.perf_counter()
         # decompose: component OCPs are built on first use (per structure)
         self.components = ComponentSolver(problem) if config.decompose else None
+        self.settings_backend = problem.settings.backend
         if self.components is not None:
             # the start's groups now, not inside the first (time-limited) solves
             self.components.prebuild(problem.spec.x0)
@@ -443,17 +444,25 @@ class LocalSolver:
 
     def _solve_components(self, req: SolveRequest, t0: float):
         try:
-            sol, reports, pruned = self.components.solve(req.x0, req.goals, req.initial,
-                                                         req.input_bounds)
+            sol, states, inputs, reports, pruned = self.components.solve(
+                req.x0, req.goals, req.initial, req.input_bounds,
+                budget_s=self.config.max_solve_time_s)
         except (ValueError, RuntimeError) as e:     # e.g. non-finite parameters
             return SolveOutcome("error", solver_status=str(e),
                                 solve_time_s=time.perf_counter() - t0), None
-        out = SolveOutcome(sol.status, sol.solver_status, sol.iterations,
-                           time.perf_counter() - t0, sol.max_violation, sol.states, sol.inputs,
-                           backend=sol.backend, attempts=max(r.attempts for r in reports),
-                           components=reports, pruned_rows=pruned,
-                           ocps_built=self.components.built)
-        return out, sol
+        bad = [r for r in reports if r.status != "solved"]
+        attempts = max([r.attempts for r in reports] + [1])
+        extra = dict(attempts=attempts, components=reports, pruned_rows=pruned,
+                     ocps_built=self.components.built)
+        if sol is not None:
+            return SolveOutcome(sol.status, sol.solver_status, sol.iterations,
+                                time.perf_counter() - t0, sol.max_violation, states, inputs,
+                                backend=sol.backend, **extra), sol
+        # some component skipped (cycle budget spent): no joint solution
+        return SolveOutcome(bad[0].status, " | ".join(sorted({r.status for r in bad})),
+                            max(r.iterations for r in reports), time.perf_counter() - t0,
+                            math.inf, states, inputs, backend=self.settings_backend,
+                            **extra), None
 
     def close(self) -> None:
         """Stop the certification thread (if any)."""
