@@ -220,6 +220,8 @@ def test_components_left_when_the_cycle_budget_is_spent_are_skipped_and_fall_bac
         assert [(c["agents"], c["status"]) for c in st["components"] if c["status"] != "skipped"] \
             == [([FREE], "solved")]
         assert r.solved and st["partial_plans"] >= 1
+        # skipped components took no solve time: only the solved sizes are timed
+        assert set(st["component_solve_time_s"]) == {"1"}
         assert np.max(np.abs(r.plan.states[FREE] - ref.plan.states[FREE])) < 1e-5
         for rod in (ROD_A, ROD_B):               # skipped: the rods stop, rigidly
             for n in rod:

@@ -407,6 +407,8 @@ class RecedingPlanner:
         self.last_pruned_rows = out.pruned_rows
         self.component_ocps_built = out.ocps_built
         for r in out.components:
+            if r.status == "skipped":           # not solved: no solve time to count
+                continue
             times = self.component_times.setdefault(len(r.agents), [])
             times.append(r.solve_time_s)
             del times[:-5000]
