@@ -95,8 +95,10 @@ Published:
   the first drone poses arrive (mode ``idle``).
 - ``/<cf>/plan`` (``nav_msgs/Path``): the drone's part of the active plan,
   each pose stamped with its plan time.
-- ``/planner/markers`` (``visualization_msgs/MarkerArray``): drones, rod,
-  keep-out cylinders (physical and with margin), planned and predicted paths.
+- ``/planner/markers`` (``visualization_msgs/MarkerArray``): every drone
+  (with its name) and every rod (each ``fixed_distance`` drone pair of the
+  scenario), keep-out cylinders (physical and with margin), planned and
+  predicted paths.
 - ``/planner/status`` (``std_msgs/String``, JSON), once per planning cycle:
   ``lifecycle`` (the phase above) and ``lifecycle_since`` (node clock, s),
   ``lifecycle_calls`` (the high-level calls made, with their outcome),
@@ -300,6 +302,10 @@ class PlannerNode(Node):
         if cfg.solver_process:
             # certification runs after the outcome is sent: it never lengthens a solve
             timeout = 1.0 + 2.0 * (cfg.max_solve_time_s or 1.0) + cfg.solve_delay_s
+            if cfg.decompose:
+                # a new group of agents is built inside its first solve (seconds):
+                # a worker killed for that would lose every component OCP built
+                timeout += COMPONENT_BUILD_ALLOWANCE_S
             factory = lambda: WorkerSolver(spec, cfg, timeout_s=timeout)  # noqa: E731
         try:
             self.planner = RecedingPlanner(spec, cfg, solver_factory=factory)
@@ -364,7 +370,8 @@ class PlannerNode(Node):
         sim = self.get_parameter("use_sim_time").value
         self.get_logger().info(
             f"scenario {spec.name!r} ({scenario}): drones {list(p.drones)}, humans "
-            f"{list(p.humans)}, rod {list(p.rod) or 'none'}; T = {p.horizon} x {p.dt:g} s, "
+            f"{list(p.humans)}, rods {', '.join('-'.join(d) for d, _ in p.rods) or 'none'}; "
+            f"T = {p.horizon} x {p.dt:g} s, "
             f"backend {p.settings.backend}, period {self.config.period_s:g} s, setpoints "
             f"{self.config.setpoint_rate_hz:g} Hz on {self._command.topic} "
             f"({self._command.msg_type.__name__}), human model "
@@ -651,7 +658,8 @@ class PlannerNode(Node):
         hold = p.setpoint(now) if plan is None else {}
         for name in p.drones:
             self._plan_pubs[name].publish(path_msg(plan, name, now, hold.get(name)))
-        self._marker_pub.publish(planner_markers(now, drones, humans, plan, p.rod, p.keepout,
+        self._marker_pub.publish(planner_markers(now, drones, humans, plan,
+                                                 [d for d, _ in p.rods], p.keepout,
                                                  self.config.keepout_margin_m,
                                                  p.human_height))
         self._status_pub.publish(String(data=json.dumps(self.status(now))))
@@ -669,6 +677,17 @@ class PlannerNode(Node):
                        lifecycle=self.lifecycle, lifecycle_since=self._lifecycle_since,
                        lifecycle_calls=[dict(c) for c in self.lifecycle_calls[-20:]])
         return out
+
+
+COMPONENT_BUILD_ALLOWANCE_S = 30.0
+"""``decompose``: extra time (s) the solver worker has for a solve before it
+is declared hung and restarted.  A solve that meets a new group of agents
+builds its OCP first (IPOPT: 0.1-4 s measured for 1-12 agents on the loaded
+2-core machine; altro compiles C code: much longer); without the allowance
+the worker was killed in every cycle of a swarm_eight flight and lost
+every OCP it had built.  That cycle is late (a deadline miss, and its plan
+is discarded when later than the horizon); the planner streams the last
+plan's tail, hovers or evades meanwhile."""
 
 
 def main(args=None) -> int:

@@ -1,0 +1,182 @@
+"""The receding planner's solve split into interaction components (``decompose: true``).
+
+Each cycle, :class:`ComponentSolver` computes the reachable-interaction graph
+of the planner's game from the cycle's initial states
+(:mod:`potgame_planner.reachability`: every drone's speed bound -- its input
+box and ``max_speed`` rows -- and every person's, the per-solve boxes of the
+bounded human model included, times the horizon; the swept keep-out adds its
+sweep), prunes the shared rows of pairs that cannot interact (rows between two
+components are in no OCP) and solves each component as its own potential
+OCP (:class:`~potgame_planner.decomposition.DecomposedOCP`, built once per
+group of agents and cached -- see :class:`_AgentKeyedOCP` --, solved one
+after another in the solver's process: the worker process with
+``solver_process: true``).  Their
+solutions together are the joint plan: the joint OCP is the product of the
+components' OCPs (``docs/scaling.md``, "Why it is exact").
+
+A component whose solve fails is solved again with ``fallback_backend`` (if
+configured); if that fails too, only that component falls back and the
+others keep their solved plans: :class:`ComponentReport` says which, and
+the planner (:meth:`RecedingPlanner.update`) fills the failed component's
+part of the plan (see :mod:`potgame_planner.receding`, "Components").
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import List, Optional, Tuple
+
+from ..decomposition import DecomposedOCP
+from ..reachability import Component
+from ..solution import Solution
+from .problem import PlanningProblem
+
+
+@dataclass
+class ComponentReport:
+    """One component of one decomposed solve (picklable).
+
+    Attributes
+    ----------
+    agents : tuple of str
+        Its agents (drones and people), in game order.
+    status : str
+        Its final status (``solved`` or a failure word).
+    iterations : int
+        Iterations of its final attempt.
+    solve_time_s : float
+        Wall time of its solves, both attempts (s).
+    backend : str
+        The backend of its final attempt.
+    attempts : int
+        1, or 2 when the fallback backend solved it again.
+    """
+
+    agents: Tuple[str, ...]
+    status: str
+    iterations: int
+    solve_time_s: float
+    backend: str
+    attempts: int = 1
+
+
+class _AgentKeyedOCP(DecomposedOCP):
+    """A :class:`DecomposedOCP` whose component OCPs depend on the agents only.
+
+    Each component OCP holds every row among its agents, also those pruned
+    this cycle (redundant: they cannot be active, so the solution is the
+    same).  The set of pruned rows changes almost every cycle as agents
+    move, the set of agents per component far less often, so the OCPs are
+    built once per *group of agents* and reused.  Rows between agents of
+    different components are never in any OCP.
+    """
+
+    def component_ocp(self, comp):
+        key = comp.agents
+        if key not in self._cache:
+            members = set(comp.agents)
+            rows = tuple(i for i, c in enumerate(self.game.constraints)
+                         if members.issuperset(c.agents))
+            self._cache[key] = super().component_ocp(Component(comp.agents, rows))
+            # the parent cached it under (agents, rows): keep one entry per group
+            self._cache.pop((comp.agents, rows), None)
+        return self._cache[key]
+
+
+class ComponentSolver:
+    """Solves the planning problem component by component.
+
+    Parameters
+    ----------
+    problem : PlanningProblem
+        Its game, ``settings`` and ``fallback_settings``.
+    """
+
+    def __init__(self, problem: PlanningProblem):
+        self.primary = _AgentKeyedOCP(problem.game, problem.settings)
+        self.fallback = (_AgentKeyedOCP(problem.game, problem.fallback_settings)
+                         if problem.fallback_settings is not None else None)
+
+    def prebuild(self, x0) -> int:
+        """Build the primary backend's OCPs of the components at ``x0`` (the
+        scenario's start: what the first cycles need), with the agents' own
+        input boxes.  Returns how many were built."""
+        before = self.primary.built
+        for comp in self.primary.model.graph(x0).components:
+            self.primary.component_ocp(comp)
+        return self.primary.built - before
+
+    @property
+    def built(self) -> int:
+        """Component OCPs built so far (both backends)."""
+        return self.primary.built + (self.fallback.built if self.fallback else 0)
+
+    def solve(self, x0, goals, initial, input_bounds, budget_s: float = 0.0):
+        """Solve every component (a failed one again with the fallback backend).
+
+        Components are solved smallest first; once ``budget_s`` (s of wall
+        time, 0 = none) is spent no further one starts (status
+        ``skipped``), so a cycle takes at most the budget plus one
+        component's capped solve.
+
+        Parameters
+        ----------
+        x0, goals : dict name -> ndarray (n_i,)
+        initial : (states, inputs)
+            Initial guess per agent, (T+1, n_i) and (T, m_i).
+        input_bounds : dict name -> (lo, hi) or None
+        budget_s : float
+
+        Returns
+        -------
+        solution : Solution or None
+            The merged joint solution when every component was solved (its
+            ``status`` ``solved`` only if all solved), else ``None``.
+        states, inputs : dict name -> ndarray
+            Every agent's trajectories: a solved or failed component's from
+            its solver (a failed one's must not be flown), a skipped one's
+            the initial guess.
+        reports : list of ComponentReport
+            One per component, in the graph's order.
+        pruned : int
+            Shared rows pruned (pairs that cannot interact this horizon).
+        """
+        dec = self.primary
+        graph = dec.model.graph(x0, input_bounds, dec.margin_m)
+        comps = graph.components
+        sols: List[Optional[Solution]] = [None] * len(comps)
+        reports: List[Optional[ComponentReport]] = [None] * len(comps)
+        t0 = time.perf_counter()
+        for i in sorted(range(len(comps)), key=lambda i: len(comps[i].agents)):
+            comp = comps[i]
+            if budget_s > 0 and time.perf_counter() - t0 >= budget_s:
+                reports[i] = ComponentReport(comp.agents, "skipped", 0, 0.0, "", 0)
+                continue
+            kw = {"initial": ({n: initial[0][n] for n in comp.agents},
+                              {n: initial[1][n] for n in comp.agents})}
+            if input_bounds:
+                kw["input_bounds"] = {n: b for n, b in input_bounds.items() if n in comp.agents}
+            sol = dec.component_ocp(comp).solve(x0, goals, **kw)
+            attempts, spent = 1, sol.solve_time_s
+            if not sol.success and self.fallback is not None:
+                sol = self.fallback.component_ocp(comp).solve(x0, goals, **kw)
+                attempts, spent = 2, spent + sol.solve_time_s
+            sols[i] = sol
+            reports[i] = ComponentReport(comp.agents, sol.status, sol.iterations, spent,
+                                         sol.backend, attempts)
+        states = {n: initial[0][n] for n in dec.game.names}
+        inputs = {n: initial[1][n] for n in dec.game.names}
+        for sol in sols:
+            if sol is not None:
+                states.update(sol.states)
+                inputs.update(sol.inputs)
+        merged = None
+        if all(sol is not None for sol in sols):
+            # the library's merge: objective, pruned rows checked on the trajectories
+            merged = dec._merge(graph, sols, sum(r.solve_time_s for r in reports))
+        return merged, states, inputs, reports, len(graph.pruned)
+
+
+def failed_agents(reports: Optional[List[ComponentReport]]) -> List[Tuple[str, ...]]:
+    """The agents of each failed component (empty without reports)."""
+    return [r.agents for r in reports or () if r.status != "solved"]
