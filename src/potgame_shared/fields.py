@@ -89,13 +89,15 @@ def number(field: str, value: Any, *, minimum: float | None = None,
 
 
 def integer(field: str, value: Any, *, minimum: int | None = None,
-            error: ErrorFactory = FieldError) -> int:
+            maximum: int | None = None, error: ErrorFactory = FieldError) -> int:
     """An integer (not a bool, not a float with an integral value), as ``int``."""
     if _is_bool(value) or not isinstance(value, numbers.Integral):
         raise error(field, f"expected an integer, got {value!r}")
     v = int(value)
     if minimum is not None and v < minimum:
         raise error(field, f"must be >= {minimum}, got {v}")
+    if maximum is not None and v > maximum:
+        raise error(field, f"must be <= {maximum}, got {v if v < 10 ** 12 else 'a huge number'}")
     return v
 
 

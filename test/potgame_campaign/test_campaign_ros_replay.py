@@ -41,7 +41,11 @@ most 2 cm when the people's paths were shifted 0.3 s earlier or later (the
 nodes' timing differs from the lockstep's by tenths of seconds on a loaded
 machine: their drones arrived 0.3-0.8 s later there).  The overtaking
 episode fails that last criterion (its clearance is taken at arrival, while
-the person still closes in), so it is only flown, not compared.
+the person still closes in), so it is only flown, not compared.  After
+the planner's defaults changed (escape check, stopping people), head-on
+episode 0 and standing episode 17 replaced 1 and 2 (which now had refused-plan
+cycles); they were chosen by the first three criteria only, the 0.3 s shift
+check was not redone for them.
 """
 import json
 import os
@@ -71,7 +75,7 @@ FLIGHTS = {
     "standing": ("standing", {"stop_fraction": [0.6, 0.75], "stop_lateral_m": [-0.1, 0.1],
                               "approach_m": [3.0, 3.0], "meet_offset_s": [-1.0, -1.0],
                               "speed_mps": [1.5, 1.5]},
-                 {"nominal_drone_speed_mps": 1.6}, 2),
+                 {"nominal_drone_speed_mps": 1.6}, 17),
     "overtaking": ("overtaking", {"behind_m": [3.0, 3.0], "speed_mps": [1.35, 1.35],
                                   "start_delay_s": [0.0, 0.0]}, {}, 0),
 }

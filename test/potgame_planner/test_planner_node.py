@@ -221,7 +221,9 @@ def test_messages_stale_and_nan_fallback_and_recovery(ros):
 
 
 def test_infeasible_start_reports_failure_and_holds_position(ros):
-    planner, world = ros()
+    # the hold of the tail/hover fallback (the default evasive fallback would
+    # fly away from h1 instead: tested in test_receding_safety.py)
+    planner, world = ros(evasive_fallback=False)
     with world.lock:      # h1 stands 0.3 m from cf1, inside its sqrt(0.4) m cylinder
         world.positions["h1"] = [-1.7, -0.25, 1.0]
     ros.start()

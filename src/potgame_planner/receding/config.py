@@ -486,7 +486,9 @@ _RULES = {
         "human_lookahead_s", "escape_check_s",
         "human_lookahead_min_speed_mps")},
     "setpoint_rate_hz": _streaming_rate,
-    "human_lookahead_points": lambda n, v: check.integer(n, v, minimum=1, error=_E),
+    # each disc is a constraint row per drone, person and step
+    "human_lookahead_points": lambda n, v: check.integer(n, v, minimum=1, maximum=100,
+                                                        error=_E),
     "max_iter": lambda n, v: check.integer(n, v, minimum=0, error=_E),
     "horizon_steps": lambda n, v: check.integer(n, v, minimum=0, error=_E),
     "backend": _backend,

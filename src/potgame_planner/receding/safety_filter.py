@@ -272,7 +272,8 @@ def evasive_plan(t0: float, dt: float, steps: int, drones: Mapping[str, np.ndarr
     names = list(drones)
     paths = rigid_paths(np.array([np.asarray(drones[n], float)[:3] for n in names]),
                         np.array([velocities[n] for n in names], float),
-                        np.asarray(velocity, float)[None, :], times, accel, arena)[0]
+                        np.asarray(velocity, float)[None, :], times, accel,
+                        arena)[0] if names else None
     for i, n in enumerate(names):
         x = np.asarray(drones[n], float)
         X = np.repeat(x[None, :], steps + 1, axis=0)
