@@ -119,6 +119,10 @@ class Backend(Protocol):
     def stats(self) -> dict:
         """Statistics of the last solve (backend specific)."""
 
+    # Optional: ``path`` (str), how the next solve runs, for status reports
+    # (e.g. ``"ipopt"``, or altro's ``"ipopt-while-compiling"`` /
+    # ``"altro-compiled"``); without it a report names the backend.
+
 
 @dataclass(frozen=True)
 class BackendSpec:
@@ -179,6 +183,11 @@ class _NlpsolBackend:
         self.lbg, self.ubg = ocp.constraint_bounds()
         self.solver = ca.nlpsol(f"potgame_{self.plugin}", self.plugin, ocp.nlp(),
                                 self.options(ocp))
+
+    @property
+    def path(self) -> str:
+        """How a solve runs (the plugin name; see :class:`Backend`)."""
+        return self.plugin
 
     def options(self, ocp) -> dict:
         raise NotImplementedError

@@ -10,7 +10,7 @@ from .backends import backend_names, backend_spec
 #: The built-in backends, as registered at import (validation asks the registry,
 #: :func:`potgame_planner.backends.backend_names`, so later registrations count).
 BACKENDS = backend_names()
-ALTRO_CODEGEN = ("auto", "off")
+ALTRO_CODEGEN = ("auto", "background", "off")
 #: Fields that were renamed: old name -> new name (scenario files get a hint).
 RENAMED = {"max_cpu_time": "max_wall_time_s"}
 
@@ -74,7 +74,12 @@ class SolverSettings:
     altro_codegen : str
         ``altro``: ``"auto"`` compiles the solver functions to C (cached on
         disk) when a C compiler exists, else uses CasADi's virtual machine;
-        ``"off"`` always uses the virtual machine.
+        ``"background"`` does the same, but when the structure's library
+        is not cached yet it compiles in a child process while IPOPT solves,
+        and switches to the compiled code once it is ready (a real-time
+        planner must not wait for the compiler; see
+        :mod:`potgame_planner.altro.build`); ``"off"`` always uses the
+        virtual machine.
     altro_cache_dir : str
         ``altro``: cache directory of compiled functions ("" = default, see
         :mod:`potgame_planner.altro.codegen`).

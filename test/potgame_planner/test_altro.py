@@ -19,7 +19,7 @@ import pytest
 from potgame_planner import Agent, Game, MinDistance, PotentialOCP, QuadraticCost, SolverSettings
 from potgame_planner import integrator
 from potgame_planner.altro import AltroSolver, shift_solution
-from potgame_planner.altro import codegen
+from potgame_planner.altro import build, codegen
 from potgame_planner.certificate import EquilibriumCertifier
 from potgame_planner.constraints import CylinderObstacle, FixedDistance
 from potgame_planner.ocp import TrajectoryOCP
@@ -281,20 +281,21 @@ def test_rejected_native_flags_fall_back_to_portable_ones(tmp_path, monkeypatch)
     assert info["compiled"] and info["flags"] == " ".join(codegen.PORTABLE_CFLAGS)
     assert ocp.solve(x0, goals).status == "solved"
     # the next start loads the portable library without trying the native flags again
-    monkeypatch.setattr(codegen, "_build", lambda *a, **k: pytest.fail("rebuilt"))
+    monkeypatch.setattr(build, "BuildJob", lambda *a, **k: pytest.fail("rebuilt"))
     again = PotentialOCP(game, SolverSettings(backend="altro", altro_cache_dir=str(tmp_path)))
     assert again.backend.codegen["cached"] and again.backend.codegen["path"] == info["path"]
 
 
 def test_native_libraries_are_keyed_by_the_host_cpu(monkeypatch):
     game, _, _ = _crossing()
-    funcs = AltroSolver(PotentialOCP(game, SolverSettings(backend="altro",
-                                                          altro_codegen="off"))).funcs
-    here = codegen.structure_key(funcs, codegen.CFLAGS)
-    portable = codegen.structure_key(funcs, codegen.PORTABLE_CFLAGS)
+    prob = AltroSolver(PotentialOCP(game, SolverSettings(backend="altro",
+                                                         altro_codegen="off"))).prob
+    stage = codegen.stage_functions(prob)
+    here = codegen.structure_key(stage, prob.T, codegen.CFLAGS)
+    portable = codegen.structure_key(stage, prob.T, codegen.PORTABLE_CFLAGS)
     monkeypatch.setattr(codegen, "host_cpu", lambda: "another CPU | flags: sse2")
-    assert codegen.structure_key(funcs, codegen.CFLAGS) != here      # a library per CPU
-    assert codegen.structure_key(funcs, codegen.PORTABLE_CFLAGS) == portable
+    assert codegen.structure_key(stage, prob.T, codegen.CFLAGS) != here   # a library per CPU
+    assert codegen.structure_key(stage, prob.T, codegen.PORTABLE_CFLAGS) == portable
     assert here != portable
 
 

@@ -40,9 +40,9 @@ from typing import Mapping
 
 import numpy as np
 
-from ..backends import Guess, Instance, Result
-from .codegen import compile_functions
-from .ilqr import Workspace, build_functions, ilqr
+from ..backends import Guess, Instance, IpoptBackend, Result
+from .codegen import compile_functions, finish, log
+from .ilqr import Workspace, ilqr
 from .problem import AltroProblem
 from .projection import project
 
@@ -91,24 +91,85 @@ class AltroSolver:
     ----------
     codegen : dict
         What :func:`~potgame_planner.altro.codegen.compile_functions` did
-        (``compiled``, ``path``, ``cached``, ``compile_time_s``, ``reason``).
+        (``compiled``, ``path``, ``cached``, ``compile_time_s``, ``reason``,
+        ``flags``); updated when a background build finishes.
+    path : str
+        How the next solve runs: ``"altro-compiled"``, ``"altro-vm"``
+        (CasADi's virtual machine), ``"ipopt-while-compiling"``
+        (``altro_codegen: background`` and the structure's library not built
+        yet: IPOPT on this OCP stands in) or ``"ipopt-compile-failed"``
+        (that build failed: IPOPT stays, logged once).
+
+    Notes
+    -----
+    The switch from the IPOPT stand-in to the compiled code happens at the
+    start of the first solve after the build process exited (one log line);
+    from then on every solve is exactly the one a cached start would run.
     """
 
     def __init__(self, ocp):
         self.ocp = ocp
         self.settings = s = ocp.settings
         self.prob = prob = AltroProblem(ocp)
-        funcs = build_functions(prob)
-        self.funcs, self.codegen = compile_functions(funcs, s.altro_codegen,
-                                                     s.altro_cache_dir or None)
         self.ws = Workspace(prob)
-        self.fns = self.ws.bind(self.funcs)
+        funcs, self.codegen, self._job = compile_functions(prob, s.altro_codegen,
+                                                           s.altro_cache_dir or None)
+        self._standin = None
+        if funcs is not None:
+            self._use(funcs)
+        else:
+            self._standin = IpoptBackend(ocp)
+            self.path = "ipopt-while-compiling" if self._job else "ipopt-compile-failed"
+        if self._job is not None:
+            log.warning("altro: no compiled code for this problem structure in %s yet; "
+                        "planning with IPOPT while it compiles in the background",
+                        self._job.root)
         T = prob.T
         self.mask = np.ones((prob.nc, T), order="F")
         self.mask[prob.n_in:, 0] = 0.0           # no state rows at x_0 (it is given)
         self.eq = np.asfortranarray(np.repeat(prob.eq_stage[:, None], T, axis=1))
         self.eqT = prob.eq_term.copy()
         self._stats = {}
+
+    # ---------------------------------------------------- compiled code
+    def _use(self, funcs) -> None:
+        """Run the solves on ``funcs`` (bound to the workspace arrays)."""
+        self.funcs = funcs
+        self.fns = self.ws.bind(funcs)
+        self.path = "altro-compiled" if self.codegen["compiled"] else "altro-vm"
+
+    @property
+    def compiling(self) -> bool:
+        """A background build of this structure's library is running (or not yet collected)."""
+        return self._job is not None
+
+    def _check_build(self) -> None:
+        """Switch to the compiled code if the background build has finished."""
+        result = self._job.poll()
+        if result is None:
+            return
+        self._job = None
+        if not result["ok"]:
+            self.codegen = dict(self.codegen, reason=f"compilation failed: {result['reason']}")
+            self.path = "ipopt-compile-failed"
+            log.warning("altro: background compilation failed (%s); planning continues "
+                        "with IPOPT", result["reason"])
+            return
+        funcs, self.codegen, _ = finish(self.prob, result, self.codegen)
+        self._use(funcs)
+        self._standin = None
+        log.info("altro: compiled code ready %.1f s after the build started (%s); "
+                 "switching from IPOPT to altro", result["elapsed_s"], result["path"])
+
+    def wait_for_compile(self, timeout_s: float | None = None) -> str:
+        """Block until a background build is done, switch to it; returns :attr:`path`.
+
+        Raises ``subprocess.TimeoutExpired`` after ``timeout_s``.
+        """
+        if self._job is not None:
+            self._job.wait(timeout_s)
+            self._check_build()
+        return self.path
 
     # ----------------------------------------------------------- helpers
     def violation(self) -> float:
@@ -270,8 +331,17 @@ class AltroSolver:
         -------
         Solution
             With ``altro_warm`` (:class:`AltroWarmStart`) and ``altro_stats``
-            (dict) attached.
+            (dict) attached; while the code compiles, IPOPT's solution
+            (``backend = "ipopt"``, ``altro_stats = {"path": ...}``).
         """
+        if self._job is not None:
+            self._check_build()
+        if self._standin is not None:
+            sol = self._standin.solve(problem, x0, goals, guess)
+            sol.backend = "ipopt"
+            sol.altro_stats = {"path": self.path}
+            self._stats = dict(sol.altro_stats)
+            return sol
         prob, ws, fns, s = self.prob, self.ws, self.fns, self.settings
         ulo, uhi = prob.input_box(problem.lbx, problem.ubx)
         x0f, P, PT = prob.stage_params(problem.p, ulo, uhi)
@@ -296,7 +366,7 @@ class AltroSolver:
         sol.altro_stats = {"outer_iterations": outer, "ilqr_iterations": iters - proj_steps,
                            "projection_steps": proj_steps, "al_violation": viol_al,
                            "violation": viol, "al_time_s": t_al - t0,
-                           "compiled": self.codegen["compiled"],
+                           "compiled": self.codegen["compiled"], "path": self.path,
                            "stationarity": float(np.max(np.abs(ws.Gu), initial=0.0))}
         self._stats = dict(sol.altro_stats)
         return sol

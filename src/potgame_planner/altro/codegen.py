@@ -3,9 +3,19 @@
 The ALTRO functions of one problem *structure* (agents, dynamics, costs,
 constraints, horizon -- not the run-time data) are generated as one C file,
 compiled with the system C compiler and loaded with :func:`casadi.external`.
-The library is cached on disk under a key that hashes the functions'
-serialisation, the CasADi version and the compiler flags, so a second
-process (or a second OCP with the same structure) loads it in milliseconds.
+The library is cached on disk under a key that hashes the *stage* functions
+of :class:`~potgame_planner.altro.problem.AltroProblem` (dynamics, costs,
+constraint rows: everything the structure puts into the code), the horizon,
+the source of :mod:`~potgame_planner.altro.ilqr` (which turns the stage
+functions into the horizon functions), the CasADi version and the compiler
+flags.  The stage functions are cheap to build; the horizon functions are not
+(16 drones: minutes of symbolic work), so a cached structure is loaded
+without building them, by name (:data:`FUNCTION_NAMES`).
+
+Building happens in a child process (:mod:`~potgame_planner.altro.build`):
+``mode="auto"`` waits for it, ``mode="background"`` returns at once with the
+running :class:`~potgame_planner.altro.build.BuildJob` (the caller plans
+with something else meanwhile and loads the library when the job is done).
 
 Flags: ``-O3 -march=native`` first -- code for this CPU's vector units;
 measured at 16 unicycles (T = 50, 48 states x 32 inputs per stage) the
@@ -33,7 +43,6 @@ import platform
 import shutil
 import subprocess
 import tempfile
-import time
 from pathlib import Path
 from typing import Dict
 
@@ -83,18 +92,43 @@ def host_cpu() -> str:
         f"{platform.machine()} {platform.processor()}"
 
 
-def structure_key(funcs: Dict[str, ca.Function], flags=CFLAGS) -> str:
-    """Hash of the functions' serialisation, CasADi version, ``flags`` (hex, 20 chars).
+#: The horizon functions of a library (:func:`~.ilqr.build_functions`), by role.
+FUNCTION_NAMES = {"backward": "altro_backward", "forward": "altro_forward",
+                  "constraints": "altro_constraints", "adjoint": "altro_adjoint"}
+#: The :class:`~.problem.AltroProblem` functions the horizon functions are built from.
+STAGE_FUNCTIONS = ("f", "stage_cost", "term_cost", "stage_con", "term_con")
+#: Options of :class:`casadi.CodeGenerator` (part of every key).
+GENERATOR_OPTIONS = {"with_header": False}
 
-    With ``-march=native`` in ``flags`` the host CPU (:func:`host_cpu`) is
-    part of the key.
+
+def stage_functions(prob) -> Dict[str, ca.Function]:
+    """The stage functions of ``prob`` (an AltroProblem), by attribute name."""
+    return {name: getattr(prob, name) for name in STAGE_FUNCTIONS}
+
+
+def structure_key(stage: Dict[str, ca.Function], horizon: int, flags=CFLAGS) -> str:
+    """Hash of one structure's library (hex, 20 chars); see the module docstring.
+
+    Parameters
+    ----------
+    stage : dict name -> Function
+        :func:`stage_functions` of the problem.
+    horizon : int
+        ``T``.
+    flags : sequence of str
+        Compiler flags; with ``-march=native`` the host CPU
+        (:func:`host_cpu`) is part of the key.
     """
-    return _key(_serialized(funcs), flags)
+    return _key(_serialized(stage, horizon), flags)
 
 
-def _serialized(funcs: Dict[str, ca.Function]) -> bytes:
-    """The functions' names and serialisations (the flag-independent part of a key)."""
-    return b"".join(name.encode() + funcs[name].serialize().encode() for name in sorted(funcs))
+def _serialized(stage: Dict[str, ca.Function], horizon: int) -> bytes:
+    """The flag-independent part of a key."""
+    from . import ilqr
+    body = [f"T={int(horizon)};{sorted(GENERATOR_OPTIONS.items())}".encode(),
+            Path(ilqr.__file__).read_bytes()]
+    body += [name.encode() + stage[name].serialize().encode() for name in sorted(stage)]
+    return b"".join(body)
 
 
 def _key(serialized: bytes, flags) -> str:
@@ -107,32 +141,48 @@ def _key(serialized: bytes, flags) -> str:
     return h.hexdigest()[:20]
 
 
-def compile_functions(funcs: Dict[str, ca.Function], mode: str = "auto",
-                      cache_dir: str | os.PathLike | None = None):
-    """Compiled versions of ``funcs`` (or ``funcs`` themselves in the VM).
+def library_path(root: Path, key: str) -> Path:
+    """Where the library of ``key`` lives in cache directory ``root``."""
+    return Path(root) / f"altro_{key}.so"
+
+
+def load_library(path) -> Dict[str, ca.Function]:
+    """The horizon functions of a compiled library, by role."""
+    return {role: ca.external(name, str(path)) for role, name in FUNCTION_NAMES.items()}
+
+
+def compile_functions(prob, mode: str = "auto", cache_dir: str | os.PathLike | None = None):
+    """The horizon functions of ``prob``: compiled, cached, building, or in the VM.
 
     Parameters
     ----------
-    funcs : dict name -> Function
-    mode : {"auto", "off"}
-        ``auto``: compile (or load from the cache) when a C compiler exists,
-        else fall back to the VM with one log line; ``off``: VM.
+    prob : AltroProblem
+    mode : {"auto", "background", "off"}
+        ``auto``: load the structure's library from the cache, else build it
+        (waiting for the build) when a C compiler exists, else fall back to
+        the VM with one log line; ``background``: the same, but an uncached
+        structure's build is started and not waited for; ``off``: VM.
     cache_dir : path, optional
         Cache directory (default :func:`default_cache_dir`).
 
     Returns
     -------
-    funcs : dict name -> Function
+    funcs : dict role -> Function, or None
+        ``None`` only with ``background``: while the build runs (``job``),
+        or when it could not even start (``job`` None, ``info["reason"]``).
     info : dict
         ``{"compiled": bool, "path": str or None, "cached": bool,
         "compile_time_s": float, "reason": str, "flags": str}`` (``flags``
         of the library in use, when compiled).
+    job : BuildJob or None
+        The running build (``background`` only); pass its result to
+        :func:`finish`.
     """
     info = {"compiled": False, "path": None, "cached": False, "compile_time_s": 0.0,
             "reason": "", "flags": ""}
     if mode == "off":
         info["reason"] = "altro_codegen is off"
-        return funcs, info
+        return _vm(prob), info, None
     cc = find_compiler()
     if cc is None:
         info["reason"] = "no C compiler found (gcc/cc)"
@@ -140,34 +190,53 @@ def compile_functions(funcs: Dict[str, ca.Function], mode: str = "auto",
             log.warning("altro: no C compiler found (gcc/cc); running the solver functions "
                         "in CasADi's virtual machine (slower)")
             _warned["no_compiler"] = True
-        return funcs, info
+        return _vm(prob), info, None
     root = Path(cache_dir) if cache_dir else default_cache_dir()
-    body = _serialized(funcs)                 # serialise once for both keys
+    stage = stage_functions(prob)
+    body = _serialized(stage, prob.T)              # serialise once for both keys
     candidates = [(flags, _key(body, flags)) for flags in (CFLAGS, PORTABLE_CFLAGS)]
     # a cached library of any candidate first (a compiler that rejects the
     # native flags would otherwise be retried on every start)
-    found = [(f, k) for f, k in candidates if (root / f"altro_{k}.so").exists()]
-    errors = []
-    if found:
-        (flags, key), info["cached"] = found[0], True
-    else:
-        for flags, key in candidates:
-            t0 = time.perf_counter()
-            try:
-                _build(funcs, key, root, cc, root / f"altro_{key}.so", flags)
-            except (OSError, RuntimeError) as e:
-                errors.append(f"{' '.join(flags)}: {str(e).strip()[:300]}")
-                continue
-            info["compile_time_s"] = time.perf_counter() - t0
-            break
-        else:
-            info["reason"] = f"compilation failed: {'; '.join(errors)}"
-            log.warning("altro: %s; using CasADi's virtual machine", info["reason"])
-            return funcs, info
-    lib = root / f"altro_{key}.so"
-    out = {name: ca.external(f.name(), str(lib)) for name, f in funcs.items()}
-    info.update(compiled=True, path=str(lib), flags=" ".join(flags))
-    return out, info
+    for flags, key in candidates:
+        lib = library_path(root, key)
+        if lib.exists():
+            info.update(compiled=True, cached=True, path=str(lib), flags=" ".join(flags))
+            return load_library(lib), info, None
+    from . import build
+    try:
+        job = build.BuildJob(stage, prob.T, root, cc, candidates)
+    except OSError as e:                  # e.g. the cache directory cannot be made
+        failed = {"ok": False, "reason": f"cannot start the build in {root}: {e}",
+                  "compile_time_s": 0.0}
+        if mode == "background":          # no blocking VM build: the caller stands in
+            info["reason"] = f"compilation failed: {failed['reason']}"
+            log.warning("altro: %s", info["reason"])
+            return None, info, None
+        return finish(prob, failed, info)
+    if mode == "background":
+        info["reason"] = "compiling in the background"
+        return None, info, job
+    return finish(prob, job.wait(), info)
+
+
+def finish(prob, result: dict, info: dict):
+    """``(funcs, info, None)`` of a finished :class:`~.build.BuildJob` ``result``.
+
+    A failed build falls back to the VM (building the functions here) and
+    logs why.
+    """
+    info = dict(info, compile_time_s=result["compile_time_s"])
+    if result["ok"]:
+        info.update(compiled=True, path=result["path"], flags=result["flags"], reason="")
+        return load_library(result["path"]), info, None
+    info["reason"] = f"compilation failed: {result['reason']}"
+    log.warning("altro: %s; using CasADi's virtual machine", info["reason"])
+    return _vm(prob), info, None
+
+
+def _vm(prob) -> Dict[str, ca.Function]:
+    from .ilqr import build_functions
+    return build_functions(prob)
 
 
 def _build(funcs, key: str, root: Path, cc: str, lib: Path, flags=CFLAGS) -> None:
@@ -175,7 +244,7 @@ def _build(funcs, key: str, root: Path, cc: str, lib: Path, flags=CFLAGS) -> Non
     root.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=root) as tmp:
         cname = f"altro_{key}.c"
-        gen = ca.CodeGenerator(cname, {"with_header": False})
+        gen = ca.CodeGenerator(cname, dict(GENERATOR_OPTIONS))
         for f in funcs.values():
             gen.add(f)
         gen.generate(tmp + os.sep)

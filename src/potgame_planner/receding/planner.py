@@ -112,6 +112,7 @@ class RecedingPlanner:
         self._last_measured: Dict[str, PoseSample] = {}
         self._last_setpoints: Dict[str, Setpoint] = {}
         self.last_result: Optional[PlanResult] = None
+        self.backend_path: Optional[str] = None     # the last solve's (SolveOutcome)
         self.counters = {"cycles": 0, "solves": 0, "solved": 0, "failed_solves": 0,
                          "fallbacks": 0, "deadline_misses": 0, "stale_cycles": 0,
                          "invalid_cycles": 0, "infeasible_starts": 0, "too_late": 0,
@@ -348,6 +349,7 @@ class RecedingPlanner:
         self.counters["solves"] += 1
         token = next(_TOKENS)
         out = self.solver.solve(SolveRequest(x0, goals, initial, bounds, token))
+        self.backend_path = out.backend_path or self.backend_path
         if out.status != "solved" and cfg.evasive_guess and self.humans:
             # a topologically different start: the evasion's side of the people
             with self._lock:
@@ -512,6 +514,7 @@ class RecedingPlanner:
             else None,
             "certification_latency_p95_s": _fmt(float(np.percentile(lat, 95))) if lat.size
             else None,
+            "backend_path": self.backend_path,
             "human_model": self.config.human_model,
             "keepout_margin_m": self.config.keepout_margin_m,
         }

@@ -77,6 +77,10 @@ class SolveOutcome:
     first_status : str or None
         With 2 attempts: the first backend's status (e.g.
         ``projection_failed``), else ``None``.
+    backend_path : str
+        How the first attempt's backend ran (its ``path``: e.g. altro's
+        ``ipopt-while-compiling`` / ``altro-compiled``; else the backend
+        name); ``""`` without a solve.
     """
 
     status: str
@@ -89,6 +93,7 @@ class SolveOutcome:
     backend: str = ""
     attempts: int = 1
     first_status: Optional[str] = None
+    backend_path: str = ""
 
 
 @dataclass
@@ -417,8 +422,14 @@ class LocalSolver:
         out = SolveOutcome(sol.status, solver_status, iterations,
                            time.perf_counter() - t0, sol.max_violation, sol.states, sol.inputs,
                            backend=sol.backend, attempts=1 if sol is first else 2,
-                           first_status=None if sol is first else first.status)
+                           first_status=None if sol is first else first.status,
+                           backend_path=self._path(first))
         return out, sol
+
+    def _path(self, first) -> str:
+        """The primary backend's path in the solve that produced ``first``."""
+        stats = getattr(first, "altro_stats", None) or {}
+        return stats.get("path") or getattr(self.ocp.backend, "path", first.backend)
 
     def close(self) -> None:
         """Stop the certification thread (if any)."""

@@ -15,7 +15,11 @@ child process that has nothing else to do.
 Protocol: the child (started with the ``spawn`` method: never ``fork`` a
 process that runs DDS threads) builds its own
 :class:`potgame_planner.receding.LocalSolver` from the pickled scenario and
-config, reports ``("ready", build_time_s)``, then answers each pickled
+config -- with ``altro_codegen: auto`` turned into ``background``
+(:func:`real_time_settings`: a structure whose compiled altro code is not
+cached yet is planned with IPOPT while the code compiles in a separate
+process, so the first plan does not wait for the compiler) -- reports
+``("ready", build_time_s)``, then answers each pickled
 :class:`~potgame_planner.receding.SolveRequest` with a
 :class:`~potgame_planner.receding.SolveOutcome`.  A message
 ``("certify", token)`` (sent by the parent after the planner adopted that
@@ -33,18 +37,36 @@ comes back without a verdict, saying why.
 """
 from __future__ import annotations
 
+import dataclasses
+import logging
 import multiprocessing as mp
 import signal
+import sys
 import threading
 import time
 from typing import List
 
 from .config import PlannerConfig
+from .problem import PlanningProblem, build_problem
 from .solver import CertificateOutcome, LocalSolver, SolveOutcome, SolveRequest
+
+
+def real_time_settings(problem: PlanningProblem) -> PlanningProblem:
+    """``problem`` with ``altro_codegen: auto`` compiling in the background (module docstring)."""
+    def bg(s):
+        return s if s is None or s.altro_codegen != "auto" else \
+            dataclasses.replace(s, altro_codegen="background")
+    return dataclasses.replace(problem, settings=bg(problem.settings),
+                               fallback_settings=bg(problem.fallback_settings))
 
 
 def _worker_main(conn, spec, config) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # the library's log lines (e.g. altro's switch to its compiled code) on stderr
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("[potgame-solver] %(levelname)s %(message)s"))
+    logging.getLogger("potgame").addHandler(handler)
+    logging.getLogger("potgame").setLevel(logging.INFO)
     lock = threading.Lock()          # the certification thread sends too
 
     def send(msg) -> None:
@@ -55,7 +77,8 @@ def _worker_main(conn, spec, config) -> None:
                 pass                   # the parent is gone; recv() ends the loop
 
     try:
-        solver = LocalSolver.from_spec(spec, config, on_certificate=send)
+        solver = LocalSolver(real_time_settings(build_problem(spec, config)), config,
+                             on_certificate=send)
     except Exception as e:          # reported to the parent, which raises it
         conn.send(("error", f"{type(e).__name__}: {e}"))
         return
