@@ -5,9 +5,9 @@ node's default ``solver_process: true``, its ``timeout_s``) behind a
 :class:`RecedingPlanner` with the node's defaults (:class:`PlannerConfig`,
 as config/planner.yaml), fed the scenario's start poses every period, on a
 fresh ``POTGAME_CACHE_DIR``.  The clock starts before the worker is spawned
-(the node's constructor) and stops at the first solved plan; then it keeps
-cycling until the backend reports the compiled path (or ``--cycles`` run
-out) and prints one JSON line per scene.
+(the node's constructor); it records the first solved plan and its
+``backend_path``, keeps cycling until the status reports ``altro-compiled``
+(or ``--cycles`` / ``--max-time`` run out) and prints one JSON line.
 
 Usage::
 
@@ -103,11 +103,12 @@ def poses(spec, now: float):
     return drones, people
 
 
-def measure(name: str, cycles: int, in_process: bool) -> dict:
+def measure(name: str, cycles: int, in_process: bool, overrides=(),
+            max_time_s: float = 1800.0) -> dict:
     from potgame_planner.receding import PlannerConfig, RecedingPlanner
     from potgame_planner.receding.worker import WorkerSolver
     spec = scene(name)
-    cfg = PlannerConfig().validate()
+    cfg = PlannerConfig.from_dict(dict(overrides)).validate()
     t0 = time.perf_counter()
     if in_process:
         planner = RecedingPlanner(spec, cfg)
@@ -116,9 +117,11 @@ def measure(name: str, cycles: int, in_process: bool) -> dict:
         planner = RecedingPlanner(spec, cfg, solver_factory=lambda: WorkerSolver(
             spec, cfg, timeout_s=timeout, start_timeout_s=600.0))
     t_ready = time.perf_counter() - t0
-    first, paths, statuses = None, [], []
+    first, paths, statuses, switched = None, [], [], None
     try:
         for i in range(cycles):
+            if time.perf_counter() - t0 > max_time_s:
+                break
             now = time.perf_counter() - t0
             d, h = poses(spec, now)
             res = planner.update(now, d, h)
@@ -127,6 +130,8 @@ def measure(name: str, cycles: int, in_process: bool) -> dict:
             statuses.append(res.status)
             if res.solved and first is None:
                 first = (time.perf_counter() - t0, path)
+            if path == "altro-compiled" and switched is None:
+                switched = time.perf_counter() - t0
             if first is not None and path in ("altro-compiled", None):
                 break       # switched (or a backend that reports no path)
             time.sleep(max(0.0, cfg.period_s - (time.perf_counter() - t0 - now)))
@@ -135,13 +140,13 @@ def measure(name: str, cycles: int, in_process: bool) -> dict:
         planner.close()
     switch = next((i for i, p in enumerate(paths) if p == "altro-compiled"), None)
     return {"scene": name, "agents": len(spec.agents), "in_process": in_process,
+            "overrides": dict(overrides),
             "solver_ready_s": round(t_ready, 2),
             "first_plan_s": None if first is None else round(first[0], 2),
             "first_plan_path": None if first is None else first[1],
             "cycles": len(paths), "solved": int(sum(s == "solved" for s in statuses)),
             "first_compiled_cycle": switch,
-            "compiled_after_s": None if switch is None else
-            round(t_ready + switch * cfg.period_s, 1),
+            "compiled_path_at_s": None if switched is None else round(switched, 1),
             "statuses": {s: statuses.count(s) for s in set(statuses)},
             "solve_time_p50_s": st.get("solve_time_p50_s"),
             "load": os.getloadavg()[0]}
@@ -151,12 +156,16 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scene", help="rod | sixteen | a scenario YAML")
     ap.add_argument("--cycles", type=int, default=3000, help="cycles at most (one per period)")
+    ap.add_argument("--max-time", type=float, default=1800.0, help="stop after this (s)")
     ap.add_argument("--in-process", action="store_true", help="LocalSolver, no worker")
     ap.add_argument("--cache-dir", default="", help="default: a fresh temporary directory")
+    ap.add_argument("--set", action="append", default=[], metavar="FIELD=YAML",
+                    help="PlannerConfig override (e.g. max_solve_time_s=0)")
     a = ap.parse_args(argv)
     os.environ["POTGAME_CACHE_DIR"] = a.cache_dir or tempfile.mkdtemp(prefix="potgame_cold_")
-    print(json.dumps(measure(a.scene, a.cycles, a.in_process)), flush=True)
-    sys.stdout.flush()
+    import yaml
+    overrides = [(k, yaml.safe_load(v)) for k, _, v in (x.partition("=") for x in a.set)]
+    print(json.dumps(measure(a.scene, a.cycles, a.in_process, overrides, a.max_time)), flush=True)
 
 
 if __name__ == "__main__":

@@ -174,3 +174,19 @@ def test_planner_worker_plans_before_the_compile_finishes(tmp_path, monkeypatch)
         assert list(tmp_path.glob("altro_*.so"))         # the library went into the cache
     finally:
         planner.close()
+
+
+def test_two_builders_of_one_structure_take_turns(tmp_path):
+    # e.g. a solver worker restarted while its predecessor's build still runs
+    game, _, _ = _crossing()
+    prob = PotentialOCP(game, SolverSettings(backend="altro", altro_codegen="off")).backend.prob
+    stage = codegen.stage_functions(prob)
+    candidates = [(codegen.PORTABLE_CFLAGS,
+                   codegen.structure_key(stage, prob.T, codegen.PORTABLE_CFLAGS))]
+    cc = codegen.find_compiler()
+    jobs = [build.BuildJob(stage, prob.T, tmp_path, cc, candidates) for _ in range(2)]
+    results = [j.wait(COMPILE_WAIT_S) for j in jobs]
+    assert all(r["ok"] for r in results) and results[0]["path"] == results[1]["path"]
+    # one of them compiled, the other found the library when its turn came
+    assert sorted(r["compile_time_s"] == 0.0 for r in results) == [False, True]
+    assert len(list(tmp_path.glob("altro_*.so"))) == 1

@@ -17,12 +17,14 @@ files there.  The child builds the horizon functions from the deserialised
 stage functions, tries the candidates in order
 (:func:`~potgame_planner.altro.codegen._build`: generate, compile, move the
 library into the cache atomically) and prints one JSON line ``{"ok", "key",
-"flags", "compile_time_s", "reason"}``; exit code 0 iff a library was
-built.  A library is only ever moved into the cache complete, so a parent
-that dies (or a second builder of the same structure) leaves no broken file.
+"flags", "compile_time_s", "reason"}``; exit code 0 iff the library is
+there.  A library is only ever moved into the cache complete, so a parent
+that dies leaves no broken file, and builders of one structure take turns
+(a lock file per structure, see :func:`run`).
 """
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import shutil
@@ -135,7 +137,23 @@ class BuildJob:
 
 
 def run(job: dict) -> dict:
-    """Build the library of ``job`` (the child's work; see the module docstring)."""
+    """Build the library of ``job`` (the child's work; see the module docstring).
+
+    Builders of one structure take turns (a lock file per structure): a
+    second one -- e.g. from a solver process restarted while the first
+    still compiles -- waits and then finds the library built.
+    """
+    root = Path(job["root"])
+    with open(root / f"altro_{job['candidates'][0][1]}.lock", "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)        # released when the file closes
+        for flags, key in job["candidates"]:
+            if (root / f"altro_{key}.so").exists():
+                return {"ok": True, "key": key, "flags": " ".join(flags),
+                        "compile_time_s": 0.0, "reason": ""}
+        return _run(job, root)
+
+
+def _run(job: dict, root: Path) -> dict:
     from .codegen import FUNCTION_NAMES, _build
     from .ilqr import build_functions
     t0 = time.perf_counter()
@@ -145,7 +163,6 @@ def run(job: dict) -> dict:
     if names != FUNCTION_NAMES:
         return {"ok": False, "reason": f"horizon functions {names} are not the names "
                                        f"the loader expects ({FUNCTION_NAMES})"}
-    root = Path(job["root"])
     errors = []
     for flags, key in job["candidates"]:
         try:
