@@ -8,7 +8,8 @@ compiler is present.
 Modules: :mod:`.problem` (stage functions of a TrajectoryOCP), :mod:`.ilqr`
 (symbolic backward/forward passes and the inner loop), :mod:`.auglag` (outer
 loop, the solver), :mod:`.projection` (polishing), :mod:`.codegen` (C code
-generation and cache).  Measurements: ``potgame bench`` and
+generation and cache), :mod:`.build` (the build process; with
+``altro_codegen: background`` IPOPT solves until it is done).  Measurements: ``potgame bench`` and
 ``scripts/altro_measure.py``.
 """
 from .auglag import AltroSolver, AltroWarmStart, shift_solution
