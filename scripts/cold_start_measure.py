@@ -33,8 +33,10 @@ ROOT = Path(__file__).resolve().parents[1]
 def sixteen_drones() -> dict:
     """Scenario dict: 4 rod pairs + 8 free drones + 4 people (16 drones), T = 5.
 
-    Rods fly +x at y = -1.5 .. 1.5 (0.5 m long along y), the free drones
-    swap sides along y at x = 0 .. 1 in two heights; people walk across.
+    Rods fly +x at y = -2.5 .. 2.5 (0.5 m long along y), the free drones
+    swap sides along y at x = -0.9 .. 0.9 in two heights; people walk along
+    the edges.  The structure (every constraint of every pair) is what
+    matters for a cold start, not how close the people come.
     """
     drone = {"dynamics": "integrator", "dim": 6, "Q": [1] * 6, "R": [1] * 6,
              "Qf": [100, 100, 100, 10, 10, 10],
@@ -59,8 +61,9 @@ def sixteen_drones() -> dict:
                        "goal": [x, -y0, z, 0, 0, 0]})
         names.append(n)
     people = []
-    for k, (x0, y0, gx, gy) in enumerate(((-4.0, -0.8, 4.0, -0.8), (4.0, 0.8, -4.0, 0.8),
-                                          (-1.5, -4.0, -1.5, 4.0), (1.5, 4.0, 1.5, -4.0))):
+    # along the edges, clear of the drones' lanes (also of their swept keep-outs)
+    for k, (x0, y0, gx, gy) in enumerate(((-4.0, -5.0, 4.0, -5.0), (4.0, 5.0, -4.0, 5.0),
+                                          (-6.0, 4.0, -6.0, -4.0), (6.0, -4.0, 6.0, 4.0))):
         h = f"h{k + 1}"
         th = math.atan2(gy - y0, gx - x0)
         agents.append({"name": h, "dynamics": "human", "height": 1.0,
@@ -117,7 +120,7 @@ def measure(name: str, cycles: int, in_process: bool, overrides=(),
         planner = RecedingPlanner(spec, cfg, solver_factory=lambda: WorkerSolver(
             spec, cfg, timeout_s=timeout, start_timeout_s=600.0))
     t_ready = time.perf_counter() - t0
-    first, paths, statuses, switched = None, [], [], None
+    first, paths, statuses, switched, converged = None, [], [], None, None
     try:
         for i in range(cycles):
             if time.perf_counter() - t0 > max_time_s:
@@ -130,6 +133,8 @@ def measure(name: str, cycles: int, in_process: bool, overrides=(),
             statuses.append(res.status)
             if res.solved and first is None:
                 first = (time.perf_counter() - t0, path)
+            if res.status in ("solved", "too_late") and converged is None:
+                converged = (time.perf_counter() - t0, res.solve_time_s)
             if path == "altro-compiled" and switched is None:
                 switched = time.perf_counter() - t0
             if first is not None and path in ("altro-compiled", None):
@@ -144,6 +149,10 @@ def measure(name: str, cycles: int, in_process: bool, overrides=(),
             "solver_ready_s": round(t_ready, 2),
             "first_plan_s": None if first is None else round(first[0], 2),
             "first_plan_path": None if first is None else first[1],
+            # the first solve that converged, adopted or not (too_late: it took
+            # longer than the horizon), and its solve time
+            "first_converged_s": None if converged is None else round(converged[0], 2),
+            "first_converged_solve_s": None if converged is None else round(converged[1], 3),
             "cycles": len(paths), "solved": int(sum(s == "solved" for s in statuses)),
             "first_compiled_cycle": switch,
             "compiled_path_at_s": None if switched is None else round(switched, 1),
