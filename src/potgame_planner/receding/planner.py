@@ -490,7 +490,10 @@ class RecedingPlanner:
         Solve-time statistics cover the last 5000 solver calls, certification
         latencies the last 5000 certificates with a verdict.  ``certificate``
         is the newest plan's certificate that came back (``None`` before the
-        first); with ``certify``, ``plans_adopted`` = ``plans_certified`` +
+        first); ``backend_path`` how the primary backend ran the last solve
+        (:attr:`SolveOutcome.backend_path`, e.g. ``ipopt-while-compiling``
+        until altro's compiled code is ready; ``None`` before it); with
+        ``certify``, ``plans_adopted`` = ``plans_certified`` +
         ``plans_not_certified`` + ``certification_skipped`` +
         ``certification_pending``.
         """
