@@ -4,7 +4,8 @@ Runs what ``planner_node`` runs, without ROS: a :class:`WorkerSolver` (the
 node's default ``solver_process: true``, its ``timeout_s``) behind a
 :class:`RecedingPlanner` with the node's defaults (:class:`PlannerConfig`,
 as config/planner.yaml), fed the scenario's start poses every period, on a
-fresh ``POTGAME_CACHE_DIR``.  The clock starts before the worker is spawned
+fresh ``POTGAME_CACHE_DIR``; ``--in-process``: the same LocalSolver the
+worker builds, in this process (no worker timeout/restarts).  The clock starts before the worker is spawned
 (the node's constructor); it records the first solved plan and its
 ``backend_path``, keeps cycling until the status reports ``altro-compiled``
 (or ``--cycles`` / ``--max-time`` run out) and prints one JSON line.
@@ -109,12 +110,15 @@ def poses(spec, now: float):
 def measure(name: str, cycles: int, in_process: bool, overrides=(),
             max_time_s: float = 1800.0) -> dict:
     from potgame_planner.receding import PlannerConfig, RecedingPlanner
-    from potgame_planner.receding.worker import WorkerSolver
+    from potgame_planner.receding import LocalSolver, build_problem
+    from potgame_planner.receding.worker import WorkerSolver, real_time_settings
     spec = scene(name)
     cfg = PlannerConfig.from_dict(dict(overrides)).validate()
     t0 = time.perf_counter()
     if in_process:
-        planner = RecedingPlanner(spec, cfg)
+        # what the worker builds (real_time_settings: background compile), in this process
+        planner = RecedingPlanner(spec, cfg, solver_factory=lambda: LocalSolver(
+            real_time_settings(build_problem(spec, cfg)), cfg))
     else:
         timeout = 1.0 + 2.0 * (cfg.max_solve_time_s or 1.0) + cfg.solve_delay_s
         planner = RecedingPlanner(spec, cfg, solver_factory=lambda: WorkerSolver(
@@ -166,7 +170,8 @@ def main(argv=None) -> None:
     ap.add_argument("scene", help="rod | sixteen | a scenario YAML")
     ap.add_argument("--cycles", type=int, default=3000, help="cycles at most (one per period)")
     ap.add_argument("--max-time", type=float, default=1800.0, help="stop after this (s)")
-    ap.add_argument("--in-process", action="store_true", help="LocalSolver, no worker")
+    ap.add_argument("--in-process", action="store_true",
+                    help="the worker's LocalSolver (background compile) in this process")
     ap.add_argument("--cache-dir", default="", help="default: a fresh temporary directory")
     ap.add_argument("--set", action="append", default=[], metavar="FIELD=YAML",
                     help="PlannerConfig override (e.g. max_solve_time_s=0)")

@@ -190,3 +190,28 @@ def test_two_builders_of_one_structure_take_turns(tmp_path):
     # one of them compiled, the other found the library when its turn came
     assert sorted(r["compile_time_s"] == 0.0 for r in results) == [False, True]
     assert len(list(tmp_path.glob("altro_*.so"))) == 1
+
+
+def test_no_second_ipopt_attempt_while_ipopt_stands_in(tmp_path):
+    from potgame_planner.initial_guess import hold_guess
+    from potgame_planner.receding import LocalSolver, PlanningProblem, SolveRequest
+    game, x0, goals = _crossing()
+    # one iteration: every attempt fails, so each one's fallback decision shows
+    primary = SolverSettings(backend="altro", altro_codegen="background", max_iter=1,
+                             altro_cache_dir=str(tmp_path))
+    fallback = SolverSettings(backend="ipopt", max_iter=1)
+    solver = LocalSolver(PlanningProblem((), (), None, game, primary, fallback),
+                         PlannerConfig(certify=False).validate())
+    x0 = {n: np.asarray(v, float) for n, v in x0.items()}
+    goals = {n: np.asarray(v, float) for n, v in goals.items()}
+    req = SolveRequest(x0, goals, hold_guess(game, x0))
+    try:
+        out = solver.solve(req)
+        assert out.backend_path == "ipopt-while-compiling" and out.status != "solved"
+        assert out.attempts == 1            # IPOPT again would be the same solve
+        assert solver.ocp.backend.wait_for_compile(COMPILE_WAIT_S) == "altro-compiled"
+        out = solver.solve(req)
+        assert out.backend_path == "altro-compiled" and out.status != "solved"
+        assert out.attempts == 2 and out.backend == "ipopt"      # altro failed: IPOPT tried
+    finally:
+        solver.close()

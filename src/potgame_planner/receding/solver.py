@@ -404,7 +404,11 @@ class LocalSolver:
             sol = self.ocp.solve(req.x0, req.goals, initial=req.initial,
                                  input_bounds=req.input_bounds)
             first = sol
-            if not sol.success and self.fallback_ocp is not None:
+            # no second attempt with the backend that just failed (altro's
+            # IPOPT stand-in while its code compiles vs an IPOPT fallback: the
+            # same solve again), as with fallback_backend == backend
+            if not sol.success and self.fallback_ocp is not None and \
+                    sol.backend != self.fallback_ocp.settings.backend:
                 self.second_attempts += 1
                 sol = self.fallback_ocp.solve(req.x0, req.goals, initial=req.initial,
                                               input_bounds=req.input_bounds)
