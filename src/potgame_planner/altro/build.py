@@ -19,8 +19,8 @@ stage functions, tries the candidates in order
 library into the cache atomically) and prints one JSON line ``{"ok", "key",
 "flags", "compile_time_s", "reason"}``; exit code 0 iff the library is
 there.  A library is only ever moved into the cache complete, so a parent
-that dies leaves no broken file, and builders of one structure take turns
-(a lock file per structure, see :func:`run`).
+that dies leaves no broken file, and builders take turns (one per cache
+directory at a time, see :func:`run`).
 """
 from __future__ import annotations
 
@@ -139,12 +139,14 @@ class BuildJob:
 def run(job: dict) -> dict:
     """Build the library of ``job`` (the child's work; see the module docstring).
 
-    Builders of one structure take turns (a lock file per structure): a
-    second one -- e.g. from a solver process restarted while the first
-    still compiles -- waits and then finds the library built.
+    Builders take turns, one at a time per cache directory (a lock file):
+    the compiler gets one core and the planner keeps the other, and a second
+    builder of the same structure -- e.g. from a solver process restarted
+    while the first still compiles, or a decomposition's components of one
+    shape -- waits and then finds the library built.
     """
     root = Path(job["root"])
-    with open(root / f"altro_{job['candidates'][0][1]}.lock", "a") as lock:
+    with open(root / "altro_build.lock", "a") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)        # released when the file closes
         for flags, key in job["candidates"]:
             if (root / f"altro_{key}.so").exists():
