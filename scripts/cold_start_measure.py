@@ -111,11 +111,12 @@ def measure(name: str, cycles: int, in_process: bool, overrides=(),
             max_time_s: float = 1800.0) -> dict:
     from potgame_planner.receding import PlannerConfig, RecedingPlanner
     from potgame_planner.receding import LocalSolver, build_problem
-    from potgame_planner.receding.worker import WorkerSolver, real_time_settings
+    from potgame_planner.receding.worker import WorkerSolver
     spec = scene(name)
     cfg = PlannerConfig.from_dict(dict(overrides)).validate()
     t0 = time.perf_counter()
     if in_process:
+        from potgame_planner.receding.worker import real_time_settings
         # what the worker builds (real_time_settings: background compile), in this process
         planner = RecedingPlanner(spec, cfg, solver_factory=lambda: LocalSolver(
             real_time_settings(build_problem(spec, cfg)), cfg))
