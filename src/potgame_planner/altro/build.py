@@ -20,7 +20,10 @@ library into the cache atomically) and prints one JSON line ``{"ok", "key",
 "flags", "compile_time_s", "reason"}``; exit code 0 iff the library is
 there.  A library is only ever moved into the cache complete, so a parent
 that dies leaves no broken file, and builders take turns (one per cache
-directory at a time, see :func:`run`).
+directory at a time, see :func:`run`).  A build outlives a parent that
+exits or is killed on its own (it finishes into the cache for the next
+start); a signal to the whole process group (Ctrl-C in a terminal, a
+launch file's shutdown) ends it with the rest.
 """
 from __future__ import annotations
 
