@@ -87,6 +87,10 @@ class SolveOutcome:
     ocps_built : int
         ``decompose``: component OCPs built so far (one per group of agents
         and backend; a new group's first solve includes its build).
+    backend_path : str
+        How the first attempt's backend ran (its ``path``: e.g. altro's
+        ``ipopt-while-compiling`` / ``altro-compiled``; else the backend
+        name); ``""`` without a solve.
     """
 
     status: str
@@ -102,6 +106,7 @@ class SolveOutcome:
     components: Optional[list] = None
     pruned_rows: int = 0
     ocps_built: int = 0
+    backend_path: str = ""
 
 
 @dataclass
@@ -421,7 +426,11 @@ class LocalSolver:
             sol = self.ocp.solve(req.x0, req.goals, initial=req.initial,
                                  input_bounds=req.input_bounds)
             first = sol
-            if not sol.success and self.fallback_ocp is not None:
+            # no second attempt with the backend that just failed (altro's
+            # IPOPT stand-in while its code compiles vs an IPOPT fallback: the
+            # same solve again), as with fallback_backend == backend
+            if not sol.success and self.fallback_ocp is not None and \
+                    sol.backend != self.fallback_ocp.settings.backend:
                 self.second_attempts += 1
                 sol = self.fallback_ocp.solve(req.x0, req.goals, initial=req.initial,
                                               input_bounds=req.input_bounds)
@@ -439,7 +448,8 @@ class LocalSolver:
         out = SolveOutcome(sol.status, solver_status, iterations,
                            time.perf_counter() - t0, sol.max_violation, sol.states, sol.inputs,
                            backend=sol.backend, attempts=1 if sol is first else 2,
-                           first_status=None if sol is first else first.status)
+                           first_status=None if sol is first else first.status,
+                           backend_path=self._path(first))
         return out, sol
 
     def _solve_components(self, req: SolveRequest, t0: float):
@@ -463,6 +473,11 @@ class LocalSolver:
                             max(r.iterations for r in reports), time.perf_counter() - t0,
                             math.inf, states, inputs, backend=self.settings_backend,
                             **extra), None
+
+    def _path(self, first) -> str:
+        """The primary backend's path in the solve that produced ``first``."""
+        stats = getattr(first, "altro_stats", None) or {}
+        return stats.get("path") or getattr(self.ocp.backend, "path", first.backend)
 
     def close(self) -> None:
         """Stop the certification thread (if any)."""
