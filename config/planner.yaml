@@ -31,7 +31,7 @@ planner_node:
     fallback_backend: ipopt       # second attempt when backend fails (empty = none)
     tol: 1.0e-4                   # KKT tolerance of each solve (0 = the scenario's)
     max_iter: 0                   # 0 = the scenario's
-    max_solve_time_s: 0.25        # wall-time cap of a cycle's solve, half per attempt with a fallback (s, 0 = none)
+    max_solve_time_s: 0.1         # wall-time cap of a cycle's solve, half per attempt with a fallback (s, 0 = none)
     warm_start: true              # previous plan, shifted by the elapsed steps
     solver_process: true          # solve in a worker process (CasADi re-acquires the GIL)
     # Certify every adopted plan in flight: its best-response Nash gap, computed

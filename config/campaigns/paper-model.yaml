@@ -6,7 +6,7 @@
 description: people.yaml with the paper's model (people as players who yield)
 base_scenario: ../scenarios/rod_two_humans_arena.yaml
 episodes: 1000
-seed: 2026                   # the episodes of people.yaml
+seed: 2026                   # the episodes of the rows in docs/safety.md
 time_limit_s: 20.0           # sim seconds; not arrived by then = timeout
 latency: measured            # the solve's wall time (fixed:SECONDS for identical reruns)
 nominal_drone_speed_mps: 0.8 # people are timed to meet the drones flying at this speed

@@ -6,7 +6,7 @@
 description: rod pair among people who do not yield (issue 9)
 base_scenario: ../scenarios/rod_two_humans_arena.yaml   # the rod pair in a lab arena box
 episodes: 1000
-seed: 2026                   # never used while the planner was tuned (seeds 0 and 9; validated on 1 and 5)
+seed: 2027                   # never used while the planner was tuned (seeds 0, 1, 9; seed 2026 held the first 1000-episode run)
 time_limit_s: 20.0           # sim seconds; not arrived by then = timeout
 latency: measured            # the solve's wall time (fixed:SECONDS for identical reruns)
 nominal_drone_speed_mps: 0.8 # people are timed to meet the drones flying at this speed

@@ -107,7 +107,11 @@ class PlannerConfig:
         and altro (FATROP is bounded by ``max_iter`` only).  With a
         ``fallback_backend`` each of the two attempts gets half of it, so
         both together stay within the cap.  A capped solve reports
-        ``timeout`` and the planner falls back.
+        ``timeout`` and the planner falls back.  0.1 s (one period; it was
+        0.25 s): among people a late plan is worse than evading now; in the
+        safety campaign (seed 1, 200 episodes, measured latency) the cap cut
+        deadline misses from 66 to 1 of ~9700 cycles and collisions from 1
+        to 0 (docs/safety.md).
     warm_start : bool
         Warm-start each solve from the previous plan shifted by the elapsed
         steps (else from a standing-still guess).
@@ -277,7 +281,7 @@ class PlannerConfig:
         "solver KKT tolerance of the receding solves (0: the scenario's)", "double"))
     max_iter: int = field(default=0, metadata=_doc(
         "solver iteration cap (0: the scenario's)", "integer"))
-    max_solve_time_s: float = field(default=0.25, metadata=_doc(
+    max_solve_time_s: float = field(default=0.1, metadata=_doc(
         "wall-time cap of one cycle's solve, both attempts (s, 0 = none)", "double"))
     warm_start: bool = field(default=True, metadata=_doc(
         "warm-start from the previous plan shifted by the elapsed steps", "bool"))
