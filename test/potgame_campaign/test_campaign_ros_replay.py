@@ -81,7 +81,7 @@ FLIGHTS = {
 }
 AGREEMENT = ("head_on", "standing")
 # A known, timing-dependent failure, recorded (issue 9, open): through the
-# nodes the standing flight collided in 2 of the 4 runs of 2026-12-15 (load
+# nodes the standing flight collided in 3 of the 5 runs of 2026-12-15 (load
 # 2-8) -- from 2.6 s every solve near the person failed (altro at its
 # outer-iteration cap, IPOPT at its 0.05 s half of the cap) and the evasion
 # started with the drones already inside the inflated keep-out -- and arrived
