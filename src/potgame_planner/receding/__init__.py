@@ -56,23 +56,18 @@ Every keep-out cylinder is inflated by ``keepout_margin_m`` in the planner
 (prediction error, tracking error of the onboard controller, the drones'
 size); the physical radius is used for the infeasible-start check.
 
-The paper's horizon (0.5 s) is too short against people who do not yield:
-a myopic plan flies into the gap between two walking people and is trapped
-when it closes.  :class:`LookaheadClearance` therefore sweeps each keep-out
-``human_lookahead_s`` (default 4 s) ahead along the human's predicted walk,
-assuming at least ``human_lookahead_min_speed_mps`` (a standing person may
-start walking the way they face): the drones never plan to be where a
-person will walk within the next seconds, and they wait or pass behind.
-With ``human_lookahead_s = 0`` the constraints are the paper's.
-
-Measured with the simulator library in the loop (rod_two_humans, people
-walking straight at 0.5, 0.7, 1.0, 1.3, 1.5 m/s, starting after 0, 1, 3 s:
-15 runs): with the defaults every run arrived (5.2-12.8 s) with a minimum
-drone-human clearance of 0.728-0.779 m (radius 0.632 m) and one fallback
-cycle in all; the paper's model without the sweep came
-as close as 0.61 m (inside the cylinder) and the drones hit a person; the
-sweep without the speed floor let the drones into the path of people who
-had not started walking yet (0.56 m).
+The paper's horizon (0.5 s) is short against people who do not yield.  An
+earlier default, :class:`LookaheadClearance` (``human_lookahead_s`` > 0),
+swept each keep-out seconds ahead along the person's predicted walk; it was
+tuned on one scene and, over randomized encounters (docs/safety.md), made
+the first solve infeasible whenever someone walked toward the drones, who
+then hovered and were walked into.  The defaults now keep the paper's
+time-indexed keep-outs (``human_lookahead_s = 0``) and put the foresight in
+the evasive layer (:mod:`.safety_filter`): a plan that leaves the drones no
+escape 0.3 s along it is refused while evading still works, and a cycle
+without a solved plan evades instead of hovering (docs/safety.md has the
+campaign numbers: 7 collisions in 1000 randomized episodes; 46 % of 200
+with the sweep).
 
 Fallbacks (``mode``)
 --------------------
