@@ -360,12 +360,7 @@ def test_a_plan_that_leaves_no_escape_is_refused_while_evading_still_can(rod_two
     pl = RecedingPlanner(spec, PlannerConfig(evasive_fallback=True, escape_check_s=check_s,
                                              human_filter_tau_s=1e-3, certify=False),
                          solver=_Straight())
-    for i in range(2):
-        t = 0.1 * i
-        drones = {a.name: PoseSample(t, np.array(a.x0[:3], float), yaw_to_quaternion(0.0))
-                  for a in spec.drones}
-        walker = np.array([-0.8, -1.8 + 1.5 * t, 1.0])
-        res = pl.update(t, drones, {"h1": PoseSample(t, walker, yaw_to_quaternion(math.pi / 2))})
+    res = _walk(pl, spec, 0.0, 2, speed=1.5, heading=math.pi / 2, start=(-0.8, -1.8))
     status = pl.status()
     if check_s == 0.0:
         assert res.mode == "plan" and status["no_escape_refused"] == 0
@@ -393,11 +388,6 @@ def test_the_escape_check_also_covers_a_person_who_stops_where_they_are(rod_two_
     pl = RecedingPlanner(spec, PlannerConfig(evasive_fallback=True, evade_stopping_people=stop,
                                              human_filter_tau_s=1e-3, certify=False),
                          solver=_Straight())
-    for i in range(2):
-        t = 0.1 * i
-        drones = {a.name: PoseSample(t, np.array(a.x0[:3], float), yaw_to_quaternion(0.0))
-                  for a in spec.drones}
-        walker = np.array([-0.8, -0.2 + 1.5 * t, 1.0])
-        res = pl.update(t, drones, {"h1": PoseSample(t, walker, yaw_to_quaternion(math.pi / 2))})
+    res = _walk(pl, spec, 0.0, 2, speed=1.5, heading=math.pi / 2, start=(-0.8, -0.2))
     assert res.mode == ("evade" if stop else "plan")
     assert ("no escape" in res.reason) == stop

@@ -8,6 +8,25 @@ from potgame_sim import DroneConfig, RodConfig, Setpoint, Simulation, WorldConfi
 
 RATE = 240
 
+def _duration(d: float, v: float = 1.0, a: float = 2.0) -> float:
+    """Time (s) of the trapezoidal move of :func:`_trapezoid`."""
+    return d / v + v / a
+
+
+def _trapezoid(t: float, d: float, v: float = 1.0, a: float = 2.0) -> tuple:
+    """Distance (m), speed (m/s) and acceleration (m/s^2) at ``t`` (s) of a
+    trapezoidal move of ``d`` m at top speed ``v`` with ramps of ``a``."""
+    ta, total = v / a, _duration(d, v, a)
+    if t < ta:
+        return 0.5 * a * t * t, a * t, a
+    if t < total - ta:
+        return 0.5 * a * ta * ta + v * (t - ta), v, 0.0
+    if t < total:
+        r = total - t
+        return d - 0.5 * a * r * r, a * r, -a
+    return d, 0.0, 0.0
+
+
 
 def _pair(axis="y", **rod_kw):
     b = (0.0, 0.5, 1.0) if axis == "y" else (0.5, 0.0, 1.0)
@@ -54,20 +73,9 @@ def test_rod_pair_translation_keeps_rod_attached(axis, offset):
     with _pair(axis, attach_offset_z=offset) as sim:
         starts = {n: np.array(sim.config.drone(n).start) for n in sim.drone_names}
         dist_err, sep = [], []
-        v, a, d = 1.0, 2.0, 2.0
-        ta = v / a
-        total = d / v + ta
-        while sim.time < total + 1.5:
-            t = sim.time
-            if t < ta:
-                s, vel, acc = 0.5 * a * t * t, a * t, a
-            elif t < total - ta:
-                s, vel, acc = 0.5 * a * ta * ta + v * (t - ta), v, 0.0
-            elif t < total:
-                r = total - t
-                s, vel, acc = d - 0.5 * a * r * r, a * r, -a
-            else:
-                s, vel, acc = d, 0.0, 0.0
+        d = 2.0
+        while sim.time < _duration(d) + 1.5:
+            s, vel, acc = _trapezoid(sim.time, d)
             direction = np.array([1.0, 1.0, 0.0]) / np.sqrt(2.0)    # diagonal
             for n in sim.drone_names:
                 sim.set_setpoint(n, Setpoint(starts[n] + s * direction, vel * direction,
@@ -94,20 +102,9 @@ def test_two_rods_in_one_world_both_hold_their_length_while_flying():
         starts = {n: np.array(p) for n, p in starts.items()}
         heading = {"cf1": (-1, 1, 0), "cf2": (-1, 1, 0), "cf3": (1, 1, 0.2), "cf4": (1, 1, 0.2)}
         worst = {name: 0.0 for name in ("rod:cf1-cf2", "rod:cf3-cf4")}
-        v, a, d = 1.0, 2.0, 2.0
-        ta = v / a
-        total = d / v + ta
-        while sim.time < total + 1.0:
-            t = sim.time
-            if t < ta:
-                s, vel, acc = 0.5 * a * t * t, a * t, a
-            elif t < total - ta:
-                s, vel, acc = 0.5 * a * ta * ta + v * (t - ta), v, 0.0
-            elif t < total:
-                r = total - t
-                s, vel, acc = d - 0.5 * a * r * r, a * r, -a
-            else:
-                s, vel, acc = d, 0.0, 0.0
+        d = 2.0
+        while sim.time < _duration(d) + 1.0:
+            s, vel, acc = _trapezoid(sim.time, d)
             for n, h in heading.items():
                 u = np.array(h, dtype=float) / np.linalg.norm(h)
                 sim.set_setpoint(n, Setpoint(starts[n] + s * u, vel * u, acc * u))
