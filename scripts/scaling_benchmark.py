@@ -48,7 +48,6 @@ from pathlib import Path
 from typing import Dict, List, Sequence
 
 import numpy as np
-import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
@@ -61,6 +60,7 @@ from potgame_planner.ocp import PotentialOCP  # noqa: E402
 from potgame_planner.scenario import parse_scenario  # noqa: E402
 from potgame_planner.settings import SolverSettings  # noqa: E402
 from potgame_shared import fields as F  # noqa: E402
+from potgame_shared.yaml_file import YamlFileError, read_yaml  # noqa: E402
 
 SCENES = ("unicycles_circle", "drones_people")
 _TOP_KEYS = {"description", "backends", "limit_s", "repeats", "certify_repeats", "seed",
@@ -207,14 +207,9 @@ def load_preset(path) -> Preset:
     """Read and check a sweep preset file (see :func:`parse_preset`)."""
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as e:
-        raise ScalingError(f"{path}: cannot read: {e.strerror or e}") from None
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        at = f" at line {mark.line + 1}" if mark is not None else ""
-        raise ScalingError(f"{path}: not valid YAML{at}: {getattr(e, 'problem', None) or e}"
-                           ) from None
+        data = read_yaml(path)
+    except YamlFileError as e:
+        raise ScalingError(f"{path}: {e}") from None
     return parse_preset(data, str(path))
 
 

@@ -32,9 +32,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, Mapping
 
-import yaml
 
 from potgame_shared import fields as F
+from potgame_shared.yaml_file import YamlFileError, read_yaml
 
 from .families import DEFAULTS, INTEGER_PARAMS, MAX_SPEED_MPS, SINGLE
 from .lockstep import Latency
@@ -243,15 +243,9 @@ def load_preset(path) -> Preset:
     """
     path = Path(path)
     try:
-        text = path.read_text()
-    except OSError as e:
-        raise PresetError(str(path), f"cannot read: {e.strerror or e}") from None
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise PresetError(str(path), f"not valid YAML{where}") from None
+        raw = read_yaml(path)
+    except YamlFileError as e:
+        raise PresetError(str(path), str(e)) from None
     return parse_preset(raw, path.resolve())
 
 

@@ -34,7 +34,8 @@ from pathlib import Path
 from typing import Callable, Dict, List, Mapping, Sequence
 
 import numpy as np
-import yaml
+
+from potgame_shared.yaml_file import YamlFileError, read_yaml
 
 from .altro.codegen import find_compiler
 from .baselines import JointResiduals
@@ -526,14 +527,9 @@ def load_preset(path) -> dict:
     """
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as e:
-        raise BenchError(f"{path}: cannot read: {e.strerror or e}") from None
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise BenchError(f"{path}: not valid YAML{where}: "
-                         f"{getattr(e, 'problem', None) or e}") from None
+        data = read_yaml(path)
+    except YamlFileError as e:
+        raise BenchError(f"{path}: {e}") from None
     if not isinstance(data, dict):
         raise BenchError(f"{path}: expected a mapping with scenario, samples, methods, ...")
     extra = sorted(set(data) - _PRESET_KEYS)

@@ -60,9 +60,9 @@ from pathlib import Path
 from typing import Any, Dict, List
 
 import numpy as np
-import yaml
 
 from potgame_shared import fields as F
+from potgame_shared.yaml_file import YamlFileError, read_yaml
 
 from . import constraints as C
 from .costs import QuadraticCost
@@ -271,21 +271,10 @@ def load_scenario(path) -> ScenarioSpec:
         With a one-line message naming the file and the offending field.
     """
     path = Path(path)
-    ctx = _Ctx(path)
     try:
-        text = path.read_text()
-    except OSError as e:
-        ctx.fail("cannot read", str(e.strerror or e))
-    except UnicodeDecodeError as e:
-        ctx.fail("cannot read", f"not UTF-8 text ({e.reason} at byte {e.start})")
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        ctx.fail(f"not valid YAML{where}", str(getattr(e, "problem", None) or e))
-    except RecursionError:
-        ctx.fail("not valid YAML", "nested too deeply")
+        data = read_yaml(path)
+    except YamlFileError as e:
+        _Ctx(path).fail(e.what, e.detail)
     return parse_scenario(data, source=str(path))
 
 
