@@ -7,7 +7,9 @@ changes:
 - default: an embedded :class:`distributed.LocalCluster` with one worker
   *process* per core (``--workers K`` to choose), one thread each (a solve
   and the physics are CPU-bound Python/C; threads would share one GIL),
-  bound to 127.0.0.1, no dashboard;
+  bound to 127.0.0.1, no dashboard (the scheduler still opens Dask's small
+  HTTP endpoint for health and metrics, on 127.0.0.1 too: port 8787 or the
+  next free one -- upstream behaviour, dask/distributed issue 7207);
 - ``--scheduler tcp://HOST:PORT``: attach to a running cluster.  A lab starts
   one with the same pinned environment on every machine
   (``scripts/setup.sh``): ``dask scheduler --host HOST --port 8786`` on one,
