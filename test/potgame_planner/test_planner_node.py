@@ -19,6 +19,7 @@ import pytest
 import rclpy  # a pinned dependency: missing rclpy is a failure, not a skip
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from nav_msgs.msg import Path as PathMsg  # noqa: E402
+from rclpy.duration import Duration  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
@@ -51,6 +52,7 @@ class World(Node):
         self.silent = set()             # bodies not published
         self.nan = set()                # bodies published with a NaN position
         self.frame = {}                 # body -> frame_id override
+        self.age = 0.0                  # s: stamps this much before the publishing time
         self.pubs = {b: self.create_publisher(PoseStamped, f"/{b}/pose", qos_profile_sensor_data)
                      for b in START}
         self.goal_pub = self.create_publisher(PoseStamped, "/cf1/goal", RELIABLE)
@@ -76,7 +78,7 @@ class World(Node):
             store.append((time.monotonic(), item))
 
     def _publish(self):
-        stamp = self.get_clock().now().to_msg()
+        stamp = (self.get_clock().now() - Duration(seconds=self.age)).to_msg()
         with self.lock:
             for b, p in self.positions.items():
                 if b in self.silent:
@@ -166,8 +168,9 @@ def test_messages_stale_and_nan_fallback_and_recovery(ros):
     ros.start()
     s = world.wait_status(lambda s: s["mode"] == "plan", what="mode plan")
     assert s["solver_status"] == "solved"
-    # wall clock (use_sim_time false): the cycle's stamp is exact, not 6 digits
-    assert s["stamp"] == s["time"] and abs(s["time"] - time.time()) < 5.0, s
+    # wall clock (use_sim_time false): the cycle's stamp (its poses' time, at most
+    # one 50 Hz period before the cycle) is exact, not 6 digits
+    assert 0.0 <= s["time"] - s["stamp"] < 0.3 and abs(s["time"] - time.time()) < 5.0, s
     for key in ("solve_time_s", "iterations", "deadline_misses", "cycles", "fallbacks",
                 "stale", "rejected", "mode", "reason"):
         assert key in s
@@ -218,6 +221,47 @@ def test_messages_stale_and_nan_fallback_and_recovery(ros):
         world.frame.pop("h1")
     s = world.wait_status(lambda s: s["mode"] == "plan", what="planning after frame fix")
     assert s["internal_errors"] == 0
+
+
+def _stamp(header) -> float:
+    return header.stamp.sec + 1e-9 * header.stamp.nanosec
+
+
+def test_plans_start_at_the_time_their_poses_were_measured(ros):
+    # Poses 60 ms old when sent: a plan stamped with the cycle's clock would
+    # start 60 ms late from where the drone was, and each next plan from the
+    # drone pulled back onto it (planner_node docstring, "Cycle time").
+    planner, world = ros()
+    world.age = 0.06
+    ros.start()
+    s = world.wait_status(lambda s: s["mode"] == "plan" and s["cycles"] >= 3, what="plans")
+    assert s["time"] - s["stamp"] >= 0.06, s
+    time.sleep(0.3)
+    with world.lock:
+        plans = [m for _, m in world.plans[-3:]]
+    for plan in plans:         # header: the cycle's clock; first pose: the plan's start
+        assert _stamp(plan.header) - _stamp(plan.poses[0].header) >= 0.06 - 1e-6
+        p0 = plan.poses[0].pose.position
+        assert np.allclose([p0.x, p0.y, p0.z], START["cf1"], atol=1e-6)
+
+
+def test_cycle_time_is_the_newest_drone_stamp_unless_a_pose_is_missing_or_old():
+    from potgame_planner.estimation import PoseSample
+    from potgame_planner.ros.planner_node import cycle_time
+
+    def poses(**stamps):
+        return {n: PoseSample(t, np.zeros(3)) for n, t in stamps.items()}
+    drones, people = ("cf1", "cf2"), ("h1",)
+    now = 10.0
+    assert cycle_time(now, poses(cf1=9.99, cf2=9.98), poses(h1=9.95), drones, people, 0.3) \
+        == 9.99
+    # a missing or too old body, or a drone stamp ahead of the clock: the clock
+    assert cycle_time(now, poses(cf1=9.99), poses(h1=9.95), drones, people, 0.3) == now
+    assert cycle_time(now, poses(cf1=9.99, cf2=9.98), {}, drones, people, 0.3) == now
+    assert cycle_time(now, poses(cf1=9.99, cf2=9.6), poses(h1=9.95), drones, people, 0.3) == now
+    assert cycle_time(now, poses(cf1=9.99, cf2=9.98), poses(h1=9.6), drones, people, 0.3) == now
+    assert cycle_time(now, poses(cf1=10.01, cf2=9.98), poses(h1=9.95), drones, people, 0.3) \
+        == now
 
 
 def test_infeasible_start_reports_failure_and_holds_position(ros):

@@ -157,6 +157,25 @@ queued).  The latest poses are shared under a lock; the planner guards its
 active plan.  Pose reception and setpoint streaming therefore never wait
 for a solve.
 
+Cycle time: the poses' measurement time (measured, not assumed)
+---------------------------------------------------------------
+A cycle plans at the newest stamp of its drone poses (:func:`cycle_time`),
+not at the clock's ``now``: a plan is time-indexed from the states it starts
+at, so a plan from poses measured ``a`` seconds ago but stamped ``now``
+starts ``v a`` behind each drone; the drone is pulled back onto it, and the
+next plan starts from there again.  Measured in the standing-person flight
+of ``test_campaign_ros_replay.py`` (2 cores, load 4-5): pose age at the
+cycle's start 8 ms median, 46 ms max; the drones fell behind the lockstep
+run of the same episode (whose poses are the cycle's own) by 0.19-0.46 m
+within 2.7 s, which put them in the person's predicted path: from there
+every solve failed (re-solved offline without any time cap: IPOPT
+infeasible or at its iteration limit), and 1 of 3 flights collided.
+Planning at the poses' time: 0.04 m behind after 3 s, every cycle solved.
+When a body's pose is missing or older than ``pose_timeout_s`` (or a drone
+stamp lies ahead of the clock) the cycle runs at ``now``, so the planner's
+stale-input fallback sees the real ages.  The plan's part between its
+stamp and the moment it is adopted is skipped like any late plan's.
+
 Deadlines
 ---------
 A cycle taking longer than ``period_s`` (wall time) is a deadline miss,
@@ -242,6 +261,41 @@ class _Sigterm:
 
 def _field_default(f):
     return f.default if f.default is not MISSING else f.default_factory()
+
+
+def cycle_time(now: float, drones, humans, drone_names, human_names,
+               pose_timeout_s: float) -> float:
+    """The time a planning cycle plans at (s, node clock; module docstring).
+
+    Parameters
+    ----------
+    now : float
+        The node clock at the cycle's start (s).
+    drones, humans : mapping name -> PoseSample
+        The cycle's latest poses (stamps in s, node clock).
+    drone_names, human_names : sequence of str
+        The planned bodies.
+    pose_timeout_s : float
+        Oldest pose age (s) the planner accepts.
+
+    Returns
+    -------
+    float
+        The newest drone pose stamp when every planned body has a pose no
+        older than ``pose_timeout_s`` and no drone stamp is ahead of
+        ``now``; else ``now`` (the planner then judges the ages itself).
+    """
+    try:
+        stamps = [drones[n].stamp for n in drone_names]
+        people = [humans[n].stamp for n in human_names]
+    except KeyError:
+        return now
+    if not stamps:
+        return now
+    newest = max(stamps)
+    if newest > now or min(stamps + people) < now - pose_timeout_s:
+        return now
+    return newest
 
 
 def _pose_topics(cfg: PlannerConfig, spec) -> dict:
@@ -484,7 +538,10 @@ class PlannerNode(Node):
                 # no planning in this phase; the status is still the heartbeat
                 self._status_pub.publish(String(data=json.dumps(self.status(now))))
                 return
-            self.planner.update(now, drones, humans, rejected)
+            p = self.planner
+            t_plan = cycle_time(now, drones, humans, p.drones, p.humans,
+                                self.config.pose_timeout_s)
+            p.update(t_plan, drones, humans, rejected)
             self._publish_cycle(now, drones, humans)
         except Exception as e:         # never let a bug stop the setpoint stream
             if not self.context.ok():  # shutting down: publishers are gone
