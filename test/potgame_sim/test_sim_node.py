@@ -494,3 +494,43 @@ def test_high_level_services_take_off_go_and_land_from_the_floor(ros, tmp_path):
                      ("/all/takeoff", "cf2", True), ("/cf1/go_to", "cf1", True),
                      ("/cf2/go_to", "cf2", True), ("/all/land", "cf1", True),
                      ("/all/land", "cf2", True)]
+
+
+def test_each_control_step_takes_the_setpoint_that_arrived_before_it(tmp_path):
+    # A setpoint waiting in the subscription is flown from the next control
+    # step of the stepping tick, not after the tick's whole catch-up burst
+    # (SimNode._take_setpoints).  The simulator's executor is never spun here:
+    # only _tick can take the message.
+    from potgame_sim.commander import CommanderMode
+    from potgame_sim.ros.sim_node import SimNode
+    from rclpy.parameter import Parameter
+
+    scenario = tmp_path / "scenario.yaml"
+    scenario.write_text(SCENARIO)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=DOMAIN_ID)
+    sim = client = None
+    try:
+        sim = SimNode(context=ctx, parameter_overrides=[
+            Parameter("scenario", value=str(scenario)),
+            Parameter("summary_path", value=str(tmp_path / "summary.json")),
+            Parameter("real_time_factor", value=0.0),
+            Parameter("start_when_connected", value=False)])
+        client = rclpy.create_node("sim_node_test_publisher", context=ctx)
+        qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
+                         history=HistoryPolicy.KEEP_LAST, depth=1)
+        pub = client.create_publisher(MultiDOFJointTrajectory, "/cf1/cmd_full_state", qos)
+        assert sim.sim.mode("cf1") == CommanderMode.HOLD_START
+        t_end = time.monotonic() + 20.0
+        while sim.sim.mode("cf1") != CommanderMode.STREAMING and time.monotonic() < t_end:
+            pub.publish(_full_state((0.1, -0.25, 1.0)))
+            sim._tick()                       # one tick: several control steps
+            assert sim.exit_code is None
+            time.sleep(0.01)
+        assert sim.sim.mode("cf1") == CommanderMode.STREAMING
+        assert sim.sim.mode("cf2") == CommanderMode.HOLD_START
+    finally:
+        for n in (client, sim):
+            if n is not None:
+                n.destroy_node()
+        rclpy.try_shutdown(context=ctx)

@@ -17,7 +17,16 @@ then steps the simulation on a wall-clock timer and
 - subscribes ``/<cf>/cmd_full_state`` (``trajectory_msgs/MultiDOFJointTrajectory``)
   and ``/<cf>/cmd_position`` (``geometry_msgs/PoseStamped``), reliable,
   depth 1; the newest valid setpoint of either wins; invalid ones (NaN/Inf,
-  frame other than ``world``) are rejected with a throttled warning.
+  frame other than ``world``) are rejected with a throttled warning.  They
+  are taken before every control step (not only when the executor gets to
+  them, after the stepping tick): measured in the standing-person flight of
+  ``test_campaign_ros_replay.py`` on the loaded 2-core machine (load 4-11,
+  the simulator at 0.6-0.9x real time), a setpoint took effect 8-21 ms (p50;
+  p95 40-55 ms) of sim time after its stamp and 25-60 % of them were
+  replaced unseen; the drones then fell 0.1-0.3 m behind the in-process
+  lockstep run of the same episode within 3 s (each plan starts from the
+  lagging measured position).  Taken every step: p50 0, p95 4-8 ms, at most
+  1 cm behind after 2.5 s.
 
 - offers, per drone and for ``/all``, Crazyswarm2's high-level services
   ``/<cf>/takeoff``, ``land``, ``go_to``, ``notify_setpoints_stop``
@@ -253,17 +262,18 @@ class SimNode(Node):
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
         self._monitor_pub = self.create_publisher(String, "/sim/monitor", 10)
         self._subs = []
+        self._setpoint_subs = []       # (subscription, drone, converter): taken every step
         # one logger per drone: the warning throttle is kept per logger object
         self._drone_loggers = {n: self.get_logger().get_child(n) for n in self.sim.drone_names}
         for name in self.sim.drone_names:
-            self._subs.append(self.create_subscription(
-                MultiDOFJointTrajectory, f"/{name}/cmd_full_state",
-                lambda msg, n=name: self._on_setpoint(n, msg, setpoint_from_full_state),
-                _SETPOINT_QOS))
-            self._subs.append(self.create_subscription(
-                PoseStamped, f"/{name}/cmd_position",
-                lambda msg, n=name: self._on_setpoint(n, msg, setpoint_from_pose),
-                _SETPOINT_QOS))
+            for msg_type, topic, convert in (
+                    (MultiDOFJointTrajectory, "cmd_full_state", setpoint_from_full_state),
+                    (PoseStamped, "cmd_position", setpoint_from_pose)):
+                sub = self.create_subscription(
+                    msg_type, f"/{name}/{topic}",
+                    lambda msg, n=name, c=convert: self._on_setpoint(n, msg, c), _SETPOINT_QOS)
+                self._subs.append(sub)
+                self._setpoint_subs.append((sub, name, convert))
         self._services = []
         for name in self.sim.drone_names + [hl.ALL]:
             for kind in hl.SERVICES:
@@ -312,6 +322,23 @@ class SimNode(Node):
             self._drone_loggers[name].warning(
                 f"{name}: rejected setpoint ({error or 'invalid'}); keeping the previous one",
                 throttle_duration_sec=1.0)
+
+    def _take_setpoints(self) -> None:
+        """Apply the setpoints that arrived meanwhile, before the next control step.
+
+        The executor runs the stepping timer before it looks at the
+        subscriptions, so without this a setpoint that arrived while the
+        process waited for the CPU would take effect only after the whole
+        catch-up burst of that tick (up to ``_CATCH_UP_S``), and a newer one
+        arriving meanwhile would replace it unseen (depth 1).  Taken here,
+        each control step flies the newest setpoint there is, as a
+        Crazyflie's would.
+        """
+        for sub, name, convert in self._setpoint_subs:
+            with sub.handle:                  # what the executor does (rclpy 7)
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+            if taken is not None:
+                self._on_setpoint(name, taken[0], convert)
 
     def _missing_setpoint_publishers(self) -> list:
         """Drones whose ``cmd_full_state`` and ``cmd_position`` both have no publisher."""
@@ -366,6 +393,7 @@ class SimNode(Node):
             return
         n = self.pacer.due(time.monotonic(), self.sim.time)
         for _ in range(n):
+            self._take_setpoints()
             self.sim.step()
             t = self.sim.time
             self._publish_clock()
