@@ -45,7 +45,16 @@ the person still closes in), so it is only flown, not compared.  After
 the planner's defaults changed (escape check, stopping people), head-on
 episode 0 and standing episode 17 replaced 1 and 2 (which now had refused-plan
 cycles); they were chosen by the first three criteria only, the 0.3 s shift
-check was not redone for them.
+check was not redone for them.  Measured since for standing episode 17: it
+fails that check (lockstep clearance 0.933 m; the person 0.05 / 0.1 / 0.2 s
+earlier: 0.905 / 0.884 / 0.691 m, the last a collision; 0.1 / 0.3 s later:
+0.976 / 1.032 m), so its agreement holds only while the nodes keep the
+lockstep's timing.  Two lags that grew with every cycle are gone:
+``planner_node`` plans at its poses' measurement time and ``sim_node``
+applies each setpoint at the next control step (before, the drones fell
+0.19-0.46 m behind the lockstep run within 2.7 s, every solve near the
+person was infeasible, and the flight collided in 3 of 5 runs; see those
+modules' docstrings).  What is left is CPU starvation (``KNOWN_ROS_FAILURE``).
 """
 import json
 import os
@@ -80,17 +89,21 @@ FLIGHTS = {
                                   "start_delay_s": [0.0, 0.0]}, {}, 0),
 }
 AGREEMENT = ("head_on", "standing")
-# A known, timing-dependent failure, recorded (issue 9, open): through the
-# nodes the standing flight collided in 3 of the 5 runs of 2026-12-15 (load
-# 2-8) -- from 2.6 s every solve near the person failed (altro at its
-# outer-iteration cap, IPOPT at its 0.05 s half of the cap) and the evasion
-# started with the drones already inside the inflated keep-out -- and arrived
-# in the other 2, while the lockstep of the same episode solves every cycle
-# (measured or fixed latency) and keeps 0.30 m of margin.  Not strict, because
-# the outcome depends on timing; the pytest summary shows XFAIL / XPASS.
+# A known, load-dependent failure (issue 9, open): standing episode 17 fails
+# the 0.3 s shift check (module docstring), so any lag of the nodes behind
+# the lockstep's timeline shows.  Two systematic lags are fixed (planning at
+# the poses' time, setpoints taken every control step; before, at load 4-12:
+# 3 of 6 flights collided, the clearance 0.14-0.30 m below the lockstep's in
+# the 5 measured).  Since (2026-12-15, 20:39-20:57 UTC, load 7.5-16 on the 2
+# cores): no collision in 13 of 14 standing flights, agreement within 5 cm
+# in 8 (2 of 2 at load 7.5-8); the misses at load 8.5-15, where the
+# planner process is starved for tenths of seconds (its first solve 0.09 s
+# instead of 0.01-0.02 s, guardian hand-overs after 0.3-0.5 s without a
+# setpoint in other flights of the same runs).  Not strict, because the
+# outcome depends on the load; the pytest summary shows XFAIL / XPASS.
 KNOWN_ROS_FAILURE = pytest.mark.xfail(
-    strict=False, reason="issue 9: the standing flight through the ROS nodes collides in "
-                         "some runs (solves time out near the person; the lockstep arrives)")
+    strict=False, reason="issue 9: the standing flight (episode 17, timing-sensitive) lags "
+                         "the lockstep under CPU starvation (load 8.5-15 measured)")
 
 
 def _cases(names):
