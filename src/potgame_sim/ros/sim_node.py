@@ -22,9 +22,9 @@ then steps the simulation on a wall-clock timer and
   them, after the stepping tick): measured in the standing-person flight of
   ``test_campaign_ros_replay.py`` on the loaded 2-core machine (load 4-11,
   the simulator at 0.6-0.9x real time), a setpoint took effect 8-21 ms (p50;
-  p95 40-55 ms) of sim time after its stamp and 25-60 % of them were
-  replaced unseen; the drones then fell 0.1-0.3 m behind the in-process
-  lockstep run of the same episode within 3 s (each plan starts from the
+  p95 40-55 ms) of sim time after its stamp and 20-65 % of them were
+  replaced unseen; the drones then fell 0.16-0.25 m behind the in-process
+  lockstep run of the same episode within 2.7 s (each plan starts from the
   lagging measured position).  Taken every step: p50 0, p95 4-8 ms, at most
   1 cm behind after 2.5 s.
 
