@@ -11,8 +11,14 @@ the tuple of the components' optima.  :class:`DecomposedOCP` solves each
 component with the ordinary :class:`~potgame_planner.ocp.PotentialOCP`
 (built once per component structure and cached, so a receding-horizon loop
 whose components recur does not rebuild) and merges the results into one
-joint :class:`~potgame_planner.solution.Solution`.  ``docs/scaling.md``
-states the argument and its conditions.
+joint :class:`~potgame_planner.solution.Solution`.  An agent whose inputs
+are pinned (degenerate input box: the receding planner's ``exogenous``
+people) has one trajectory, the rollout from its initial state: it is data
+in every component that meets it (a parameter of a
+:class:`~potgame_planner.ocp.TrajectoryOCP` whose free agents are the
+component's), so it joins no components, and rows among such agents only are
+constants in no OCP.  ``docs/scaling.md`` states the argument and its
+conditions.
 """
 from __future__ import annotations
 
@@ -26,7 +32,7 @@ import numpy as np
 
 from .constraints import CylinderClearance, MinDistance
 from .game import Game
-from .ocp import PotentialOCP
+from .ocp import PotentialOCP, TrajectoryOCP
 from .potential import build_potential
 from .reachability import Component, InteractionGraph, InteractionModel, interactions_of
 from .settings import SolverSettings
@@ -43,22 +49,22 @@ class DecomposedSolve:
         Components and pruned rows of this solve.
     solutions : list of Solution
         One per component, in ``graph.components`` order.
-    ocps : list of PotentialOCP
-        The (cached) OCP of each component.
+    ocps : list of TrajectoryOCP
+        The (cached) OCP of each component (a :class:`PotentialOCP` when it
+        has no fixed agents).
     analysis_time_s : float
         Wall time of building the graph (s).
     """
 
     graph: InteractionGraph
     solutions: List[Solution]
-    ocps: List[PotentialOCP]
+    ocps: List[TrajectoryOCP]
     analysis_time_s: float
 
 
-def _goal_couplings(game: Game) -> List[Tuple[str, str]]:
+def _goal_couplings(game: Game, potential) -> List[Tuple[str, str]]:
     """Pairs (i, j) where agent i's cost reads agent j's goal: a sub-game
     without j could not even build i's cost, so they share a component."""
-    potential = build_potential(game, check=True)       # Theorem 2 premise, named error
     x = ca.SX.sym("x", game.state_dim)
     u = ca.SX.sym("u", game.input_dim)
     g = ca.SX.sym("goal", game.state_dim)
@@ -102,8 +108,10 @@ class DecomposedOCP:
         self.settings.validate()
         self.workers = int(workers)
         self.margin_m = float(margin_m)
-        self.model = InteractionModel(game, _goal_couplings(game))
-        self._cache: Dict[Tuple[Tuple[str, ...], Tuple[int, ...]], PotentialOCP] = {}
+        self.potential = build_potential(game, check=True)  # Theorem 2 premise, named error
+        self.model = InteractionModel(game, _goal_couplings(game, self.potential))
+        self._steps = {a.name: a.dynamics.discrete(game.dt) for a in game.agents}
+        self._cache: Dict[tuple, TrajectoryOCP] = {}
         self.last: DecomposedSolve | None = None
         self._last_solution: Solution | None = None
 
@@ -112,15 +120,61 @@ class DecomposedOCP:
         """Number of component OCPs built so far (the cache size)."""
         return len(self._cache)
 
-    def component_ocp(self, comp: Component) -> PotentialOCP:
-        """The PotentialOCP of one component structure (built on first use)."""
-        key = (comp.agents, comp.constraints)
+    def component_ocp(self, comp: Component) -> TrajectoryOCP:
+        """The OCP of one component structure (built on first use).
+
+        A :class:`PotentialOCP` of its agents, or with fixed agents a
+        :class:`TrajectoryOCP` whose free agents are its decision agents and
+        whose parameters hold the fixed agents' trajectories (its cost: the
+        free agents' costs, the potential up to the fixed agents' constant
+        costs).
+        """
+        key = (comp.agents, comp.constraints, comp.fixed)
         if key not in self._cache:
-            sub = Game(tuple(self.game.agent(n) for n in comp.agents),
+            members = sorted(comp.members, key=self.game.index)
+            sub = Game(tuple(self.game.agent(n) for n in members),
                        tuple(self.game.constraints[i] for i in comp.constraints),
                        dt=self.game.dt, horizon=self.game.horizon)
-            self._cache[key] = PotentialOCP(sub, self.settings)
+            self._cache[key] = (TrajectoryOCP(sub, self.settings, free=comp.agents)
+                                if comp.fixed else PotentialOCP(sub, self.settings))
         return self._cache[key]
+
+    def fixed_trajectories(self, names: Sequence[str], x0: Mapping[str, np.ndarray],
+                           input_bounds: Mapping[str, Tuple[np.ndarray, np.ndarray]] | None
+                           = None) -> Tuple[Dict[str, np.ndarray], Dict[str, np.ndarray]]:
+        """The one trajectory of each pinned agent: its dynamics rolled out from
+        ``x0`` under its pinned inputs (the ``lo`` of its box, per-solve or own).
+
+        Returns
+        -------
+        states, inputs : dict name -> ndarray (T+1, n_i), (T, m_i)
+        """
+        T = self.game.horizon
+        states, inputs = {}, {}
+        for n in names:
+            box = (input_bounds or {}).get(n) or self.game.agent(n).input_bounds()
+            u = np.asarray(box[0], float).reshape(-1)
+            x = np.asarray(x0[n], float).reshape(-1)
+            X = np.zeros((T + 1, x.size))
+            X[0] = x
+            for k in range(T):
+                X[k + 1] = np.asarray(self._steps[n](X[k], u)).reshape(-1)
+            states[n], inputs[n] = X, np.tile(u, (T, 1))
+        return states, inputs
+
+    def component_kwargs(self, comp: Component, fixed, input_bounds=None) -> dict:
+        """What :meth:`TrajectoryOCP.solve` of ``comp`` needs besides the guess:
+        its free agents' per-solve input boxes and its fixed agents' trajectories
+        (``fixed``: :meth:`fixed_trajectories` of the graph's fixed agents)."""
+        kw = {}
+        if input_bounds:
+            boxes = {n: b for n, b in input_bounds.items() if n in comp.agents}
+            if boxes:
+                kw["input_bounds"] = boxes
+        if comp.fixed:
+            kw["fixed_states"] = {n: fixed[0][n] for n in comp.fixed}
+            kw["fixed_inputs"] = {n: fixed[1][n] for n in comp.fixed}
+        return kw
 
     def solve(self, x0: Mapping[str, np.ndarray], goals: Mapping[str, np.ndarray],
               initial: Tuple[Mapping, Mapping] | None = None,
@@ -140,13 +194,15 @@ class DecomposedOCP:
             as in the last solve is warm-started from its own last solution
             (duals, altro state), any other from the primal trajectories.
         input_bounds : mapping name -> (lo, hi), optional
-            Per-solve input boxes (also tighten the reachability bounds).
+            Per-solve input boxes (also tighten the reachability bounds; a
+            degenerate one, ``lo == hi``, fixes its agent's trajectory).
 
         Returns
         -------
         Solution
-            The joint solution: every agent's trajectories and cost,
-            ``objective`` the sum of the components', ``max_violation`` the
+            The joint solution: every agent's trajectories and cost (a fixed
+            agent's: its rollout), ``objective`` the sum of the components'
+            plus each fixed agent's cost once, ``max_violation`` the
             largest of the components' and of the pruned rows' (checked on
             the trajectories), ``status`` ``"solved"`` only if every component
             solved and the pruned rows hold (else the first failed
@@ -155,7 +211,10 @@ class DecomposedOCP:
             statuses joined by ``" | "``; ``solve_time_s`` the summed solve
             times of the components (with ``workers > 1`` the wall time of
             the parallel section); ``w`` in the joint layout; ``lam_g``,
-            ``lam_x`` ``None`` (there is no joint row layout).
+            ``lam_x`` ``None`` (there is no joint row layout).  Constant
+            rows (``graph.constant``: among fixed agents only) count in
+            neither ``status`` nor ``max_violation``: no decision can change
+            them (``docs/scaling.md``, "Fixed agents").
         """
         game = self.game
         for n in game.names:
@@ -165,16 +224,14 @@ class DecomposedOCP:
         graph = self.model.graph(x0, input_bounds, self.margin_m)
         analysis = time.perf_counter() - t0
         ocps = [self.component_ocp(c) for c in graph.components]
+        fixed = self.fixed_trajectories(graph.fixed, x0, input_bounds)
         previous = {}
         if warm_start is not None and warm_start is self._last_solution and self.last:
-            previous = {(c.agents, c.constraints): s
-                        for c, s in zip(self.last.graph.components, self.last.solutions)}
+            previous = {c: s for c, s in zip(self.last.graph.components, self.last.solutions)}
         jobs = []
         for comp, ocp in zip(graph.components, ocps):
-            kw = {}
-            if input_bounds:
-                kw["input_bounds"] = {n: b for n, b in input_bounds.items() if n in comp.agents}
-            prev = previous.get((comp.agents, comp.constraints))
+            kw = self.component_kwargs(comp, fixed, input_bounds)
+            prev = previous.get(comp)
             if prev is not None:
                 kw["warm_start"] = prev
             elif warm_start is not None or initial is not None:
@@ -191,15 +248,19 @@ class DecomposedOCP:
         wall = time.perf_counter() - t1
         self.last = DecomposedSolve(graph, sols, ocps, analysis)
         merged = self._merge(graph, sols, wall if self.workers > 1 else
-                             sum(s.solve_time_s for s in sols))
+                             sum(s.solve_time_s for s in sols), fixed, goals)
         self._last_solution = merged
         return merged
 
     # ---------------------------------------------------------------- merge
     def _merge(self, graph: InteractionGraph, sols: Sequence[Solution],
-               solve_time_s: float) -> Solution:
+               solve_time_s: float, fixed, goals) -> Solution:
+        """The joint Solution of the components' ``sols`` (see :meth:`solve`);
+        ``fixed``: the fixed agents' trajectories."""
         game, T = self.game, self.game.horizon
-        states, inputs, costs, dists = {}, {}, {}, {}
+        states, inputs = dict(fixed[0]), dict(fixed[1])
+        costs = _costs(game, self.potential, fixed[0], fixed[1], goals, graph.fixed)
+        dists = {}
         for s in sols:
             states.update(s.states)
             inputs.update(s.inputs)
@@ -207,6 +268,12 @@ class DecomposedOCP:
             dists.update(s.min_distances)
         pruned_viol, pruned_dist = _pruned_rows(game, graph.pruned, states, inputs)
         dists.update(pruned_dist)
+        for i in graph.constant:                 # reported, not checked: fixed data
+            c = game.constraints[i]
+            if isinstance(c, (MinDistance, CylinderClearance)):
+                dists[c.label()] = min(float(c.distance({n: np.asarray(states[n])[k]
+                                                         for n in c.agents}))
+                                       for k in range(1, T + 1))
         viol = max([s.max_violation for s in sols] + [pruned_viol])
         bad = [s for s in sols if s.status != "solved"]
         if bad:
@@ -217,13 +284,34 @@ class DecomposedOCP:
         labels = [c.label() for c in game.constraints if c.label() in dists]
         return Solution(
             status=status, solver_status=" | ".join(raw),
-            iterations=max(s.iterations for s in sols), solve_time_s=solve_time_s,
+            iterations=max((s.iterations for s in sols), default=0), solve_time_s=solve_time_s,
             backend=self.settings.backend,
             states={n: states[n] for n in game.names}, inputs={n: inputs[n] for n in game.names},
             costs={n: costs[n] for n in game.names},
-            objective=float(sum(s.objective for s in sols)), max_violation=float(viol),
+            # the free agents' costs per component, each fixed agent's once
+            objective=float(sum(s.objective for s in sols) + sum(costs[n] for n in graph.fixed)),
+            max_violation=float(viol),
             min_distances={k: dists[k] for k in labels}, w=_joint_w(game, states, inputs),
             lam_g=None, lam_x=None, free=game.names)
+
+
+def _costs(game: Game, potential, states, inputs, goals, names) -> Dict[str, float]:
+    """The own costs ``J_i`` of the agents ``names`` on their trajectories.
+
+    Each cost reads only its agent's variables (the potential-game premise),
+    so the other agents' parts of the joint vectors are zeros.
+    """
+    if not names:
+        return {}
+    T, sl = game.horizon, game.state_slices()
+    X, U = np.zeros((game.state_dim, T + 1)), np.zeros((game.input_dim, T))
+    usl = game.input_slices()
+    for n in names:
+        X[sl[n]] = np.asarray(states[n], float).reshape(T + 1, -1).T
+        U[usl[n]] = np.asarray(inputs[n], float).reshape(T, -1).T
+    G = np.repeat(game.stack(goals)[:, None], T, axis=1)
+    return {n: float(np.sum(np.asarray(potential.agent_running[n].map(T)(X[:, :T], U, G)))
+                     + float(potential.agent_terminal[n](X[:, T], G[:, 0]))) for n in names}
 
 
 def _joint_w(game: Game, states, inputs) -> np.ndarray:

@@ -34,6 +34,17 @@ being symbolically identical to the library's model of that kind; for any
 other model, or an unbounded input, the rate is ``inf``: such an agent
 interacts with every agent it shares a constraint with (conservative).
 
+Agents with a fixed trajectory
+------------------------------
+An agent whose per-solve input box is degenerate (``lo == hi`` in every
+component: the receding planner's ``exogenous`` people) has one feasible
+trajectory, the rollout of its pinned inputs from ``x0``.  It is data, not
+a decision, so it couples nobody: every component that keeps a row with it
+gets its own copy of it (:attr:`Component.fixed`; the rows become
+constraints of that component's agents against the fixed trajectory), and a
+row among fixed agents only is a constant (:attr:`InteractionGraph.constant`,
+in no OCP).
+
 Which constraints can be pruned
 -------------------------------
 Only inequality rows whose activity is a distance condition between two
@@ -223,13 +234,24 @@ class Component:
     Attributes
     ----------
     agents : tuple of str
-        In game order.
+        Its decision agents, in game order.
     constraints : tuple of int
         Indices into ``game.constraints`` (game order) of the rows kept.
+    fixed : tuple of str
+        Agents with a fixed trajectory that kept rows of this component
+        involve (game order): parameters of its OCP, not decisions.  The
+        same fixed agent may appear in several components.
     """
 
     agents: Tuple[str, ...]
     constraints: Tuple[int, ...]
+    fixed: Tuple[str, ...] = ()
+
+    @property
+    def members(self) -> Tuple[str, ...]:
+        """``agents`` and ``fixed`` (the agents of its sub-game), game order
+        within each part."""
+        return self.agents + self.fixed
 
 
 @dataclass(frozen=True)
@@ -240,18 +262,30 @@ class InteractionGraph:
     ----------
     components : tuple of Component
         Ordered by their first agent in game order; together they hold every
-        agent once and every constraint that is not pruned once.
+        agent that is not fixed once (in ``agents``) and every constraint
+        that is neither pruned nor constant once.
     pruned : tuple of int
         Indices of the constraints that cannot be active during the horizon.
     edges : tuple of (str, str)
-        Agent pairs joined by a kept shared constraint (each pair once).
+        Agent pairs joined by a kept shared constraint (each pair once; a
+        pair with a fixed agent is an edge but joins no components).
+    fixed : tuple of str
+        Agents with a fixed trajectory (degenerate per-solve input box), in
+        game order: in no component's ``agents``.
+    constant : tuple of int
+        Kept constraints among fixed agents only: their values are fixed
+        data, so they are in no OCP.
     """
 
     components: Tuple[Component, ...]
     pruned: Tuple[int, ...]
     edges: Tuple[Tuple[str, str], ...]
+    fixed: Tuple[str, ...] = ()
+    constant: Tuple[int, ...] = ()
 
     def component_of(self, name: str) -> Component:
+        """The component whose decision agents hold ``name`` (KeyError if none:
+        a fixed agent)."""
         for comp in self.components:
             if name in comp.agents:
                 return comp
@@ -306,6 +340,8 @@ class InteractionModel:
             Every agent's initial state.
         input_bounds : mapping name -> (lo (m_i,), hi (m_i,)), optional
             Per-solve input boxes (as :meth:`TrajectoryOCP.solve` takes them).
+            An agent whose box (this one, else its own) is degenerate,
+            ``lo == hi``, has a fixed trajectory (see the module docstring).
         margin_m : float
             A row is pruned only if its closest approach exceeds its distance
             by more than this (m): room for a solver's feasibility tolerance.
@@ -356,33 +392,59 @@ class InteractionModel:
             if ra != rb:
                 parent[max(ra, rb, key=game.index)] = min(ra, rb, key=game.index)
 
-        pruned, edges = [], set()
+        fixed = {n for n in names if _pinned(boxes.get(n) or game.agent(n).input_bounds())}
+        pruned, constant, edges = [], [], set()
+        guests: Dict[int, set] = {}          # kept row -> its fixed agents
         for i, (c, inters) in enumerate(zip(game.constraints, self.interactions)):
             if inters is not None and not any(can_meet(it) for it in inters):
                 pruned.append(i)
                 continue
             members = sorted(set(c.agents), key=game.index)
-            for a, b in zip(members, members[1:]):
+            deciding = [n for n in members if n not in fixed]
+            if not deciding:
+                constant.append(i)           # fixed data only: no decision
+                continue
+            # fixed agents join nobody: each component gets its own copy
+            for a, b in zip(deciding, deciding[1:]):
                 join(a, b)
+            guests[i] = set(members) - set(deciding)
             for j, a in enumerate(members):
                 for b in members[j + 1:]:
                     edges.add((a, b))
+        copies: Dict[str, set] = {}          # goal couplings with a fixed agent
         for a, b in self.coupled_goals:
-            join(a, b)
+            if a in fixed and b in fixed:
+                continue                     # a fixed agent's cost is a constant
+            if a in fixed or b in fixed:
+                d, f = (b, a) if a in fixed else (a, b)
+                copies.setdefault(d, set()).add(f)
+            else:
+                join(a, b)
         groups: Dict[str, list] = {}
         for n in names:
-            groups.setdefault(root(n), []).append(n)
-        pruned_set = set(pruned)
+            if n not in fixed:
+                groups.setdefault(root(n), []).append(n)
+        skip = set(pruned) | set(constant)
         comps = []
         for members in groups.values():
             member_set = set(members)
             rows = tuple(i for i, c in enumerate(game.constraints)
-                         if i not in pruned_set and member_set.intersection(c.agents))
-            comps.append(Component(tuple(members), rows))
+                         if i not in skip and member_set.intersection(c.agents))
+            extra = set().union(*(guests[i] for i in rows),
+                                *(copies.get(n, set()) for n in members))
+            comps.append(Component(tuple(members), rows,
+                                   tuple(sorted(extra, key=game.index))))
         comps.sort(key=lambda comp: game.index(comp.agents[0]))
         return InteractionGraph(tuple(comps), tuple(pruned),
                                 tuple(sorted(edges, key=lambda e: (game.index(e[0]),
-                                                                   game.index(e[1])))))
+                                                                   game.index(e[1])))),
+                                tuple(n for n in names if n in fixed), tuple(constant))
+
+
+def _pinned(box) -> bool:
+    """Whether an input box ``(lo, hi)`` leaves one value per component (finite)."""
+    lo, hi = (np.asarray(b, float).reshape(-1) for b in box)
+    return bool(lo.size and np.all(np.isfinite(lo)) and np.array_equal(lo, hi))
 
 
 def interaction_graph(game: Game, x0: Mapping[str, np.ndarray],

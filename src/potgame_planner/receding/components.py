@@ -14,6 +14,14 @@ after another in the solver's process: the worker process with
 solutions together are the joint plan: the joint OCP is the product of the
 components' OCPs (``docs/scaling.md``, "Why it is exact").
 
+With ``human_model: exogenous`` every person's inputs are pinned (lo == hi),
+so their trajectories are data: a person near two drone groups joins
+neither to the other.  Each component holds a copy of every person it can
+reach (:attr:`~potgame_planner.reachability.Component.fixed`: a parameter
+of its OCP, the keep-out rows constraints of its drones against that
+trajectory), and the rows between people only are in no OCP
+(``docs/scaling.md``, "Fixed agents").
+
 A component whose solve fails is solved again with ``fallback_backend`` (if
 configured); if that fails too, only that component falls back and the
 others keep their solved plans: :class:`ComponentReport` says which, and
@@ -39,7 +47,7 @@ class ComponentReport:
     Attributes
     ----------
     agents : tuple of str
-        Its agents (drones and people), in game order.
+        Its decision agents (drones, and people who are players), in game order.
     status : str
         Its final status (``solved`` or a failure word).
     iterations : int
@@ -50,6 +58,8 @@ class ComponentReport:
         The backend of its final attempt.
     attempts : int
         1, or 2 when the fallback backend solved it again.
+    fixed : tuple of str
+        The people with a fixed trajectory (exogenous) in its OCP, as data.
     """
 
     agents: Tuple[str, ...]
@@ -58,6 +68,7 @@ class ComponentReport:
     solve_time_s: float
     backend: str
     attempts: int = 1
+    fixed: Tuple[str, ...] = ()
 
 
 class _AgentKeyedOCP(DecomposedOCP):
@@ -67,19 +78,21 @@ class _AgentKeyedOCP(DecomposedOCP):
     this cycle (redundant: they cannot be active, so the solution is the
     same).  The set of pruned rows changes almost every cycle as agents
     move, the set of agents per component far less often, so the OCPs are
-    built once per *group of agents* and reused.  Rows between agents of
-    different components are never in any OCP.
+    built once per *group of agents* (decision agents and fixed ones) and
+    reused.  Rows between agents of different components, and rows among
+    fixed agents only, are never in any OCP.
     """
 
     def component_ocp(self, comp):
-        key = comp.agents
+        key = (comp.agents, comp.fixed)
         if key not in self._cache:
-            members = set(comp.agents)
+            members, deciding = set(comp.members), set(comp.agents)
             rows = tuple(i for i, c in enumerate(self.game.constraints)
-                         if members.issuperset(c.agents))
-            self._cache[key] = super().component_ocp(Component(comp.agents, rows))
-            # the parent cached it under (agents, rows): keep one entry per group
-            self._cache.pop((comp.agents, rows), None)
+                         if members.issuperset(c.agents) and deciding.intersection(c.agents))
+            full = Component(comp.agents, rows, comp.fixed)
+            self._cache[key] = super().component_ocp(full)
+            # the parent cached it under its full structure: keep one entry per group
+            self._cache.pop((full.agents, full.constraints, full.fixed), None)
         return self._cache[key]
 
 
@@ -96,13 +109,16 @@ class ComponentSolver:
         self.primary = _AgentKeyedOCP(problem.game, problem.settings)
         self.fallback = (_AgentKeyedOCP(problem.game, problem.fallback_settings)
                          if problem.fallback_settings is not None else None)
+        self.start_input_bounds = problem.start_input_bounds
 
-    def prebuild(self, x0) -> int:
+    def prebuild(self, x0, input_bounds=None) -> int:
         """Build the primary backend's OCPs of the components at ``x0`` (the
-        scenario's start: what the first cycles need), with the agents' own
-        input boxes.  Returns how many were built."""
+        scenario's start: what the first cycles need), with ``input_bounds``
+        (default: the problem's ``start_input_bounds``, else the agents' own
+        boxes).  Returns how many were built."""
         before = self.primary.built
-        for comp in self.primary.model.graph(x0).components:
+        boxes = self.start_input_bounds if input_bounds is None else input_bounds
+        for comp in self.primary.model.graph(x0, boxes).components:
             self.primary.component_ocp(comp)
         return self.primary.built - before
 
@@ -144,18 +160,18 @@ class ComponentSolver:
         dec = self.primary
         graph = dec.model.graph(x0, input_bounds, dec.margin_m)
         comps = graph.components
+        fixed = dec.fixed_trajectories(graph.fixed, x0, input_bounds)
         sols: List[Optional[Solution]] = [None] * len(comps)
         reports: List[Optional[ComponentReport]] = [None] * len(comps)
         t0 = time.perf_counter()
         for i in sorted(range(len(comps)), key=lambda i: len(comps[i].agents)):
             comp = comps[i]
             if budget_s > 0 and time.perf_counter() - t0 >= budget_s:
-                reports[i] = ComponentReport(comp.agents, "skipped", 0, 0.0, "", 0)
+                reports[i] = ComponentReport(comp.agents, "skipped", 0, 0.0, "", 0, comp.fixed)
                 continue
-            kw = {"initial": ({n: initial[0][n] for n in comp.agents},
-                              {n: initial[1][n] for n in comp.agents})}
-            if input_bounds:
-                kw["input_bounds"] = {n: b for n, b in input_bounds.items() if n in comp.agents}
+            kw = dec.component_kwargs(comp, fixed, input_bounds)
+            kw["initial"] = ({n: initial[0][n] for n in comp.agents},
+                             {n: initial[1][n] for n in comp.agents})
             sol = dec.component_ocp(comp).solve(x0, goals, **kw)
             attempts, spent = 1, sol.solve_time_s
             if not sol.success and self.fallback is not None:
@@ -163,9 +179,11 @@ class ComponentSolver:
                 attempts, spent = 2, spent + sol.solve_time_s
             sols[i] = sol
             reports[i] = ComponentReport(comp.agents, sol.status, sol.iterations, spent,
-                                         sol.backend, attempts)
+                                         sol.backend, attempts, comp.fixed)
         states = {n: initial[0][n] for n in dec.game.names}
         inputs = {n: initial[1][n] for n in dec.game.names}
+        states.update(fixed[0])
+        inputs.update(fixed[1])
         for sol in sols:
             if sol is not None:
                 states.update(sol.states)
@@ -173,7 +191,8 @@ class ComponentSolver:
         merged = None
         if all(sol is not None for sol in sols):
             # the library's merge: objective, pruned rows checked on the trajectories
-            merged = dec._merge(graph, sols, sum(r.solve_time_s for r in reports))
+            merged = dec._merge(graph, sols, sum(r.solve_time_s for r in reports), fixed,
+                                goals)
         return merged, states, inputs, reports, len(graph.pruned)
 
 

@@ -36,6 +36,12 @@ class PlanningProblem:
     arena : (ndarray (3,), ndarray (3,)) or None
         The box every planned drone must stay in (intersection of the
         scenario's ``arena`` constraints on them), for the fallbacks.
+    start_input_bounds : dict name -> (lo, hi) or None
+        With ``human_model: exogenous``: each person's inputs pinned as at
+        the start of a flight (top speed, straight on), so that ``decompose``
+        builds the start's component OCPs with people as fixed data (a
+        person's reach, and so the groups, depend on that speed; the top
+        speed gives the largest); else None (the agents' own boxes).
     """
 
     drones: tuple
@@ -45,6 +51,7 @@ class PlanningProblem:
     settings: SolverSettings
     fallback_settings: Optional[SolverSettings] = None
     arena: Optional[tuple] = None
+    start_input_bounds: Optional[dict] = None
 
 
 def drone_arena(game: Game, drones) -> Optional[tuple]:
@@ -151,8 +158,15 @@ def build_problem(spec: ScenarioSpec, config: PlannerConfig) -> PlanningProblem:
         settings.max_wall_time_s = cfg.max_solve_time_s / 2
         fallback = _attempt(settings, "fallback_backend", backend=cfg.fallback_backend)
     settings = _attempt(settings, "backend")
+    start = None
+    if cfg.human_model == "exogenous":
+        start = {}
+        for h in humans:
+            lo, hi = (np.asarray(b, float) for b in game.agent(h).input_bounds())
+            u = np.array([hi[0], min(max(0.0, lo[1]), hi[1])])    # [speed, turn rate]
+            start[h] = (u, u.copy())
     return PlanningProblem(drones, humans, pspec, game, settings, fallback,
-                           drone_arena(game, drones))
+                           drone_arena(game, drones), start)
 
 
 def _attempt(settings: SolverSettings, key: str, **changes) -> SolverSettings:
