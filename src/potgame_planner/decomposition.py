@@ -22,6 +22,7 @@ conditions.
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -31,12 +32,13 @@ import casadi as ca
 import numpy as np
 
 from .constraints import CylinderClearance, MinDistance
+from .costs import QuadraticCost
 from .game import Game
 from .ocp import PotentialOCP, TrajectoryOCP
 from .potential import build_potential
 from .reachability import Component, InteractionGraph, InteractionModel, interactions_of
 from .settings import SolverSettings
-from .solution import Solution
+from .solution import Solution, min_distances
 
 
 @dataclass
@@ -79,6 +81,54 @@ def _goal_couplings(game: Game, potential) -> List[Tuple[str, str]]:
     return pairs
 
 
+class ComponentOCP:
+    """One component's OCP: a (possibly shared) OCP over renamed agents, used
+    with this component's names.
+
+    Attributes
+    ----------
+    ocp : TrajectoryOCP
+        The OCP built for this component's shape (agents ``m0, m1, ...`` or
+        the component's own names).
+    game : Game
+        The component's sub-game with its own names (reports, certificates).
+    """
+
+    def __init__(self, ocp: TrajectoryOCP, game: Game):
+        self.ocp, self.game = ocp, game
+        self.settings = ocp.settings
+        self._to = dict(zip(game.names, ocp.game.names))
+        self._back = {c: n for n, c in self._to.items()}
+
+    @property
+    def backend(self):
+        return self.ocp.backend
+
+    def _rename(self, d):
+        return None if d is None else {self._to[n]: v for n, v in d.items() if n in self._to}
+
+    def solve(self, x0, goals, initial=None, warm_start=None, fixed_states=None,
+              fixed_inputs=None, input_bounds=None) -> Solution:
+        """:meth:`TrajectoryOCP.solve` with this component's names (in and out)."""
+        sol = self.ocp.solve(self._rename(x0), self._rename(goals),
+                             None if initial is None else tuple(self._rename(d) for d in initial),
+                             warm_start, self._rename(fixed_states), self._rename(fixed_inputs),
+                             self._rename(input_bounds))
+        if self._to == self._back:      # not renamed
+            return sol
+        back = lambda d: {self._back[c]: v for c, v in d.items()}
+        states = back(sol.states)
+        extra = dict(getattr(sol, "__dict__", {}))
+        out = dataclasses.replace(sol, states=states, inputs=back(sol.inputs),
+                                  costs=back(sol.costs),
+                                  min_distances=min_distances(self.game, states),
+                                  free=tuple(self._back[c] for c in sol.free))
+        for k, v in extra.items():      # attributes a backend set (altro_stats)
+            if not hasattr(out, k):
+                setattr(out, k, v)
+        return out
+
+
 class DecomposedOCP:
     """The potential OCP of a game, solved component by component.
 
@@ -111,14 +161,15 @@ class DecomposedOCP:
         self.potential = build_potential(game, check=True)  # Theorem 2 premise, named error
         self.model = InteractionModel(game, _goal_couplings(game, self.potential))
         self._steps = {a.name: a.dynamics.discrete(game.dt) for a in game.agents}
-        self._cache: Dict[tuple, TrajectoryOCP] = {}
+        self._cache: Dict[tuple, "ComponentOCP"] = {}     # per component structure
+        self._shared: Dict[tuple, TrajectoryOCP] = {}     # per shape (see component_ocp)
         self.last: DecomposedSolve | None = None
         self._last_solution: Solution | None = None
 
     @property
     def built(self) -> int:
-        """Number of component OCPs built so far (the cache size)."""
-        return len(self._cache)
+        """Number of component OCPs built so far (one per shape)."""
+        return len(self._shared)
 
     def component_ocp(self, comp: Component) -> TrajectoryOCP:
         """The OCP of one component structure (built on first use).
@@ -131,13 +182,62 @@ class DecomposedOCP:
         """
         key = (comp.agents, comp.constraints, comp.fixed)
         if key not in self._cache:
-            members = sorted(comp.members, key=self.game.index)
-            sub = Game(tuple(self.game.agent(n) for n in members),
-                       tuple(self.game.constraints[i] for i in comp.constraints),
+            members = tuple(sorted(comp.members, key=self.game.index))
+            rows = tuple(self.game.constraints[i] for i in comp.constraints)
+            sub = Game(tuple(self.game.agent(n) for n in members), rows,
                        dt=self.game.dt, horizon=self.game.horizon)
-            self._cache[key] = (TrajectoryOCP(sub, self.settings, free=comp.agents)
-                                if comp.fixed else PotentialOCP(sub, self.settings))
+            # threads solve components at once: no OCP may serve two of them
+            shape = None if self.workers > 1 else self._shape(members, rows, comp.agents)
+            canon = sub if shape is None else shape[1]
+            free = tuple(n for n, c in zip(members, canon.names) if n in comp.agents)
+            skey = (key,) if shape is None else shape[0]
+            if skey not in self._shared:
+                free_c = tuple(c for n, c in zip(members, canon.names) if n in free)
+                self._shared[skey] = (TrajectoryOCP(canon, self.settings, free=free_c)
+                                      if comp.fixed else PotentialOCP(canon, self.settings))
+            self._cache[key] = ComponentOCP(self._shared[skey], sub)
         return self._cache[key]
+
+    def _shape(self, members, rows, free):
+        """The sub-game with its agents renamed ``m0, m1, ...`` (game order) and
+        its key, or None when it cannot be compared safely.
+
+        Components whose renamed sub-games are equal -- the same library
+        models, quadratic weights and bounds per position, the same rows
+        between the same positions, the same free positions -- have the same
+        OCP up to the names (``x0``, goals and fixed trajectories are its
+        parameters), so they share one build (and one compiled altro library);
+        not with ``workers > 1``, where components are solved at once.
+        Only library models (recognised by :class:`InteractionModel`) with
+        :class:`QuadraticCost` are compared; constraints are renamed in their
+        agent fields ``a``, ``b``, ``around`` and must then name exactly the
+        renamed agents.
+        """
+        canon = {n: f"m{i}" for i, n in enumerate(members)}
+        agents, sig = [], []
+        for n in members:
+            a = self.game.agent(n)
+            if self.model.driving[n] is None or type(a.cost) is not QuadraticCost:
+                return None
+            agents.append(dataclasses.replace(a, name=canon[n]))
+            sig.append((a.dynamics.kind, a.dynamics.state_dim, a.dynamics.input_dim,
+                        *(None if v is None else tuple(np.asarray(v, float).ravel())
+                          for v in (a.cost.Q, a.cost.R, a.cost.Qf, a.u_min, a.u_max,
+                                    a.x_min, a.x_max)), n in free))
+        cons = []
+        for c in rows:
+            names = {f.name: canon[getattr(c, f.name)] for f in dataclasses.fields(c)
+                     if f.name in ("a", "b", "around") and getattr(c, f.name) in canon}
+            r = dataclasses.replace(c, **names)
+            if tuple(r.agents) != tuple(canon[n] for n in c.agents):
+                return None
+            cons.append(r)
+        try:
+            key = (tuple(sig), tuple(cons))
+            hash(key)
+        except TypeError:                 # a field that cannot be compared
+            return None
+        return key, Game(tuple(agents), tuple(cons), dt=self.game.dt, horizon=self.game.horizon)
 
     def fixed_trajectories(self, names: Sequence[str], x0: Mapping[str, np.ndarray],
                            input_bounds: Mapping[str, Tuple[np.ndarray, np.ndarray]] | None

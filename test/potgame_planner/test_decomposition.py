@@ -74,16 +74,19 @@ def test_component_ocps_are_built_once_per_structure(two_circles):
     dec = DecomposedOCP(game)
     first = dec.solve(x0, goals)
     ocps = list(dec.last.ocps)
-    assert dec.built == 2
+    # the two circles have the same shape (weights, bounds, rows up to names):
+    # one OCP built, used by both with their own names
+    assert dec.built == 1 and len(ocps) == 2 and ocps[0].ocp is ocps[1].ocp
+    assert [o.game.names for o in ocps] == [c.agents for c in dec.last.graph.components]
     again = dec.solve(x0, goals, warm_start=first)
-    assert dec.built == 2 and all(a is b for a, b in zip(ocps, dec.last.ocps))
+    assert dec.built == 1 and all(a is b for a, b in zip(ocps, dec.last.ocps))
     assert again.status == "solved"
     # The groups moved next to each other: a new structure (one component), built once.
     shift = np.array([-8.0, 0, 0])
     near = {n: v + shift if n.startswith("g1") else v for n, v in x0.items()}
     near_goals = {n: v + shift if n.startswith("g1") else v for n, v in goals.items()}
     dec.solve(near, near_goals)
-    assert dec.built == 3 and len(dec.last.graph.components) == 1
+    assert dec.built == 2 and len(dec.last.graph.components) == 1
 
 
 def test_groups_that_can_meet_are_one_component():

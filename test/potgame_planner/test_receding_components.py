@@ -128,8 +128,12 @@ def test_decomposed_plan_equals_joint_plan_and_reports_components():
         # one OCP per group of agents, whatever rows the cycles pruned (and
         # those of the scenario's start, built before the first cycle)
         seen |= {c.agents for c in comps.model.graph(spec.x0).components}
-        assert comps.built == len(seen) == st["component_ocps_built"]
+        assert {key[0] for key in comps._cache} == seen
         assert len(seen) > len(st["components"])     # the groups changed meanwhile
+        # groups of one shape (the two rod pairs) share one build
+        shared = {id(view.ocp) for view in comps._cache.values()}
+        assert comps.built == len(shared) == st["component_ocps_built"] < len(seen)
+        assert comps._cache[(ROD_A, ())].ocp is comps._cache[(ROD_B, ())].ocp
         for ocp in comps._cache.values():
             members = set(ocp.game.names)
             assert all(set(c.agents) <= members for c in ocp.game.constraints)

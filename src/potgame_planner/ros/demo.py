@@ -34,6 +34,11 @@ recording by :mod:`potgame_shared.animation`) and print a summary.
 Any scenario: ``--scenario FILE`` (``make demo SCENARIO=FILE``) gives every
 node that scenario; the summary, the plot (a colour and a label per drone,
 every rod) and the planner's markers cover all of its drones and rods.
+Planner settings: ``--planner-params FILE`` (``make demo PLANNER_PARAMS=FILE``)
+adds a second ROS parameter file after ``planner.yaml`` (its fields override
+those, e.g. ``config/planner_swarm.yaml`` for a swarm: ``decompose``,
+``human_model: exogenous``), ``--planner-param NAME=VALUE`` (repeatable) one
+parameter; the command line the log prints shows both.
 
 Output folder: the files of :data:`OUTPUT_FILES` that a previous run left
 there are removed before the run starts, and the log names them ("replacing
@@ -477,15 +482,18 @@ class _World:
 
 def _node_commands(cmds, config: Path, scenario: str, sim_summary_path: Path,
                    timeout_s: float, real_time_factor: float, sim_params, planner_params,
-                   connect_timeout_s: float = 30.0):
+                   connect_timeout_s: float = 30.0, planner_params_file=None):
     """The planner's and the simulator's command lines (``--ros-args`` included).
 
     ``connect_timeout_s``: wall time the simulator holds t = 0 waiting for the
-    planner's setpoint publishers (the planner starts after it).
+    planner's setpoint publishers (the planner starts after it);
+    ``planner_params_file``: a parameter file read after ``planner.yaml``.
     """
     planner_cmd = cmds["planner_node"] + [
-        "--ros-args", "--params-file", str(config / "planner.yaml"),
-        "-p", "use_sim_time:=true", "-p", f"scenario:={scenario}"]
+        "--ros-args", "--params-file", str(config / "planner.yaml")]
+    if planner_params_file:
+        planner_cmd += ["--params-file", str(planner_params_file)]
+    planner_cmd += ["-p", "use_sim_time:=true", "-p", f"scenario:={scenario}"]
     for k, v in (planner_params or {}).items():
         planner_cmd += ["-p", f"{k}:={_param_text(v)}"]
     sim_cmd = cmds["sim_node"] + [
@@ -704,7 +712,7 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
              planner_params: Optional[dict] = None, scenario: Optional[str] = None,
              sim_nice: int = 5, plot: bool = True, record: bool = True, gif: bool = True,
              guardian_params: Optional[dict] = None, from_floor: bool = True,
-             ready_timeout_s: float = 90.0, log=print) -> dict:
+             ready_timeout_s: float = 90.0, planner_params_file=None, log=print) -> dict:
     """Run the closed loop once and summarise it.
 
     Parameters
@@ -725,6 +733,10 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
         use the install when one is found.
     sim_params, planner_params, guardian_params : dict, optional
         Extra ``-p name:=value`` overrides per node.
+    planner_params_file : path, optional
+        A ROS parameter file for the planner read after ``planner.yaml``
+        (its fields win; ``planner_params`` win over both), e.g.
+        ``config/planner_swarm.yaml``.
     scenario : str, optional
         Scenario file for the nodes (default: their default scenario).
     sim_nice : int
@@ -785,7 +797,8 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
     # the simulator waits while the recorder hears it and the planner builds its OCP
     planner_cmd, sim_cmd = _node_commands(cmds, config, world.path, sim_summary_path,
                                           timeout_s, real_time_factor, sim_params,
-                                          planner_params, 2.0 * ready_timeout_s + 10.0)
+                                          planner_params, 2.0 * ready_timeout_s + 10.0,
+                                          planner_params_file)
     guardian_cmd = _guardian_command(cmds, config, world.path, guardian_params)
 
     log(f"[demo] {kind} nodes, ROS_DOMAIN_ID={domain}, discovery LOCALHOST; logs in {out}/")
@@ -815,6 +828,25 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
     })
     _write_outputs(summary, world, recorder, out, plot, gif and record, log)
     return summary
+
+
+def planner_params_problem(path) -> str:
+    """Why ``path`` is not a planner parameter file (one line), or ``""``.
+
+    It must be YAML with a ``planner_node: {ros__parameters: {...}}``
+    mapping; the node itself refuses unknown parameter names and bad values.
+    """
+    from potgame_shared.yaml_file import YamlFileError, read_yaml
+    try:
+        data = read_yaml(path)
+    except YamlFileError as e:
+        return f"{path}: {e}"
+    params = (data.get("planner_node") or {}).get("ros__parameters") \
+        if isinstance(data, dict) and isinstance(data.get("planner_node"), (dict, type(None))) \
+        else None
+    if not isinstance(params, dict):
+        return f"{path}: expected planner_node.ros__parameters, a mapping of parameters"
+    return ""
 
 
 def _param_text(v) -> str:
@@ -924,6 +956,11 @@ def main(argv=None) -> int:
     p.add_argument("--scenario", metavar="FILE",
                    help="scenario YAML every node uses (default: the nodes' default, "
                         "config/scenarios/rod_two_humans.yaml)")
+    p.add_argument("--planner-params", metavar="FILE",
+                   help="ROS parameter file for planner_node read after planner.yaml (e.g. "
+                        "config/planner_swarm.yaml: decompose + exogenous people for swarms)")
+    p.add_argument("--planner-param", metavar="NAME=VALUE", action="append", default=[],
+                   help="one planner_node parameter (repeatable; wins over the files)")
     p.add_argument("--hover-start", action="store_true",
                    help="start hovering and end on arrival (default: take off from the "
                         "floor, fly, land)")
@@ -940,11 +977,26 @@ def main(argv=None) -> int:
         except ScenarioError as e:
             print(f"demo: error: --scenario: {e}", file=sys.stderr)
             return 2
+    overrides = {}
+    for item in args.planner_param:
+        name, eq, value = item.partition("=")
+        if not eq or not name.strip():
+            print(f"demo: error: --planner-param: expected NAME=VALUE, got {item!r}",
+                  file=sys.stderr)
+            return 2
+        overrides[name.strip()] = value.strip()
+    if args.planner_params is not None:
+        problem = planner_params_problem(args.planner_params)
+        if problem:
+            print(f"demo: error: --planner-params: {problem}", file=sys.stderr)
+            return 2
     try:
         s = run_demo(args.install, args.out, timeout_s=args.timeout,
                      real_time_factor=args.rtf, domain_id=args.domain_id,
                      source=True if args.source else None, from_floor=not args.hover_start,
-                     scenario=args.scenario)
+                     scenario=args.scenario, planner_params=overrides or None,
+                     planner_params_file=None if args.planner_params is None
+                     else str(Path(args.planner_params).resolve()))
     except DemoError as e:
         print(f"demo: error: {e}", file=sys.stderr)
         return 1
