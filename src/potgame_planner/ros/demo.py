@@ -850,6 +850,8 @@ def planner_params_problem(path) -> str:
 
 
 def _param_text(v) -> str:
+    if isinstance(v, str) and not v.strip():
+        return "''"                 # YAML's empty string (rcl refuses "name:=")
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, (list, tuple)):

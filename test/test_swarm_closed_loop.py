@@ -1,0 +1,74 @@
+"""A swarm through the ROS nodes: swarm_eight (2 rod pairs, 4 free drones, 4 people).
+
+:func:`potgame_planner.ros.demo.run_demo` flies ``config/scenarios/
+swarm_eight.yaml`` floor to floor with the swarm planner settings
+(``config/planner_swarm.yaml`` over ``planner.yaml``: ``decompose``,
+``human_model: exogenous``, ``horizon_steps: 3``, IPOPT), at real time, in a
+ROS domain of its own.  Properties of the flight: every drone arrives and
+lands, nothing crashes or touches a person, both rods hold, the planner
+really planned in components (each smaller than the swarm, the people as
+fixed data in none of them as decisions), and it kept its period in all
+but a generous share of the cycles (the real-time numbers are benchmarks,
+docs/scaling.md; this bound only catches a planner that cannot keep up at
+all).  On a machine too loaded for real time the flight can fail: that is
+load, and the summary printed says so (``sim_speed_x_real_time``).
+"""
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+from potgame_planner.ros.demo import find_install_prefix, run_demo
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / "config" / "scenarios" / "swarm_eight.yaml"
+DOMAIN_ID = 60 + (os.getpid() + 7) % 20     # the node tests' range, another offset
+RADIUS = 0.6324555320                       # the scenario's keep-out radius sqrt(0.4) m
+DRONES = [f"cf{i}" for i in range(1, 9)]
+
+
+@pytest.fixture(scope="module")
+def flight(tmp_path_factory):
+    out = tmp_path_factory.mktemp("swarm_eight")
+    prefix = find_install_prefix()
+    config = (prefix / "share" / "potgame" / "config") if prefix is not None \
+        else ROOT / "config"
+    summary = run_demo(prefix, out, timeout_s=60.0, real_time_factor=1.0, domain_id=DOMAIN_ID,
+                       source=prefix is None, scenario=str(SCENARIO), plot=False, gif=False,
+                       planner_params_file=config / "planner_swarm.yaml",
+                       log=lambda m: print(m, flush=True))
+    print("\n".join(f"{k}: {v}" for k, v in summary.items()))
+    status = [json.loads(line) for line in open(out / "status.jsonl")]
+    return summary, status
+
+
+def test_the_swarm_arrives_and_lands_without_touching_anyone(flight):
+    s, _ = flight
+    assert not s["crashed"], s.get("sim_result")
+    assert s["sim_exit_code"] == 0 and s["arrived"], s.get("sim_result")
+    assert s["lifecycle"]["confirmed"] is True, s["lifecycle"]
+    assert not s["clearance_violated"] and s["min_clearance_m"] >= RADIUS, s["min_clearance_m"]
+    assert s["rod_broke"] is False and s["max_rod_error_m"] <= 0.03, s["max_rod_error_m"]
+    assert s["guardian"]["handovers"] == 0, s["guardian"]["details"]
+
+
+def test_the_planner_planned_in_components_with_people_as_data(flight):
+    s, status = flight
+    planned = [st for st in status if st.get("components")]
+    assert len(planned) >= 30, len(planned)
+    assert all(st["decompose"] is True and st["human_model"] == "exogenous" for st in planned)
+    sizes = [len(c["agents"]) for st in planned for c in st["components"]]
+    # the swarm never had to be one OCP, and no person is a decision of any component
+    assert max(sizes) < len(DRONES), max(sizes)
+    assert all(set(c["agents"]) <= set(DRONES) for st in planned for c in st["components"])
+    assert s["components"] is not None and s["components"]["solve_time_s"]
+
+
+def test_the_planner_kept_its_period(flight):
+    s, _ = flight
+    assert s["planner_alive_at_end"] and s["internal_errors"] == 0
+    assert s["cycles"] >= 30
+    # generous: the targets (<= 1 % misses) are benchmarks on a quiet machine
+    assert s["deadline_met_fraction"] >= 0.8, (s["deadline_misses"], s["cycles"],
+                                               s["sim_speed_x_real_time"])
