@@ -33,7 +33,3 @@ planner_node:
     # solver need; IPOPT solves a component of 1-4 drones at T = 3 in a few ms.
     backend: ipopt
     fallback_backend: ""
-    # One cycle's budget for all components (the smallest first; a component
-    # started before it is spent runs to this cap), so that a cycle with one
-    # slow component still fits the 0.1 s period.
-    max_solve_time_s: 0.05

@@ -7,12 +7,15 @@
 # - four free drones (cf5-cf8) swapping opposite corners at z = 1.35 m, so
 #   their diagonals cross each other and both rod lanes;
 # - four people walking across the room along y (x = -2.1, -0.7, 0.7, 2.1 m),
-#   alternately north and south from y = -6.1 / +6.1 m (3 m outside the
-#   doors at y = -3.1 / +3.1 m, so that they come in after the drones have
-#   taken off: at the sim's 1 m/s a person from the door would reach a rod
-#   pair's start 1 s into its 2.5 s take-off, which the planner does not
-#   steer) to the opposite door, each a keep-out cylinder of radius
-#   sqrt(0.4) m and height 2 m for every drone.
+#   alternately north and south from y = -9.1 / +9.1 m (6 m outside the
+#   doors at y = -3.1 / +3.1 m) to the opposite door, each a keep-out
+#   cylinder of radius sqrt(0.4) m and height 2 m for every drone.  At the
+#   sim's 1 m/s they come in 6 s after the start, about 3 s after the drones
+#   have taken off and started their crossing, and cross the room while the
+#   drones do.  (From the doors a person reached a rod pair's start 1 s into
+#   its 2.5 s take-off, which the planner does not steer; from 3 m outside,
+#   the moment the drones began to plan, with cf5 cornered by the arena
+#   walls, h1 and the rod pair cf1-cf2.)
 #
 # Drones are 6-DOF single integrators (state [px, py, pz, phi, theta, psi],
 # at most 1.2 m/s), people unicycles at constant height r = 1 m (state
@@ -42,13 +45,13 @@ agents:
      u_min: [-1.2, -1.2, -1.2, -1.0, -1.0, -1.0], u_max: [1.2, 1.2, 1.2, 1.0, 1.0, 1.0]}
   - {name: cf8, dynamics: integrator, dim: 6, x0: [3, -2.2, 1.35, 0, 0, 0], goal: [-3, 2.2, 1.35, 0, 0, 0],
      u_min: [-1.2, -1.2, -1.2, -1.0, -1.0, -1.0], u_max: [1.2, 1.2, 1.2, 1.0, 1.0, 1.0]}
-  - {name: h1, dynamics: human, height: 1.0, x0: [-2.1, -6.1, 1.0, 1.5707963268], goal: [-2.1, 3.1, 1.0, 1.5707963268],
+  - {name: h1, dynamics: human, height: 1.0, x0: [-2.1, -9.1, 1.0, 1.5707963268], goal: [-2.1, 3.1, 1.0, 1.5707963268],
      Q: [0.1, 0.1, 0, 0], R: [1, 1], Qf: [1, 1, 0, 0], u_min: [0.0, -2.0], u_max: [1.5, 2.0]}
-  - {name: h2, dynamics: human, height: 1.0, x0: [-0.7, 6.1, 1.0, -1.5707963268], goal: [-0.7, -3.1, 1.0, -1.5707963268],
+  - {name: h2, dynamics: human, height: 1.0, x0: [-0.7, 9.1, 1.0, -1.5707963268], goal: [-0.7, -3.1, 1.0, -1.5707963268],
      Q: [0.1, 0.1, 0, 0], R: [1, 1], Qf: [1, 1, 0, 0], u_min: [0.0, -2.0], u_max: [1.5, 2.0]}
-  - {name: h3, dynamics: human, height: 1.0, x0: [0.7, -6.1, 1.0, 1.5707963268], goal: [0.7, 3.1, 1.0, 1.5707963268],
+  - {name: h3, dynamics: human, height: 1.0, x0: [0.7, -9.1, 1.0, 1.5707963268], goal: [0.7, 3.1, 1.0, 1.5707963268],
      Q: [0.1, 0.1, 0, 0], R: [1, 1], Qf: [1, 1, 0, 0], u_min: [0.0, -2.0], u_max: [1.5, 2.0]}
-  - {name: h4, dynamics: human, height: 1.0, x0: [2.1, 6.1, 1.0, -1.5707963268], goal: [2.1, -3.1, 1.0, -1.5707963268],
+  - {name: h4, dynamics: human, height: 1.0, x0: [2.1, 9.1, 1.0, -1.5707963268], goal: [2.1, -3.1, 1.0, -1.5707963268],
      Q: [0.1, 0.1, 0, 0], R: [1, 1], Qf: [1, 1, 0, 0], u_min: [0.0, -2.0], u_max: [1.5, 2.0]}
 constraints:
   - {type: fixed_distance, agents: [cf1, cf2], distance: 0.5, dims: [0, 1, 2]}

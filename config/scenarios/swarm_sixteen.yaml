@@ -8,8 +8,8 @@
 # - eight free drones (cf9-cf16) at z = 1.35 m, between the rods' heights,
 #   each flying to the point opposite it through the room's centre: the four
 #   corners and four points on the long walls;
-# - the four walking people of swarm_eight.yaml (starting 3 m outside the
-#   doors, so that they come in after the take-off).
+# - the four walking people of swarm_eight.yaml (starting 6 m outside the
+#   doors, so that they come in 3 s after the take-off; see there).
 #
 # Drones are 6-DOF single integrators (state [px, py, pz, phi, theta, psi],
 # at most 1.2 m/s), people unicycles at constant height r = 1 m (state
@@ -55,13 +55,13 @@ agents:
      u_min: [-1.2, -1.2, -1.2, -1.0, -1.0, -1.0], u_max: [1.2, 1.2, 1.2, 1.0, 1.0, 1.0]}
   - {name: cf16, dynamics: integrator, dim: 6, x0: [-1, 2.2, 1.35, 0, 0, 0], goal: [1, -2.2, 1.35, 0, 0, 0],
      u_min: [-1.2, -1.2, -1.2, -1.0, -1.0, -1.0], u_max: [1.2, 1.2, 1.2, 1.0, 1.0, 1.0]}
-  - {name: h1, dynamics: human, height: 1.0, x0: [-2.1, -6.1, 1.0, 1.5707963268], goal: [-2.1, 3.1, 1.0, 1.5707963268],
+  - {name: h1, dynamics: human, height: 1.0, x0: [-2.1, -9.1, 1.0, 1.5707963268], goal: [-2.1, 3.1, 1.0, 1.5707963268],
      Q: [0.1, 0.1, 0, 0], R: [1, 1], Qf: [1, 1, 0, 0], u_min: [0.0, -2.0], u_max: [1.5, 2.0]}
-  - {name: h2, dynamics: human, height: 1.0, x0: [-0.7, 6.1, 1.0, -1.5707963268], goal: [-0.7, -3.1, 1.0, -1.5707963268],
+  - {name: h2, dynamics: human, height: 1.0, x0: [-0.7, 9.1, 1.0, -1.5707963268], goal: [-0.7, -3.1, 1.0, -1.5707963268],
      Q: [0.1, 0.1, 0, 0], R: [1, 1], Qf: [1, 1, 0, 0], u_min: [0.0, -2.0], u_max: [1.5, 2.0]}
-  - {name: h3, dynamics: human, height: 1.0, x0: [0.7, -6.1, 1.0, 1.5707963268], goal: [0.7, 3.1, 1.0, 1.5707963268],
+  - {name: h3, dynamics: human, height: 1.0, x0: [0.7, -9.1, 1.0, 1.5707963268], goal: [0.7, 3.1, 1.0, 1.5707963268],
      Q: [0.1, 0.1, 0, 0], R: [1, 1], Qf: [1, 1, 0, 0], u_min: [0.0, -2.0], u_max: [1.5, 2.0]}
-  - {name: h4, dynamics: human, height: 1.0, x0: [2.1, 6.1, 1.0, -1.5707963268], goal: [2.1, -3.1, 1.0, -1.5707963268],
+  - {name: h4, dynamics: human, height: 1.0, x0: [2.1, 9.1, 1.0, -1.5707963268], goal: [2.1, -3.1, 1.0, -1.5707963268],
      Q: [0.1, 0.1, 0, 0], R: [1, 1], Qf: [1, 1, 0, 0], u_min: [0.0, -2.0], u_max: [1.5, 2.0]}
 constraints:
   - {type: fixed_distance, agents: [cf1, cf2], distance: 0.5, dims: [0, 1, 2]}

@@ -218,7 +218,9 @@ def test_components_left_when_the_cycle_budget_is_spent_are_skipped_and_fall_bac
         comps = planner.solver.components.primary
         build = comps.component_ocp
         comps.component_ocp = lambda comp: _Slow(build(comp), 0.3)
-        r, ref = _fly(planner, spec, cycles=1)[0], _fly(reference, spec, cycles=1)[0]
+        # the first cycle (a later one would put the groups this one skipped first)
+        r, ref = planner.update(-0.1, *_poses(spec, -0.1)), \
+            reference.update(-0.1, *_poses(spec, -0.1))
         st = planner.status()
         # the smallest component (the free drone) first; then the budget is spent
         assert [(c["agents"], c["status"]) for c in st["components"] if c["status"] != "skipped"] \
@@ -233,3 +235,25 @@ def test_components_left_when_the_cycle_budget_is_spent_are_skipped_and_fall_bac
     finally:
         planner.close()
         reference.close()
+
+
+def test_a_component_skipped_for_want_of_budget_goes_first_in_the_next_cycle():
+    spec = _scene()
+    planner = RecedingPlanner(spec, _config(decompose=True, max_solve_time_s=0.25))
+    try:
+        comps = planner.solver.components.primary
+        build = comps.component_ocp
+        comps.component_ocp = lambda comp: _Slow(build(comp), 0.3)
+        solved = []
+        for k in range(3):
+            planner.update(0.1 * (k - 1), *_poses(spec, 0.1 * (k - 1)))
+            st = planner.status()
+            solved.append({tuple(c["agents"]) for c in st["components"]
+                           if c["status"] != "skipped"})
+        # one component per cycle fits the budget: the free drone (smallest),
+        # then each group the previous cycle skipped, never the same one twice
+        assert solved[0] == {(FREE,)}
+        assert all(len(s) == 1 for s in solved)
+        assert solved[1] != solved[0] and solved[2] != solved[1] and (FREE,) not in solved[1]
+    finally:
+        planner.close()

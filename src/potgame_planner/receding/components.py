@@ -110,6 +110,8 @@ class ComponentSolver:
         self.fallback = (_AgentKeyedOCP(problem.game, problem.fallback_settings)
                          if problem.fallback_settings is not None else None)
         self.start_input_bounds = problem.start_input_bounds
+        # groups of agents whose component the last cycle skipped (budget spent)
+        self._skipped: set = set()
 
     def prebuild(self, x0, input_bounds=None) -> int:
         """Build the primary backend's OCPs of the components at ``x0`` (the
@@ -130,10 +132,13 @@ class ComponentSolver:
     def solve(self, x0, goals, initial, input_bounds, budget_s: float = 0.0):
         """Solve every component (a failed one again with the fallback backend).
 
-        Components are solved smallest first; once ``budget_s`` (s of wall
-        time, 0 = none) is spent no further one starts (status
-        ``skipped``), so a cycle takes at most the budget plus one
-        component's capped solve.
+        Components are solved smallest first, except that those whose
+        drones the previous cycle skipped go first (so a component is
+        never skipped twice in a row for want of budget: on a loaded
+        machine the same larger group would otherwise never be planned);
+        once ``budget_s`` (s of wall time, 0 = none) is spent no further
+        one starts (status ``skipped``), so a cycle takes at most the
+        budget plus one component's capped solve.
 
         Parameters
         ----------
@@ -164,10 +169,15 @@ class ComponentSolver:
         sols: List[Optional[Solution]] = [None] * len(comps)
         reports: List[Optional[ComponentReport]] = [None] * len(comps)
         t0 = time.perf_counter()
-        for i in sorted(range(len(comps)), key=lambda i: len(comps[i].agents)):
+        starved = self._skipped
+        order = sorted(range(len(comps)), key=lambda i: (
+            not starved.intersection(comps[i].agents), len(comps[i].agents)))
+        self._skipped = set()
+        for i in order:
             comp = comps[i]
             if budget_s > 0 and time.perf_counter() - t0 >= budget_s:
                 reports[i] = ComponentReport(comp.agents, "skipped", 0, 0.0, "", 0, comp.fixed)
+                self._skipped.update(comp.agents)
                 continue
             kw = dec.component_kwargs(comp, fixed, input_bounds)
             kw["initial"] = ({n: initial[0][n] for n in comp.agents},
