@@ -10,7 +10,8 @@ help:
 	@echo "make test      set up, then colcon test + colcon test-result (what CI runs)"
 	@echo "make demo      set up, fly the closed loop (sim + planner + guardian), record out/demo/demo.mcap"
 	@echo "               and demo.gif, then solve the four-unicycle game; replaces the last run's out/demo/"
-	@echo "               SCENARIO=config/scenarios/swarm_eight.yaml flies that scenario instead"
+	@echo "               SCENARIO=config/scenarios/swarm_eight.yaml flies that scenario instead,"
+	@echo "               PLANNER_PARAMS=config/planner_swarm.yaml adds planner settings (swarms)"
 	@echo "make clean     remove build/ install/ log/ out/ (keeps .venv)"
 	@echo "make distclean clean, and remove .venv too"
 	@echo "make lock      regenerate requirements-lock.txt from requirements.txt in a scratch venv"
@@ -25,9 +26,11 @@ build:
 test:
 	bash scripts/test.sh
 
-# SCENARIO=config/scenarios/swarm_eight.yaml flies another scenario (default rod_two_humans)
+# SCENARIO=config/scenarios/swarm_eight.yaml flies another scenario (default rod_two_humans);
+# PLANNER_PARAMS=config/planner_swarm.yaml is read after config/planner.yaml (swarm settings)
 demo:
-	bash scripts/demo.sh $(if $(SCENARIO),--scenario $(abspath $(SCENARIO)))
+	bash scripts/demo.sh $(if $(SCENARIO),--scenario $(abspath $(SCENARIO))) \
+	    $(if $(PLANNER_PARAMS),--planner-params $(abspath $(PLANNER_PARAMS)))
 
 # Not part of CI (minutes per module, see docs/testing.md).
 mutate:
