@@ -2,6 +2,7 @@
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from potgame_planner.ros import demo
 from potgame_planner.scenario import load_scenario
@@ -69,3 +70,43 @@ def test_bad_scenario_is_one_line_before_any_node_starts(tmp_path, capsys, monke
     assert demo.main(["--scenario", str(bad)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "constraints[0] (fixed_distance).distance" in err
+
+
+def test_planner_params_file_is_read_after_planner_yaml_and_before_single_overrides(tmp_path):
+    cmds = {e: [e] for e in demo.EXE}
+    extra = tmp_path / "swarm.yaml"
+    planner, _ = demo._node_commands(cmds, tmp_path, "s.yaml", tmp_path / "sum.json", 10.0, 1.0,
+                                     {}, {"backend": "ipopt", "fallback_backend": ""},
+                                     planner_params_file=extra)
+    files = [planner[i + 1] for i, a in enumerate(planner) if a == "--params-file"]
+    assert files == [str(tmp_path / "planner.yaml"), str(extra)]
+    # ROS applies -p after the files; an empty value is YAML's empty string
+    assert planner.index(str(extra)) < planner.index("backend:=ipopt")
+    assert "fallback_backend:=''" in planner
+
+
+@pytest.mark.parametrize("args, field", [
+    (["--planner-params", "{missing}"], "--planner-params"),
+    (["--planner-params", "{sim}"], "--planner-params"),
+    (["--planner-param", "backend"], "--planner-param"),
+])
+def test_bad_planner_settings_are_one_line_before_any_node_starts(args, field, capsys,
+                                                                  monkeypatch, tmp_path):
+    root = SCENARIOS.parent
+    args = [a.format(missing=tmp_path / "none.yaml", sim=root / "sim.yaml") for a in args]
+    monkeypatch.setattr(demo, "run_demo", lambda *a, **k: (_ for _ in ()).throw(
+        AssertionError("no node may start")))
+    assert demo.main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith(f"demo: error: {field}:"), err
+
+
+def test_the_swarm_planner_file_is_accepted_and_names_only_planner_fields():
+    from potgame_planner.receding import PlannerConfig
+    path = SCENARIOS.parent / "planner_swarm.yaml"
+    assert demo.planner_params_problem(path) == ""
+    import yaml
+    params = yaml.safe_load(path.read_text())["planner_node"]["ros__parameters"]
+    assert set(params) <= set(PlannerConfig.__dataclass_fields__)
+    PlannerConfig.from_dict(params).validate()      # every value is valid
+    assert params["decompose"] is True and params["human_model"] == "exogenous"
