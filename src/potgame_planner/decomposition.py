@@ -161,6 +161,7 @@ class DecomposedOCP:
         self.potential = build_potential(game, check=True)  # Theorem 2 premise, named error
         self.model = InteractionModel(game, _goal_couplings(game, self.potential))
         self._steps = {a.name: a.dynamics.discrete(game.dt) for a in game.agents}
+        self._labels = tuple(c.label() for c in game.constraints)
         self._cache: Dict[tuple, "ComponentOCP"] = {}     # per component structure
         self._shared: Dict[tuple, TrajectoryOCP] = {}     # per shape (see component_ocp)
         self.last: DecomposedSolve | None = None
@@ -366,7 +367,8 @@ class DecomposedOCP:
             inputs.update(s.inputs)
             costs.update(s.costs)
             dists.update(s.min_distances)
-        pruned_viol, pruned_dist = _pruned_rows(game, graph.pruned, states, inputs)
+        pruned_viol, pruned_dist = _pruned_rows(game, graph.pruned, states, inputs,
+                                                self._labels)
         dists.update(pruned_dist)
         for i in graph.constant:                 # reported, not checked: fixed data
             c = game.constraints[i]
@@ -422,27 +424,37 @@ def _joint_w(game: Game, states, inputs) -> np.ndarray:
     return np.concatenate([np.hstack([X[:T], U]).reshape(-1), X[T]])
 
 
-def _pruned_rows(game: Game, pruned: Sequence[int], states, inputs):
+def _pruned_rows(game: Game, pruned: Sequence[int], states, inputs, labels=None):
     """Largest violation (upper bound, m) of the pruned rows on the merged
     trajectories, and the reported distance of each distance-type one.
 
     A pruned row is a distance condition (:class:`Interaction`); with
     ``r`` the measured separation minus the sweep, ``g = (d^2 - r^2)/(2d)``
-    is at most ``d - r`` whenever it is positive.
+    is at most ``d - r`` whenever it is positive.  Rows with the same
+    measured dims are checked together (one array operation per group).
+    ``labels``: the constraints' labels, if already made.
     """
     worst, dists = 0.0, {}
+    groups: Dict[tuple, list] = {}
     for i in pruned:
-        c = game.constraints[i]
-        for it in interactions_of(c):
-            pa = np.asarray(states[it.a], float)[1:, list(it.dims_a)]
-            pb = np.asarray(states[it.b], float)[1:, list(it.dims_b)]
-            r = np.linalg.norm(pa - pb, axis=1)
+        for it in interactions_of(game.constraints[i]):
+            groups.setdefault((tuple(it.dims_a), tuple(it.dims_b)), []).append((i, it))
+    for (dims_a, dims_b), items in groups.items():
+        pa = np.stack([np.asarray(states[it.a], float)[1:, list(dims_a)] for _, it in items])
+        pb = np.stack([np.asarray(states[it.b], float)[1:, list(dims_b)] for _, it in items])
+        r = np.linalg.norm(pa - pb, axis=2)                  # (rows, T)
+        for (i, it), ri in zip(items, r):
+            c = game.constraints[i]
             if isinstance(c, (MinDistance, CylinderClearance)):
-                dists[c.label()] = float(r.min())
-            if it.sweep_s > 0:
-                v = np.abs(np.asarray(inputs[it.b], float)[:, it.sweep_input])
-                r = r - it.sweep_s * np.maximum(v, it.sweep_min_speed)
-            worst = max(worst, float(np.max(it.distance - r)))
+                dists[labels[i] if labels is not None else c.label()] = float(ri.min())
+        sweep = np.array([it.sweep_s for _, it in items])
+        if np.any(sweep > 0):
+            v = np.stack([np.abs(np.asarray(inputs[it.b], float)[:, it.sweep_input])
+                          for _, it in items])
+            floor = np.array([it.sweep_min_speed for _, it in items])[:, None]
+            r = r - sweep[:, None] * np.maximum(v, floor)
+        d = np.array([it.distance for _, it in items])[:, None]
+        worst = max(worst, float(np.max(d - r)))
     return max(worst, 0.0), dists
 
 

@@ -210,20 +210,24 @@ def input_norm_bound(agent: Agent, constraints: Sequence[Constraint], inputs: Se
 
 
 def rate_bound(agent: Agent, game: Game, dims: Sequence[int],
-               box: Tuple[np.ndarray, np.ndarray] | None = None, driving="derive") -> float:
+               box: Tuple[np.ndarray, np.ndarray] | None = None, driving="derive",
+               constraints: Sequence[Constraint] | None = None) -> float:
     """Largest rate of change (units/s) of ``|x[dims]|`` of ``agent``.
 
     ``|x_k[dims] - x_0[dims]| <= k dt rate`` on every trajectory its
     dynamics, input box (or ``box``) and ``max_speed`` rows allow; ``inf``
     when no bound can be derived (see the module docstring).  ``driving``:
-    the agent's driving inputs if already derived (``None`` = unknown model).
+    the agent's driving inputs if already derived (``None`` = unknown model);
+    ``constraints``: the rows to read ``max_speed`` from (default all of the
+    game's; a caller may pass just the agent's).
     """
     if driving == "derive":
         driving = _driving_inputs(agent, game.dt)
     if driving is None:
         return float("inf")
     inputs = [j for i in dims for j in driving[int(i)]]
-    return input_norm_bound(agent, game.constraints, inputs, box)
+    return input_norm_bound(agent, game.constraints if constraints is None else constraints,
+                            inputs, box)
 
 
 # ------------------------------------------------------------- the graph
@@ -292,20 +296,6 @@ class InteractionGraph:
         raise KeyError(name)
 
 
-def closest_approach(game: Game, x0: Mapping[str, np.ndarray], inter: Interaction,
-                     rate_a: float, rate_b: float, speed_b: float = 0.0) -> float:
-    """Lower bound (m) over steps 1..T of ``|x_a[dims_a] - x_b[dims_b]|`` minus the sweep.
-
-    ``rate_a``, ``rate_b``: :func:`rate_bound` of each agent on its dims;
-    ``speed_b``: bound of ``|u_b[sweep_input]|`` (used only with a sweep).
-    """
-    pa = np.asarray(x0[inter.a], float)[list(inter.dims_a)]
-    pb = np.asarray(x0[inter.b], float)[list(inter.dims_b)]
-    travel = game.horizon * game.dt * (rate_a + rate_b)
-    sweep = inter.sweep_s * max(speed_b, inter.sweep_min_speed) if inter.sweep_s > 0 else 0.0
-    return float(np.linalg.norm(pa - pb)) - travel - sweep
-
-
 class InteractionModel:
     """What of a game the graph needs, derived once: every agent's driving
     inputs (a symbolic check of its model) and every constraint's
@@ -328,6 +318,11 @@ class InteractionModel:
         self.coupled_goals = tuple(tuple(p) for p in coupled_goals)
         self.driving = {a.name: _driving_inputs(a, game.dt) for a in game.agents}
         self.interactions = tuple(interactions_of(c) for c in game.constraints)
+        self._groups = _interaction_groups(game, self.interactions)
+        # each agent's max_speed rows (the rate bounds read only those)
+        self._speed_rows = {a.name: tuple(c for c in game.constraints
+                                          if isinstance(c, MaxSpeed) and c.a == a.name)
+                            for a in game.agents}
 
     def graph(self, x0: Mapping[str, np.ndarray],
               input_bounds: Mapping[str, Tuple[np.ndarray, np.ndarray]] | None = None,
@@ -367,17 +362,34 @@ class InteractionModel:
             key = (name, tuple(dims))
             if key not in cache:
                 cache[key] = rate_bound(game.agent(name), game, dims, boxes.get(name),
-                                        self.driving[name])
+                                        self.driving[name], self._speed_rows[name])
             return cache[key]
 
-        def can_meet(it: Interaction) -> bool:
-            speed = 0.0
-            if it.sweep_s > 0:
-                speed = input_norm_bound(game.agent(it.b), game.constraints, [it.sweep_input],
-                                         boxes.get(it.b))
-            gap = closest_approach(game, x0, it, rate(it.a, it.dims_a), rate(it.b, it.dims_b),
-                                   speed)
-            return not gap > it.distance + margin_m       # NaN (inf - inf) can meet
+        # every interaction's closest approach over steps 1..T at once, per
+        # group of equal dims: |x_a,0 - x_b,0| - T dt (rate_a + rate_b), minus
+        # the sweep's reach (one array pass per cycle)
+        X0 = np.zeros((len(names), max(a.dynamics.state_dim for a in game.agents)))
+        for k, n in enumerate(names):
+            v = np.asarray(x0[n], float).reshape(-1)
+            X0[k, :v.size] = v
+        can = np.zeros(len(game.constraints), bool)
+        travel = game.horizon * game.dt
+        for (dims_a, dims_b), g in self._groups.items():
+            ra, rb = np.zeros(len(names)), np.zeros(len(names))
+            for k in np.unique(g.ia):
+                ra[k] = rate(names[k], dims_a)
+            for k in np.unique(g.ib):
+                rb[k] = rate(names[k], dims_b)
+            gap = np.linalg.norm(X0[g.ia][:, list(dims_a)] - X0[g.ib][:, list(dims_b)], axis=1) \
+                - travel * (ra[g.ia] + rb[g.ib])
+            for j in np.flatnonzero(g.sweep_s > 0):
+                speed = input_norm_bound(game.agent(names[g.ib[j]]),
+                                         self._speed_rows[names[g.ib[j]]],
+                                         [int(g.sweep_input[j])], boxes.get(names[g.ib[j]]))
+                gap[j] -= g.sweep_s[j] * max(speed, g.min_speed[j])
+            with np.errstate(invalid="ignore"):
+                meet = ~(gap > g.distance + margin_m)      # NaN (inf - inf) can meet
+            np.logical_or.at(can, g.row, meet)
 
         parent = {n: n for n in names}
 
@@ -396,7 +408,7 @@ class InteractionModel:
         pruned, constant, edges = [], [], set()
         guests: Dict[int, set] = {}          # kept row -> its fixed agents
         for i, (c, inters) in enumerate(zip(game.constraints, self.interactions)):
-            if inters is not None and not any(can_meet(it) for it in inters):
+            if inters is not None and not can[i]:
                 pruned.append(i)
                 continue
             members = sorted(set(c.agents), key=game.index)
@@ -424,12 +436,13 @@ class InteractionModel:
         for n in names:
             if n not in fixed:
                 groups.setdefault(root(n), []).append(n)
-        skip = set(pruned) | set(constant)
+        rows_of: Dict[str, list] = {}         # a kept row lies in its deciding agents' component
+        for i in guests:
+            first = next(n for n in game.constraints[i].agents if n not in fixed)
+            rows_of.setdefault(root(first), []).append(i)
         comps = []
-        for members in groups.values():
-            member_set = set(members)
-            rows = tuple(i for i, c in enumerate(game.constraints)
-                         if i not in skip and member_set.intersection(c.agents))
+        for r, members in groups.items():
+            rows = tuple(sorted(rows_of.get(r, ())))
             extra = set().union(*(guests[i] for i in rows),
                                 *(copies.get(n, set()) for n in members))
             comps.append(Component(tuple(members), rows,
@@ -439,6 +452,36 @@ class InteractionModel:
                                 tuple(sorted(edges, key=lambda e: (game.index(e[0]),
                                                                    game.index(e[1])))),
                                 tuple(n for n in names if n in fixed), tuple(constant))
+
+
+@dataclass(frozen=True)
+class _Group:
+    """Interactions with the same measured dims, as arrays (one entry each)."""
+
+    row: np.ndarray          # constraint index
+    ia: np.ndarray           # agent a / b, index in game order
+    ib: np.ndarray
+    distance: np.ndarray
+    sweep_s: np.ndarray
+    sweep_input: np.ndarray
+    min_speed: np.ndarray
+
+
+def _interaction_groups(game: Game, interactions) -> Dict[tuple, _Group]:
+    """Every :class:`Interaction` of the game, grouped by ``(dims_a, dims_b)``."""
+    raw: Dict[tuple, list] = {}
+    for i, inters in enumerate(interactions):
+        for it in inters or ():
+            raw.setdefault((tuple(it.dims_a), tuple(it.dims_b)), []).append(
+                (i, game.index(it.a), game.index(it.b), it.distance, it.sweep_s,
+                 it.sweep_input, it.sweep_min_speed))
+    out = {}
+    for key, items in raw.items():
+        cols = list(zip(*items))
+        out[key] = _Group(
+            *(np.asarray(c, int) for c in cols[:3]), *(np.asarray(c, float) for c in cols[3:5]),
+            np.asarray(cols[5], int), np.asarray(cols[6], float))
+    return out
 
 
 def _pinned(box) -> bool:
