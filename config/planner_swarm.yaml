@@ -18,18 +18,15 @@ planner_node:
     # own copy of the prediction.  With "bounded" people are players and
     # merge every group they can reach.
     human_model: exogenous
-    # A 0.3 s horizon (3 x 0.1 s) instead of the scenario's 0.5 s: two drones
-    # share a component when they can come within 0.3 m during the horizon,
-    # i.e. closer than 0.3 + 2 T dt 1.2 m: 1.02 m at T = 3 against 1.5 m at
-    # T = 5.  At T = 5 the eight drones of swarm_eight meet in one component
-    # where the free drones cross the rods in the middle, and swarm_sixteen's
-    # sixteen drones are one component most of the time (its IPOPT solve
-    # then takes longer than the period); at T = 3 the components stay small.
-    # The people are kept out of by the evasive layer's 3 s window
-    # (evasion_window_s, escape_check_s), which does not depend on T.
-    horizon_steps: 3
+    # The scenario's horizon (T = 5 x 0.1 s) is kept: a drone at 1.2 m/s needs
+    # 0.4 s to stop at the setpoint filter's 3 m/s^2, so a 0.3 s horizon (T = 3,
+    # smaller components) plans approaches it cannot take back.  Measured in
+    # lockstep (scripts/swarm_lockstep.py, swarm_eight, fixed latency 0.04 s):
+    # closest two drones 0.16 m at T = 3 against 0.28 m at T = 5 (0.3 m asked).
+    # At T = 5 the eight drones of swarm_eight meet in one component where the
+    # free drones cross the rods in the middle (docs/scaling.md).
     # IPOPT only: a swarm's many component shapes would each compile altro
     # code in the background for minutes, on the core the simulator and the
-    # solver need; IPOPT solves a component of 1-4 drones at T = 3 in a few ms.
+    # solver need; IPOPT solves a component of 1-4 drones at T = 5 in a few ms.
     backend: ipopt
     fallback_backend: ""
