@@ -161,6 +161,19 @@ class PlannerConfig:
         walking on at constant velocity, and stopping where they are now
         (people stop abruptly, e.g. at a point of the corridor; the OCP's
         ``bounded`` prediction never slows down).
+    escape_turn_deg : float
+        The escape check also requires an escape if any one walking person
+        turns now by up to this much (deg) either way, in steps of at most
+        45 deg (people turn abruptly; 0 = not checked).
+    escape_speed_mps : float
+        ... and if any one walking person walks at up to this speed (m/s)
+        in those headings (the velocity estimate lags a person who speeds
+        up; 0 = not checked).
+    evasion_robust : bool
+        The evasion, among its candidates that are safe against the
+        constant-velocity people, keeps those whose earliest keep-out entry
+        under any of the escape check's hypotheses (``escape_turn_deg``,
+        ``escape_speed_mps``) is latest, before the goal decides.
     evasive_guess : bool
         When the warm-started solve fails and people are present, solve once
         more from the evasive plan as the initial guess (the side of the
@@ -308,6 +321,14 @@ class PlannerConfig:
         "(0 = off)", "double"))
     evade_stopping_people: bool = field(default=True, metadata=_doc(
         "evasion and escape check: every walking person may also stop where they are", "bool"))
+    escape_turn_deg: float = field(default=0.0, metadata=_doc(
+        "escape check: a walking person may also turn by up to this much (deg, 0 = no)",
+        "double"))
+    escape_speed_mps: float = field(default=0.0, metadata=_doc(
+        "escape check: a walking person may also speed up to this (m/s, 0 = no)", "double"))
+    evasion_robust: bool = field(default=False, metadata=_doc(
+        "evasion: among safe candidates prefer the latest entry under the escape "
+        "hypotheses", "bool"))
     evasive_guess: bool = field(default=False, metadata=_doc(
         "a failed solve is retried once from the evasive plan as initial guess", "bool"))
     human_speed_tol_mps: float = field(default=0.1, metadata=_doc(
@@ -487,7 +508,7 @@ _RULES = {
     **{name: _nonneg for name in (
         "tol", "keepout_margin_m", "max_solve_time_s", "human_speed_tol_mps",
         "human_turn_rate_max", "human_min_speed_mps", "solve_delay_s", "certify_delay_s",
-        "human_lookahead_s", "escape_check_s",
+        "human_lookahead_s", "escape_check_s", "escape_turn_deg", "escape_speed_mps",
         "human_lookahead_min_speed_mps")},
     "setpoint_rate_hz": _streaming_rate,
     # each disc is a constraint row per drone, person and step

@@ -22,7 +22,7 @@ from .components import failed_agents
 from .config import PlannerConfig, PlannerConfigError
 from .problem import build_problem
 from .result import PlanResult
-from .safety_filter import Person, choose_evasion, evasive_plan
+from .safety_filter import Evasion, Person, choose_evasion, evasive_plan, person_hypotheses
 from .solver import CertificateOutcome, LocalSolver, SolveRequest
 
 # Solve tokens, unique in this process: one LocalSolver may serve several
@@ -499,9 +499,7 @@ class RecedingPlanner:
         ahead = {d: sample(plan, d, t) for d in self.drones}
         # half the margin: a plan may touch its keep-outs (to solver tolerance),
         # and from the boundary of the full margin no escape is ever "strictly" clear
-        later = self._choose_evasion({d: sp.position for d, sp in ahead.items()},
-                                     {d: sp.velocity for d, sp in ahead.items()},
-                                     self._people(x0, t - now, 0.5 * cfg.keepout_margin_m))
+        later = self._escape_later(x0, t - now, ahead)
         if later.safe:
             return False
         evasion, ev = self._evasion(now, x0)
@@ -515,28 +513,71 @@ class RecedingPlanner:
                         f"{np.linalg.norm(ev.velocity):.2f} m/s")
         return True
 
-    def _people(self, x0, ahead_s: float = 0.0, margin: float | None = None) -> list:
+    def _escape_later(self, x0, ahead_s: float, ahead) -> Evasion:
+        """The best escape from the plan's setpoints ``ahead`` (``ahead_s`` from now).
+
+        Checked against the constant-velocity people and, with
+        ``escape_turn_deg`` / ``escape_speed_mps``, against every
+        hypothesis of :func:`.safety_filter.person_hypotheses` of one
+        person at a time (that person switches now; the others walk on):
+        the next cycles re-plan once a switch is seen, so each hypothesis
+        needs an escape of its own.  Returns the first unsafe one's
+        :class:`Evasion`, else the constant-velocity one's.
+        """
+        cfg = self.config
+        pos = {d: sp.position for d, sp in ahead.items()}
+        vel = {d: sp.velocity for d, sp in ahead.items()}
+        # half the margin: a plan may touch its keep-outs (to solver tolerance),
+        # and from the boundary of the full margin no escape is ever "strictly" clear
+        margin = 0.5 * cfg.keepout_margin_m
+        best = self._choose_evasion(pos, vel, self._people(x0, ahead_s, margin))
+        if not best.safe:
+            return best
+        for people in self._hypotheses(x0, ahead_s, margin):
+            ev = self._choose_evasion(pos, vel, people)
+            if not ev.safe:
+                return ev
+        return best
+
+    def _people(self, x0, ahead_s: float = 0.0, margin: float | None = None,
+                velocities: Mapping[str, np.ndarray] | None = None) -> list:
         """Every person as the evasion predicts them, ``ahead_s`` (s) from the poses ``x0``.
 
-        ``margin`` (m) is added to each keep-out radius (default ``keepout_margin_m``).
+        ``margin`` (m) is added to each keep-out radius (default ``keepout_margin_m``);
+        ``velocities`` (name -> (2,), m/s) replaces the estimate of those people
+        (a hypothesis: they switched to it at the poses' time).
         """
         cfg = self.config
         margin = cfg.keepout_margin_m if margin is None else margin
         out = []
         for h in self.humans:
-            p, v = np.asarray(x0[h][:2], float), self.estimators[h].velocity.copy()
+            p = np.asarray(x0[h][:2], float)
+            v = np.asarray(velocities[h], float) if velocities and h in velocities \
+                else self.estimators[h].velocity.copy()
             r = self.keepout.get(h, 0.0) + margin
             out.append(Person(p + ahead_s * v, v, r))
             if cfg.evade_stopping_people and float(np.linalg.norm(v)) > 0.0:
                 out.append(Person(p, np.zeros(2), r))    # ... or stops where they are
         return out
 
-    def _choose_evasion(self, positions, velocities, people):
+    def _choose_evasion(self, positions, velocities, people, hypotheses=()):
         cfg = self.config
         goals = {d: self.goals[d][:3] for d in positions}
         return choose_evasion(positions, velocities, goals, people, cfg.max_setpoint_speed_mps,
                               cfg.max_setpoint_accel_mps2, cfg.evasion_window_s, self.dt,
-                              self.arena)
+                              self.arena, hypotheses)
+
+    def _hypotheses(self, x0, ahead_s: float = 0.0, margin: float | None = None) -> list:
+        """The people under each hypothesis of :func:`.safety_filter.person_hypotheses`.
+
+        One list of :class:`Person` per hypothesis (one person switches, the
+        others walk on); empty when ``escape_turn_deg`` and
+        ``escape_speed_mps`` are both off.
+        """
+        cfg = self.config
+        return [self._people(x0, ahead_s, margin, {h: v}) for h in self.humans
+                for v in person_hypotheses(self.estimators[h].velocity, cfg.escape_turn_deg,
+                                           cfg.escape_speed_mps, cfg.human_min_speed_mps)]
 
     def _evasion(self, now: float, x0, drones=None, humans=None, stop: bool = False):
         """The evasive plan from the initial states ``x0`` and its :class:`Evasion`.
@@ -551,7 +592,8 @@ class RecedingPlanner:
         vel = {d: (self._last_setpoints[d].velocity if d in self._last_setpoints
                    else np.zeros(3)) for d in drones}
         pos = {d: np.asarray(x0[d][:3], float) for d in drones}
-        ev = None if stop or not drones else self._choose_evasion(pos, vel, self._people(x0))
+        ev = None if stop or not drones else self._choose_evasion(
+            pos, vel, self._people(x0), self._hypotheses(x0) if cfg.evasion_robust else ())
         speeds = {h: self.estimators[h].speed for h in humans}
         plan = evasive_plan(now, self.dt, self.horizon, {d: x0[d] for d in drones},
                             vel, np.zeros(3) if ev is None else ev.velocity,

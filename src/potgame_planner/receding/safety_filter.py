@@ -161,6 +161,52 @@ def rigid_paths(positions: np.ndarray, velocities: np.ndarray, targets: np.ndarr
     return pos
 
 
+def person_hypotheses(velocity: np.ndarray, turn_deg: float, speed_mps: float,
+                      min_speed_mps: float) -> list:
+    """Other velocities a walking person may switch to now (m/s, world), shape (2,) each.
+
+    A person who walks (estimated speed at least ``min_speed_mps``) may
+    turn by up to ``turn_deg`` either way (in steps of at most 45 deg), and
+    may walk at up to ``speed_mps`` (the estimate lags a person who speeds
+    up or starts walking; the sim's walkers change speed at once), in every
+    one of those headings.  The constant-velocity estimate itself is not
+    in the list; a standing person has no hypotheses (where they would
+    start walking to is not observable).
+
+    Parameters
+    ----------
+    velocity : ndarray (2,)
+        The estimated velocity (m/s).
+    turn_deg : float
+        Largest turn (deg, >= 0; 0 = none).
+    speed_mps : float
+        Largest speed (m/s; at most the estimate = no speed-up).
+    min_speed_mps : float
+        Below this estimated speed the person stands.
+
+    Returns
+    -------
+    list of ndarray (2,)
+    """
+    v = np.asarray(velocity, float)
+    s = float(np.hypot(*v))
+    if s < min_speed_mps or s == 0.0:
+        return []
+    heading = math.atan2(v[1], v[0])
+    steps = int(math.ceil(turn_deg / 45.0 - 1e-9)) if turn_deg > 0 else 0
+    turns = [0.0] + [sign * turn_deg * k / steps for k in range(1, steps + 1)
+                     for sign in (1.0, -1.0)]
+    speeds = [s] + ([speed_mps] if speed_mps > s else [])
+    out = []
+    for a in turns:
+        for sp in speeds:
+            if a == 0.0 and sp == s:
+                continue                    # the estimate itself
+            th = heading + math.radians(a)
+            out.append(np.array([sp * math.cos(th), sp * math.sin(th)]))
+    return out
+
+
 def candidate_velocities(speed: float, directions: int = 16,
                          fractions: Sequence[float] = (1.0, 0.5)) -> np.ndarray:
     """Standing still plus ``directions`` headings at each speed fraction, shape (C, 3)."""
@@ -175,7 +221,8 @@ def candidate_velocities(speed: float, directions: int = 16,
 def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np.ndarray],
                    goals: Mapping[str, np.ndarray], people: Sequence[Person], speed: float,
                    accel: float, window_s: float, dt: float,
-                   arena: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> Evasion:
+                   arena: Optional[Tuple[np.ndarray, np.ndarray]] = None,
+                   hypotheses: Sequence[Sequence[Person]] = ()) -> Evasion:
     """Choose the common evasive velocity of the drones (see the module docstring).
 
     Parameters
@@ -191,6 +238,11 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
         Prediction window and its time step (s).
     arena : (ndarray (3,), ndarray (3,)), optional
         Lower and upper corner of the box every drone must stay in (m).
+    hypotheses : sequence of sequences of Person
+        Other predictions of the people (e.g. one person turns).  Among the
+        candidates safe against ``people``, those whose earliest keep-out
+        entry under any hypothesis is latest are kept before the goal
+        decides (so the evasion leaves room for what the people may do).
 
     Returns
     -------
@@ -204,22 +256,17 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
     times = np.arange(0.0, window_s + 1e-9, dt)                     # (J,)
     # every drone ramps to the same candidate velocity: (C, D, J, 3)
     pos = rigid_paths(p, v0, cand, times, accel, arena)
-    if people:
-        hp = np.array([h.position for h in people], float)          # (H, 2)
-        hv = np.array([h.velocity for h in people], float)
-        hr = np.array([h.radius for h in people], float)
-        hpos = hp[None, :, :] + times[:, None, None] * hv[None, :, :]   # (J, H, 2)
-        diff = pos[:, :, :, None, :2] - hpos[None, None, :, :, :]       # (C, D, J, H, 2)
-        clear = (np.linalg.norm(diff, axis=-1) - hr).min(axis=(1, 3))   # (C, J)
-    else:
-        clear = np.full((len(cand), len(times)), np.inf)
+    clear = _clearance(pos, people, times)                          # (C, J)
     clearance = clear.min(axis=1)
-    bad = clear < 0
-    first_bad = np.where(bad.any(axis=1), np.argmax(bad, axis=1), len(times))
+    first_bad = _first_entry(clear)
     progress = np.linalg.norm(pos[:, :, -1, :] - g[None], axis=-1).sum(axis=1)
     safe = clearance >= 0
     if safe.any():
         idx = np.flatnonzero(safe)
+        if hypotheses:
+            worst = np.min([_first_entry(_clearance(pos[idx], hyp, times))
+                            for hyp in hypotheses], axis=0)
+            idx = idx[worst == worst.max()]
         best = int(idx[np.argmin(progress[idx])])
     else:
         # the latest entry buys the next solves the most time; among equally late
@@ -231,6 +278,27 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
     c = float(clearance[best])
     when = math.inf if first_bad[best] >= len(times) else float(times[first_bad[best]])
     return Evasion(cand[best].copy(), c, c >= 0, when)
+
+
+def _clearance(pos: np.ndarray, people: Sequence[Person], times: np.ndarray) -> np.ndarray:
+    """Smallest drone-centre to keep-out distance per candidate and time, shape (C, J).
+
+    ``pos`` (C, D, J, 3): the candidates' drone paths; ``+inf`` without people.
+    """
+    if not people:
+        return np.full(pos.shape[:1] + pos.shape[2:3], np.inf)
+    hp = np.array([h.position for h in people], float)              # (H, 2)
+    hv = np.array([h.velocity for h in people], float)
+    hr = np.array([h.radius for h in people], float)
+    hpos = hp[None, :, :] + times[:, None, None] * hv[None, :, :]   # (J, H, 2)
+    diff = pos[:, :, :, None, :2] - hpos[None, None, :, :, :]       # (C, D, J, H, 2)
+    return (np.linalg.norm(diff, axis=-1) - hr).min(axis=(1, 3))
+
+
+def _first_entry(clear: np.ndarray) -> np.ndarray:
+    """Index of the first time step inside a keep-out per candidate (J = never), shape (C,)."""
+    bad = clear < 0
+    return np.where(bad.any(axis=1), np.argmax(bad, axis=1), clear.shape[1])
 
 
 def evasive_plan(t0: float, dt: float, steps: int, drones: Mapping[str, np.ndarray],
