@@ -174,6 +174,16 @@ class PlannerConfig:
         constant-velocity people, keeps those whose earliest keep-out entry
         under any of the escape check's hypotheses (``escape_turn_deg``,
         ``escape_speed_mps``) is latest, before the goal decides.
+    evasion_graded_margin : bool
+        When no evasion candidate stays clear of the keep-outs inflated by
+        ``keepout_margin_m``, the evasion tries half that margin (the escape
+        check's), then ``drone_radius_m`` (physical contact), before
+        choosing the latest entry; without it a drone already inside the full
+        margin scores every candidate as "inside".
+    drone_radius_m : float
+        The drones' horizontal body radius (m; a Crazyflie's rotors reach
+        about 0.06 m from its centre): contact with a person begins at the
+        keep-out radius plus this.
     evasive_guess : bool
         When the warm-started solve fails and people are present, solve once
         more from the evasive plan as the initial guess (the side of the
@@ -329,6 +339,11 @@ class PlannerConfig:
     evasion_robust: bool = field(default=False, metadata=_doc(
         "evasion: among safe candidates prefer the latest entry under the escape "
         "hypotheses", "bool"))
+    evasion_graded_margin: bool = field(default=False, metadata=_doc(
+        "evasion: no candidate clear by the full margin -> try half of it, then the "
+        "drone radius", "bool"))
+    drone_radius_m: float = field(default=0.06, metadata=_doc(
+        "the drones' horizontal body radius (m): the evasion's last clearance", "double"))
     evasive_guess: bool = field(default=False, metadata=_doc(
         "a failed solve is retried once from the evasive plan as initial guess", "bool"))
     human_speed_tol_mps: float = field(default=0.1, metadata=_doc(
@@ -509,6 +524,7 @@ _RULES = {
         "tol", "keepout_margin_m", "max_solve_time_s", "human_speed_tol_mps",
         "human_turn_rate_max", "human_min_speed_mps", "solve_delay_s", "certify_delay_s",
         "human_lookahead_s", "escape_check_s", "escape_turn_deg", "escape_speed_mps",
+        "drone_radius_m",
         "human_lookahead_min_speed_mps")},
     "setpoint_rate_hz": _streaming_rate,
     # each disc is a constraint row per drone, person and step

@@ -500,7 +500,7 @@ class RecedingPlanner:
         # half the margin: a plan may touch its keep-outs (to solver tolerance),
         # and from the boundary of the full margin no escape is ever "strictly" clear
         later = self._escape_later(x0, t - now, ahead)
-        if later.safe:
+        if later.safe and later.escapable:
             return False
         evasion, ev = self._evasion(now, x0)
         if not ev.safe:                 # no escape either way: the solved plan is the best bet
@@ -521,8 +521,8 @@ class RecedingPlanner:
         hypothesis of :func:`.safety_filter.person_hypotheses` of one
         person at a time (that person switches now; the others walk on):
         the next cycles re-plan once a switch is seen, so each hypothesis
-        needs an escape of its own.  Returns the first unsafe one's
-        :class:`Evasion`, else the constant-velocity one's.
+        needs an escape of its own.  Returns the constant-velocity
+        :class:`Evasion` (``escapable``: every hypothesis has an escape).
         """
         cfg = self.config
         pos = {d: sp.position for d, sp in ahead.items()}
@@ -530,54 +530,65 @@ class RecedingPlanner:
         # half the margin: a plan may touch its keep-outs (to solver tolerance),
         # and from the boundary of the full margin no escape is ever "strictly" clear
         margin = 0.5 * cfg.keepout_margin_m
-        best = self._choose_evasion(pos, vel, self._people(x0, ahead_s, margin))
-        if not best.safe:
-            return best
-        for people in self._hypotheses(x0, ahead_s, margin):
-            ev = self._choose_evasion(pos, vel, people)
-            if not ev.safe:
-                return ev
-        return best
+        return self._choose_evasion(pos, vel, self._people(x0, ahead_s, margin),
+                                    self._hypotheses(x0, ahead_s, margin))
 
-    def _people(self, x0, ahead_s: float = 0.0, margin: float | None = None,
-                velocities: Mapping[str, np.ndarray] | None = None) -> list:
+    def _people(self, x0, ahead_s: float = 0.0, margin: float | None = None) -> list:
         """Every person as the evasion predicts them, ``ahead_s`` (s) from the poses ``x0``.
 
-        ``margin`` (m) is added to each keep-out radius (default ``keepout_margin_m``);
-        ``velocities`` (name -> (2,), m/s) replaces the estimate of those people
-        (a hypothesis: they switched to it at the poses' time).
+        ``margin`` (m) is added to each keep-out radius (default ``keepout_margin_m``).
         """
         cfg = self.config
         margin = cfg.keepout_margin_m if margin is None else margin
         out = []
         for h in self.humans:
-            p = np.asarray(x0[h][:2], float)
-            v = np.asarray(velocities[h], float) if velocities and h in velocities \
-                else self.estimators[h].velocity.copy()
+            p, v = np.asarray(x0[h][:2], float), self.estimators[h].velocity.copy()
             r = self.keepout.get(h, 0.0) + margin
             out.append(Person(p + ahead_s * v, v, r))
             if cfg.evade_stopping_people and float(np.linalg.norm(v)) > 0.0:
                 out.append(Person(p, np.zeros(2), r))    # ... or stops where they are
         return out
 
-    def _choose_evasion(self, positions, velocities, people, hypotheses=()):
+    def _choose_evasion(self, positions, velocities, people, hypotheses=(), prefer=False):
         cfg = self.config
         goals = {d: self.goals[d][:3] for d in positions}
         return choose_evasion(positions, velocities, goals, people, cfg.max_setpoint_speed_mps,
                               cfg.max_setpoint_accel_mps2, cfg.evasion_window_s, self.dt,
-                              self.arena, hypotheses)
+                              self.arena, hypotheses, prefer)
 
-    def _hypotheses(self, x0, ahead_s: float = 0.0, margin: float | None = None) -> list:
-        """The people under each hypothesis of :func:`.safety_filter.person_hypotheses`.
+    def _evasion_margins(self) -> tuple:
+        """The clearances (m, beyond the keep-out radius) the evasion tries, in order.
 
-        One list of :class:`Person` per hypothesis (one person switches, the
-        others walk on); empty when ``escape_turn_deg`` and
-        ``escape_speed_mps`` are both off.
+        With ``evasion_graded_margin``: the full margin, then the escape
+        check's half margin, then the drones' body radius (contact), so a
+        drone already inside the full margin still keeps as much as it can
+        instead of every candidate scoring as "inside" alike.
         """
         cfg = self.config
-        return [self._people(x0, ahead_s, margin, {h: v}) for h in self.humans
-                for v in person_hypotheses(self.estimators[h].velocity, cfg.escape_turn_deg,
-                                           cfg.escape_speed_mps, cfg.human_min_speed_mps)]
+        if not cfg.evasion_graded_margin:
+            return (cfg.keepout_margin_m,)
+        return tuple(sorted({cfg.keepout_margin_m, 0.5 * cfg.keepout_margin_m,
+                             min(cfg.drone_radius_m, cfg.keepout_margin_m)}, reverse=True))
+
+    def _hypotheses(self, x0, ahead_s: float = 0.0, margin: float | None = None) -> list:
+        """Each hypothesis of :func:`.safety_filter.person_hypotheses` as ``(i, Person)``.
+
+        ``i`` indexes that person's walking-on entry in :meth:`_people`
+        (same arguments), which the hypothesis replaces (the others walk
+        on); empty when ``escape_turn_deg`` and ``escape_speed_mps`` are off.
+        """
+        cfg = self.config
+        margin = cfg.keepout_margin_m if margin is None else margin
+        out, i = [], 0
+        for h in self.humans:
+            p, v = np.asarray(x0[h][:2], float), self.estimators[h].velocity
+            r = self.keepout.get(h, 0.0) + margin
+            for w in person_hypotheses(v, cfg.escape_turn_deg, cfg.escape_speed_mps,
+                                       cfg.human_min_speed_mps):
+                out.append((i, Person(p + ahead_s * w, w, r)))
+            # the layout of _people: walking on, then (optionally) stopping
+            i += 2 if cfg.evade_stopping_people and float(np.linalg.norm(v)) > 0.0 else 1
+        return out
 
     def _evasion(self, now: float, x0, drones=None, humans=None, stop: bool = False):
         """The evasive plan from the initial states ``x0`` and its :class:`Evasion`.
@@ -592,8 +603,15 @@ class RecedingPlanner:
         vel = {d: (self._last_setpoints[d].velocity if d in self._last_setpoints
                    else np.zeros(3)) for d in drones}
         pos = {d: np.asarray(x0[d][:3], float) for d in drones}
-        ev = None if stop or not drones else self._choose_evasion(
-            pos, vel, self._people(x0), self._hypotheses(x0) if cfg.evasion_robust else ())
+        ev = None
+        if not (stop or not drones):
+            for margin in self._evasion_margins():
+                ev = self._choose_evasion(
+                    pos, vel, self._people(x0, 0.0, margin),
+                    self._hypotheses(x0, 0.0, margin) if cfg.evasion_robust else (),
+                    cfg.evasion_robust)
+                if ev.safe:
+                    break
         speeds = {h: self.estimators[h].speed for h in humans}
         plan = evasive_plan(now, self.dt, self.horizon, {d: x0[d] for d in drones},
                             vel, np.zeros(3) if ev is None else ev.velocity,

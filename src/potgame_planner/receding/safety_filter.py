@@ -81,12 +81,17 @@ class Evasion:
     violation_s : float
         When (s from now) the chosen motion first enters a keep-out
         (``inf`` if never within the window).
+    escapable : bool
+        Every hypothesis given to :func:`choose_evasion` has some candidate
+        of its own that stays out of every keep-out over the window (``True``
+        without hypotheses).
     """
 
     velocity: np.ndarray
     clearance_m: float
     safe: bool
     violation_s: float = math.inf
+    escapable: bool = True
 
 
 def ramp(v0: np.ndarray, v: np.ndarray, times: np.ndarray, accel: float) -> np.ndarray:
@@ -222,7 +227,8 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
                    goals: Mapping[str, np.ndarray], people: Sequence[Person], speed: float,
                    accel: float, window_s: float, dt: float,
                    arena: Optional[Tuple[np.ndarray, np.ndarray]] = None,
-                   hypotheses: Sequence[Sequence[Person]] = ()) -> Evasion:
+                   hypotheses: Sequence[Tuple[int, Person]] = (),
+                   prefer_hypotheses: bool = False) -> Evasion:
     """Choose the common evasive velocity of the drones (see the module docstring).
 
     Parameters
@@ -238,11 +244,14 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
         Prediction window and its time step (s).
     arena : (ndarray (3,), ndarray (3,)), optional
         Lower and upper corner of the box every drone must stay in (m).
-    hypotheses : sequence of sequences of Person
-        Other predictions of the people (e.g. one person turns).  Among the
-        candidates safe against ``people``, those whose earliest keep-out
-        entry under any hypothesis is latest are kept before the goal
-        decides (so the evasion leaves room for what the people may do).
+    hypotheses : sequence of (int, Person)
+        Other predictions: ``(i, q)`` = ``people`` with entry ``i`` replaced
+        by ``q`` (e.g. that person turns).  :attr:`Evasion.escapable` says
+        whether each has a safe candidate.
+    prefer_hypotheses : bool
+        Among the candidates safe against ``people``, keep those whose
+        earliest keep-out entry under any hypothesis is latest before the
+        goal decides (the evasion leaves room for what people may do).
 
     Returns
     -------
@@ -256,16 +265,21 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
     times = np.arange(0.0, window_s + 1e-9, dt)                     # (J,)
     # every drone ramps to the same candidate velocity: (C, D, J, 3)
     pos = rigid_paths(p, v0, cand, times, accel, arena)
-    clear = _clearance(pos, people, times)                          # (C, J)
+    # one distance table for every person entry, nominal and hypothetical
+    per = _entry_clearance(pos, list(people) + [q for _, q in hypotheses], times)  # (C, J, E)
+    n = len(people)
+    clear = per[:, :, :n].min(axis=2) if n else np.full(per.shape[:2], np.inf)
+    hyp_clear = [np.minimum(np.delete(per[:, :, :n], i, axis=2).min(axis=2, initial=np.inf),
+                            per[:, :, n + k]) for k, (i, _) in enumerate(hypotheses)]
+    escapable = all(bool((c.min(axis=1) >= 0).any()) for c in hyp_clear)
     clearance = clear.min(axis=1)
     first_bad = _first_entry(clear)
     progress = np.linalg.norm(pos[:, :, -1, :] - g[None], axis=-1).sum(axis=1)
     safe = clearance >= 0
     if safe.any():
         idx = np.flatnonzero(safe)
-        if hypotheses:
-            worst = np.min([_first_entry(_clearance(pos[idx], hyp, times))
-                            for hyp in hypotheses], axis=0)
+        if prefer_hypotheses and hyp_clear:
+            worst = np.min([_first_entry(c[idx]) for c in hyp_clear], axis=0)
             idx = idx[worst == worst.max()]
         best = int(idx[np.argmin(progress[idx])])
     else:
@@ -277,22 +291,22 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
         best = int(latest[np.argmin(penetration)])
     c = float(clearance[best])
     when = math.inf if first_bad[best] >= len(times) else float(times[first_bad[best]])
-    return Evasion(cand[best].copy(), c, c >= 0, when)
+    return Evasion(cand[best].copy(), c, c >= 0, when, escapable)
 
 
-def _clearance(pos: np.ndarray, people: Sequence[Person], times: np.ndarray) -> np.ndarray:
-    """Smallest drone-centre to keep-out distance per candidate and time, shape (C, J).
+def _entry_clearance(pos: np.ndarray, people: Sequence[Person], times: np.ndarray) -> np.ndarray:
+    """Smallest drone-centre to keep-out distance per candidate, time and person, (C, J, H).
 
-    ``pos`` (C, D, J, 3): the candidates' drone paths; ``+inf`` without people.
+    ``pos`` (C, D, J, 3): the candidates' drone paths.
     """
     if not people:
-        return np.full(pos.shape[:1] + pos.shape[2:3], np.inf)
+        return np.zeros(pos.shape[:1] + pos.shape[2:3] + (0,))
     hp = np.array([h.position for h in people], float)              # (H, 2)
     hv = np.array([h.velocity for h in people], float)
     hr = np.array([h.radius for h in people], float)
     hpos = hp[None, :, :] + times[:, None, None] * hv[None, :, :]   # (J, H, 2)
     diff = pos[:, :, :, None, :2] - hpos[None, None, :, :, :]       # (C, D, J, H, 2)
-    return (np.linalg.norm(diff, axis=-1) - hr).min(axis=(1, 3))
+    return (np.linalg.norm(diff, axis=-1) - hr).min(axis=1)
 
 
 def _first_entry(clear: np.ndarray) -> np.ndarray:
