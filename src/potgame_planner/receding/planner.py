@@ -549,26 +549,26 @@ class RecedingPlanner:
                 out.append(Person(p, np.zeros(2), r))    # ... or stops where they are
         return out
 
-    def _choose_evasion(self, positions, velocities, people, hypotheses=(), prefer=False):
+    def _choose_evasion(self, positions, velocities, people, hypotheses=(), prefer=False,
+                        relax=()):
         cfg = self.config
         goals = {d: self.goals[d][:3] for d in positions}
         return choose_evasion(positions, velocities, goals, people, cfg.max_setpoint_speed_mps,
                               cfg.max_setpoint_accel_mps2, cfg.evasion_window_s, self.dt,
-                              self.arena, hypotheses, prefer)
+                              self.arena, hypotheses, prefer, relax)
 
-    def _evasion_margins(self) -> tuple:
-        """The clearances (m, beyond the keep-out radius) the evasion tries, in order.
+    def _evasion_relax(self) -> tuple:
+        """The evasion's radius reductions (m, :func:`.safety_filter.choose_evasion`).
 
-        With ``evasion_graded_margin``: the full margin, then the escape
-        check's half margin, then the drones' body radius (contact), so a
-        drone already inside the full margin still keeps as much as it can
-        instead of every candidate scoring as "inside" alike.
+        With ``evasion_graded_margin``: down to the escape check's half
+        margin, then to the drones' body radius (contact), so a drone already
+        inside the full margin still keeps as much as it can.
         """
         cfg = self.config
         if not cfg.evasion_graded_margin:
-            return (cfg.keepout_margin_m,)
-        return tuple(sorted({cfg.keepout_margin_m, 0.5 * cfg.keepout_margin_m,
-                             min(cfg.drone_radius_m, cfg.keepout_margin_m)}, reverse=True))
+            return ()
+        m = cfg.keepout_margin_m
+        return tuple(sorted({m - 0.5 * m, m - min(cfg.drone_radius_m, m)} - {0.0}))
 
     def _hypotheses(self, x0, ahead_s: float = 0.0, margin: float | None = None) -> list:
         """Each hypothesis of :func:`.safety_filter.person_hypotheses` as ``(i, Person)``.
@@ -603,15 +603,9 @@ class RecedingPlanner:
         vel = {d: (self._last_setpoints[d].velocity if d in self._last_setpoints
                    else np.zeros(3)) for d in drones}
         pos = {d: np.asarray(x0[d][:3], float) for d in drones}
-        ev = None
-        if not (stop or not drones):
-            for margin in self._evasion_margins():
-                ev = self._choose_evasion(
-                    pos, vel, self._people(x0, 0.0, margin),
-                    self._hypotheses(x0, 0.0, margin) if cfg.evasion_robust else (),
-                    cfg.evasion_robust)
-                if ev.safe:
-                    break
+        ev = None if stop or not drones else self._choose_evasion(
+            pos, vel, self._people(x0), self._hypotheses(x0) if cfg.evasion_robust else (),
+            cfg.evasion_robust, self._evasion_relax())
         speeds = {h: self.estimators[h].speed for h in humans}
         plan = evasive_plan(now, self.dt, self.horizon, {d: x0[d] for d in drones},
                             vel, np.zeros(3) if ev is None else ev.velocity,

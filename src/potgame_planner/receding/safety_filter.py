@@ -37,6 +37,7 @@ from like a solved plan.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Dict, Mapping, Optional, Sequence, Tuple
@@ -85,6 +86,9 @@ class Evasion:
         Every hypothesis given to :func:`choose_evasion` has some candidate
         of its own that stays out of every keep-out over the window (``True``
         without hypotheses).
+    relaxed_m : float
+        By how much (m) every keep-out radius was reduced for the scores
+        above (0 = the radii given; see ``relax`` of :func:`choose_evasion`).
     """
 
     velocity: np.ndarray
@@ -92,6 +96,7 @@ class Evasion:
     safe: bool
     violation_s: float = math.inf
     escapable: bool = True
+    relaxed_m: float = 0.0
 
 
 def ramp(v0: np.ndarray, v: np.ndarray, times: np.ndarray, accel: float) -> np.ndarray:
@@ -228,7 +233,7 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
                    accel: float, window_s: float, dt: float,
                    arena: Optional[Tuple[np.ndarray, np.ndarray]] = None,
                    hypotheses: Sequence[Tuple[int, Person]] = (),
-                   prefer_hypotheses: bool = False) -> Evasion:
+                   prefer_hypotheses: bool = False, relax: Sequence[float] = ()) -> Evasion:
     """Choose the common evasive velocity of the drones (see the module docstring).
 
     Parameters
@@ -252,11 +257,36 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
         Among the candidates safe against ``people``, keep those whose
         earliest keep-out entry under any hypothesis is latest before the
         goal decides (the evasion leaves room for what people may do).
+    relax : sequence of float
+        Radius reductions (m, increasing) tried in turn while no candidate
+        is safe: already inside the margin of a keep-out, every candidate
+        "enters at once" and the full radii no longer tell a candidate that
+        keeps most of the margin from one that touches the person; the
+        first reduction with a safe candidate decides (``relaxed_m``).  If
+        none has one, the choice is made with the full radii.
 
     Returns
     -------
     Evasion
     """
+    full = _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena,
+                   hypotheses, prefer_hypotheses)
+    for r in ([] if full.safe else relax):
+        ev = _choose(drones, velocities, goals, [_shrunk(q, r) for q in people], speed, accel,
+                     window_s, dt, arena, [(i, _shrunk(q, r)) for i, q in hypotheses],
+                     prefer_hypotheses)
+        if ev.safe:
+            return dataclasses.replace(ev, relaxed_m=float(r))
+    return full
+
+
+def _shrunk(person: Person, by: float) -> Person:
+    return Person(person.position, person.velocity, person.radius - by)
+
+
+def _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena, hypotheses,
+            prefer_hypotheses) -> Evasion:
+    """:func:`choose_evasion` with the radii given (no relaxation)."""
     names = list(drones)
     p = np.array([drones[n] for n in names], float)                 # (D, 3)
     v0 = np.array([velocities[n] for n in names], float)            # (D, 3)
