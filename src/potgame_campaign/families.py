@@ -96,6 +96,12 @@ INTEGER_PARAMS = {"pauses", "size", "count"}
 MAX_SPEED_MPS = 1.5
 """The fastest scripted walk (the simulator's limit)."""
 
+START_ACCEL_MPS2 = 2.0
+"""How fast a standing person gets up to walking speed (m/s^2; see :func:`accelerate`)."""
+
+_RAMP_KNOTS = 4
+"""Linear pieces of each start-up (a TimedPath is piecewise linear)."""
+
 
 @dataclass(frozen=True)
 class Corridor:
@@ -182,6 +188,63 @@ def _keep_away(points: np.ndarray, delay: float, speed: float, c: Corridor):
     return pts, delay, extra
 
 
+def accelerate(path: TimedPath, accel_mps2: float = START_ACCEL_MPS2) -> TimedPath:
+    """``path`` with every start from standing (the first leg, each leg after a
+    pause) at constant acceleration ``accel_mps2`` instead of a jump to speed.
+
+    No person goes from standing to 1.5 m/s in an instant (the walks of the
+    first campaigns did); 2 m/s^2 is brisk (0 -> 1.5 m/s in 0.75 s, over
+    0.56 m).  The start-up is a parabola in ``_RAMP_KNOTS`` linear pieces.
+    It begins earlier, by the time it loses (half its duration), taken from
+    the standing time before it (the start delay, the pause), so the rest
+    of the walk keeps its timing; only a start that has not enough standing
+    time before it (a delay shorter than that) delays the rest.  Legs after
+    a walking knot (turns, changes of speed) are unchanged.
+
+    Parameters
+    ----------
+    path : TimedPath
+    accel_mps2 : float
+        Acceleration (> 0) of each start-up.
+
+    Returns
+    -------
+    TimedPath
+    """
+    T, P = path.times, path.points
+    times, knots = [float(T[0])], [P[0].copy()]
+    lag = 0.0                   # by how much the knots after a start-up come later
+    for k in range(1, len(T)):
+        d = P[k] - P[k - 1]
+        length = float(np.hypot(*d))
+        standing_before = k == 1 or float(np.hypot(*(P[k - 1] - P[k - 2]))) == 0.0
+        if length == 0.0 or not standing_before:
+            times.append(float(T[k]) + lag)
+            knots.append(P[k].copy())
+            continue
+        v = length / float(T[k] - T[k - 1])
+        ramp = min(v * v / (2.0 * accel_mps2), length)        # m of start-up
+        tau = math.sqrt(2.0 * ramp / accel_mps2)               # s of start-up
+        extra = tau + (length - ramp) / v - length / v
+        # standing time available before: the delay, or the pause (its start knot stays)
+        room = times[-1] if k == 1 else times[-1] - times[-2] - 1e-3
+        early = min(extra, max(room, 0.0))
+        start = times[-1] - early
+        times[-1] = start
+        u = d / length
+        for i in range(1, _RAMP_KNOTS + 1):
+            ti = tau * i / _RAMP_KNOTS
+            times.append(start + ti)
+            knots.append(P[k - 1] + 0.5 * accel_mps2 * ti * ti * u)
+        if length - ramp > 1e-9:
+            times.append(start + tau + (length - ramp) / v)
+            knots.append(P[k].copy())
+        else:
+            knots[-1] = P[k].copy()
+        lag += extra - early
+    return TimedPath(times, knots)
+
+
 def _meeting_delay(c: Corridor, along: float, walk_m: float, speed: float,
                    offset: float) -> float:
     return max(0.0, along / c.speed_mps + offset - walk_m / speed)
@@ -204,7 +267,7 @@ def _finish(family: str, p: dict, pts, speed: float, delay: float, c: Corridor,
         p["moved_back_m"] = round(extra, 3)
     p["start_delay_s"] = round(delay, 6)
     return Person(family, {k: (round(v, 6) if isinstance(v, float) else v)
-                           for k, v in p.items()}, walk(pts, speed, delay, pauses))
+                           for k, v in p.items()}, accelerate(walk(pts, speed, delay, pauses)))
 
 
 def crossing(rng, ranges, c: Corridor) -> List[Person]:
@@ -300,8 +363,8 @@ def group(rng, ranges, c: Corridor) -> List[Person]:
     p["start_delay_s"] = round(delay, 6)
     params = {k: (round(x, 6) if isinstance(x, float) else x) for k, x in p.items()}
     return [Person("group", dict(params, member=k),
-                   walk([start + o * side, cross + o * side, cross + 3.0 * heading + o * side],
-                        v, delay))
+                   accelerate(walk([start + o * side, cross + o * side,
+                                    cross + 3.0 * heading + o * side], v, delay)))
             for k, o in enumerate(offsets)]
 
 
