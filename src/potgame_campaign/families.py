@@ -194,12 +194,11 @@ def accelerate(path: TimedPath, accel_mps2: float = START_ACCEL_MPS2) -> TimedPa
 
     No person goes from standing to 1.5 m/s in an instant (the walks of the
     first campaigns did); 2 m/s^2 is brisk (0 -> 1.5 m/s in 0.75 s, over
-    0.56 m).  The start-up is a parabola in ``_RAMP_KNOTS`` linear pieces.
-    It begins earlier, by the time it loses (half its duration), taken from
-    the standing time before it (the start delay, the pause), so the rest
-    of the walk keeps its timing; only a start that has not enough standing
-    time before it (a delay shorter than that) delays the rest.  Legs after
-    a walking knot (turns, changes of speed) are unchanged.
+    0.56 m).  The start-up is a parabola in ``_RAMP_KNOTS`` linear pieces
+    beginning when the walk began (the delay's end, the pause's end); the
+    rest of the walk comes later by the time it loses (``v / (2 a)``, at
+    most 0.375 s per start).  Legs after a walking knot (turns) are
+    unchanged.
 
     Parameters
     ----------
@@ -225,12 +224,7 @@ def accelerate(path: TimedPath, accel_mps2: float = START_ACCEL_MPS2) -> TimedPa
         v = length / float(T[k] - T[k - 1])
         ramp = min(v * v / (2.0 * accel_mps2), length)        # m of start-up
         tau = math.sqrt(2.0 * ramp / accel_mps2)               # s of start-up
-        extra = tau + (length - ramp) / v - length / v
-        # standing time available before: the delay, or the pause (its start knot stays)
-        room = times[-1] if k == 1 else times[-1] - times[-2] - 1e-3
-        early = min(extra, max(room, 0.0))
-        start = times[-1] - early
-        times[-1] = start
+        start = times[-1]
         u = d / length
         for i in range(1, _RAMP_KNOTS + 1):
             ti = tau * i / _RAMP_KNOTS
@@ -241,7 +235,7 @@ def accelerate(path: TimedPath, accel_mps2: float = START_ACCEL_MPS2) -> TimedPa
             knots.append(P[k].copy())
         else:
             knots[-1] = P[k].copy()
-        lag += extra - early
+        lag += tau + (length - ramp) / v - length / v
     return TimedPath(times, knots)
 
 
