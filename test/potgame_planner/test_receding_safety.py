@@ -8,7 +8,8 @@ import pytest
 
 from potgame_planner.estimation import PoseSample, yaw_to_quaternion
 from potgame_planner.receding import PlannerConfig, RecedingPlanner, SolveOutcome
-from potgame_planner.receding.safety_filter import (Person, choose_evasion, evasive_plan, ramp,
+from potgame_planner.receding.safety_filter import (Person, choose_evasion, evasive_plan,
+                                                    person_hypotheses, ramp,
                                                     rigid_paths)
 from potgame_planner.scenario import ConstraintSpec, ScenarioError, parse_scenario
 
@@ -391,3 +392,87 @@ def test_the_escape_check_also_covers_a_person_who_stops_where_they_are(rod_two_
     res = _walk(pl, spec, 0.0, 2, speed=1.5, heading=math.pi / 2, start=(-0.8, -0.2))
     assert res.mode == ("evade" if stop else "plan")
     assert ("no escape" in res.reason) == stop
+
+
+# ------------------------------------------------------------ escape hypotheses (session 4)
+def test_person_hypotheses_turn_both_ways_and_speed_up():
+    v = np.array([1.0, 0.0])
+    hyp = person_hypotheses(v, 135.0, 1.5, 0.15)
+    speeds = sorted({round(float(np.hypot(*w)), 9) for w in hyp})
+    angles = sorted({round(math.degrees(math.atan2(w[1], w[0])), 6) for w in hyp})
+    assert speeds == [1.0, 1.5]
+    assert angles == [-135.0, -90.0, -45.0, 0.0, 45.0, 90.0, 135.0]
+    assert len(hyp) == 7 * 2 - 1                   # every heading x speed but the estimate
+    assert not any(np.allclose(w, v) for w in hyp)
+    assert person_hypotheses(np.array([0.05, 0.0]), 135.0, 1.5, 0.15) == []   # standing
+    assert person_hypotheses(v, 0.0, 0.0, 0.15) == []                        # off
+    assert person_hypotheses(v, 0.0, 0.8, 0.15) == []     # "speed up" to less than the estimate
+
+
+def test_escapable_says_whether_every_hypothesis_has_an_escape_of_its_own():
+    """A walker passes the pair 1.1 m to its side, walking parallel: walking on,
+    every candidate that does not fly into them is safe.  Turned 90 deg toward
+    the drones at 1.5 m/s from there, a candidate must flee; in a narrow arena
+    none can, and ``escapable`` must say so while ``safe`` (walking on) holds."""
+    drones, still = _pair(), {n: np.zeros(3) for n in ("cf1", "cf2")}
+    goals = {n: p + [4.0, 0, 0] for n, p in drones.items()}
+    r = RADIUS + 0.125
+    walker = Person(np.array([0.0, -1.35]), np.array([1.0, 0.0]), r)
+    turned = Person(walker.position, np.array([0.0, 1.5]), r)
+    arena = (np.array([-0.6, -2.5, 0.2]), np.array([0.6, 0.8, 2.5]))
+    ev = choose_evasion(drones, still, goals, [walker], 1.2, 3.0, 3.0, 0.1, arena,
+                        hypotheses=[(0, turned)])
+    assert ev.safe and not ev.escapable
+    # the same hypothesis as the nominal prediction: indeed no candidate escapes it
+    assert not choose_evasion(drones, still, goals, [turned], 1.2, 3.0, 3.0, 0.1, arena).safe
+    # a hypothesis that walks away is escapable
+    away = Person(walker.position, np.array([0.0, -1.5]), r)
+    assert choose_evasion(drones, still, goals, [walker], 1.2, 3.0, 3.0, 0.1, arena,
+                          hypotheses=[(0, away)]).escapable
+
+
+@pytest.mark.parametrize("case", ["turn", "speed"])
+def test_the_escape_check_covers_a_person_who_turns_or_speeds_up(rod_two_humans, case):
+    """The (scripted) straight plan flies on at 1.2 m/s.  ``turn``: a walker
+    0.95 m beside the drones' line walks parallel to it (1 m/s): walking on
+    or stopping, the plan keeps an escape; turned toward the drones it does
+    not.  ``speed``: a walker crossing ahead at 0.6 m/s is gone before the
+    drones arrive; at 1.5 m/s (the estimate lags a person who speeds up)
+    they are not.  Only with the hypotheses is the plan refused."""
+    start, heading, speed, field = {
+        "turn": ((-1.2, -1.2), 0.0, 1.0, {"escape_turn_deg": 135.0}),
+        "speed": ((-0.8, -1.6), math.pi / 2, 0.6, {"escape_speed_mps": 1.5})}[case]
+    spec = _one_walker(rod_two_humans, start, heading)
+    modes = {}
+    for on in (False, True):
+        pl = RecedingPlanner(spec, PlannerConfig(evasive_fallback=True, human_filter_tau_s=1e-3,
+                                                 certify=False, **(field if on else {})),
+                             solver=_Straight())
+        res = _walk(pl, spec, 0.0, 2, speed=speed, heading=heading, start=start)
+        modes[on] = (res.mode, pl.status()["no_escape_refused"])
+    assert modes[False] == ("plan", 0)
+    assert modes[True][0] == "evade" and modes[True][1] >= 1
+
+
+def test_relaxed_evasion_keeps_what_it_can_of_the_margin():
+    """The drones are already inside the full margin (0.25 m) of a walker
+    coming at them, but outside half of it: at the full radius every
+    candidate "enters at once" and the least-penetration rule decides; with
+    ``relax`` the choice keeps out of the half-margin keep-out over the
+    window, and says by how much it relaxed."""
+    drones, still = _pair(), {n: np.zeros(3) for n in ("cf1", "cf2")}
+    goals = {n: p + [4.0, 0, 0] for n, p in drones.items()}
+    walker = [Person(np.array([-0.2, -1.07]), np.array([1.0, 0.6]), RADIUS + 0.25)]
+    half = [Person(walker[0].position, walker[0].velocity, RADIUS + 0.125)]
+    full = choose_evasion(drones, still, goals, walker, 1.2, 3.0, 3.0, 0.1)
+    relaxed = choose_evasion(drones, still, goals, walker, 1.2, 3.0, 3.0, 0.1,
+                             relax=(0.125, 0.19))
+    assert not full.safe and full.relaxed_m == 0.0
+    assert relaxed.safe and relaxed.relaxed_m == pytest.approx(0.125)
+    t = np.arange(0.0, 3.0 + 1e-9, 0.1)
+    for ev, ok in ((relaxed, True), (full, False)):
+        paths = rigid_paths(np.array(list(drones.values())), np.zeros((2, 3)),
+                            ev.velocity[None, :], t, 3.0)[0]
+        w = half[0].position + t[:, None] * half[0].velocity
+        gap = min(np.linalg.norm(paths[i, :, :2] - w, axis=1).min() for i in range(2))
+        assert (gap >= half[0].radius) == ok, (ev, gap)
