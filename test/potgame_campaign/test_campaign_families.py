@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from potgame_campaign.episode import draw_episode
-from potgame_campaign.families import DEFAULTS
+from potgame_campaign.families import DEFAULTS, START_ACCEL_MPS2, accelerate
+from potgame_campaign.paths import walk
 
 N_DRAWS = 400
 
@@ -96,3 +97,42 @@ def test_rod_drones_move_by_one_offset(draws, base_scene):
 def test_defaults_document_every_family():
     assert set(DEFAULTS) == {"crossing", "head_on", "overtaking", "standing", "stop_and_go",
                              "sudden_turn", "group", "mixed"}
+
+
+def _start_ups(path):
+    """Times (s) at which the person begins to walk after standing (the first
+    knot, and the end of each pause)."""
+    moves = np.linalg.norm(np.diff(path.points, axis=0), axis=1) > 0
+    return [float(path.times[k]) for k in range(len(moves))
+            if moves[k] and (k == 0 or not moves[k - 1])]
+
+
+def test_people_get_up_to_speed_at_a_bounded_acceleration(draws):
+    """Nobody jumps from standing to walking speed: t s after a start the
+    person is at most START_ACCEL_MPS2 t^2 / 2 from where they stood (up to
+    the chords of the piecewise-linear start-up, < 1 cm)."""
+    checked = 0
+    for d in draws:
+        for p in d.people:
+            for t0 in _start_ups(p.path):
+                here = p.path.at(t0)[0]
+                for dt in (0.05, 0.1, 0.2, 0.4):
+                    moved = float(np.hypot(*(p.path.at(t0 + dt)[0] - here)))
+                    assert moved <= 0.5 * START_ACCEL_MPS2 * dt ** 2 + 0.01, (d.index, t0, dt)
+                checked += 1
+    assert checked > len(draws)           # every person starts at least once, pauses add
+
+
+def test_a_start_up_delays_the_rest_of_the_walk_by_half_its_duration():
+    v, a = 1.5, START_ACCEL_MPS2
+    plain = walk([[0, 0], [3, 0], [5, 0]], v, 1.0, [(1, 1.0)])
+    ramped = accelerate(plain, a)
+    lag = v / (2 * a)                        # per start: the delay's end and the pause's end
+    assert np.allclose(ramped.at(0.99)[0], [0, 0])            # still standing at the start
+    assert np.allclose(ramped.at(1.0 + v / a + 0.2)[0], plain.at(1.0 + v / a + 0.2 - lag)[0])
+    t_pause = plain.times[1] + lag                            # arrives at the pause later
+    assert np.allclose(ramped.at(t_pause + 0.5)[0], [3, 0])   # and stands the whole pause
+    assert np.allclose(ramped.at(t_pause + 1.0 + v / a + 0.1)[0],
+                       plain.at(plain.times[2] + v / a + 0.1 - lag)[0])
+    assert ramped.max_speed() == pytest.approx(v)
+    assert ramped.times[-1] == pytest.approx(plain.times[-1] + 2 * lag)
