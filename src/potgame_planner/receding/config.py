@@ -169,11 +169,13 @@ class PlannerConfig:
         ... and if any one walking person walks at up to this speed (m/s)
         in those headings (the velocity estimate lags a person who speeds
         up; 0 = not checked).
-    evasion_robust : bool
-        The evasion, among its candidates that are safe against the
-        constant-velocity people, keeps those whose earliest keep-out entry
-        under any of the escape check's hypotheses (``escape_turn_deg``,
-        ``escape_speed_mps``) is latest, before the goal decides.
+    evasion_checked : bool
+        With ``escape_check_s``: the evasion flies the safe candidate closest
+        to the goals that passes the escape check itself (``escape_check_s``
+        along it, every hypothesis still has an escape), trying up to 8 in
+        order of progress; if none passes, the closest to the goals (as
+        without it).  Else an evasion can lead the drones, each cycle, further
+        into a place a turning person traps them.
     evasion_graded_margin : bool
         When no evasion candidate stays clear of the keep-outs inflated by
         ``keepout_margin_m``, the evasion tries half that margin (the escape
@@ -336,9 +338,8 @@ class PlannerConfig:
         "double"))
     escape_speed_mps: float = field(default=0.0, metadata=_doc(
         "escape check: a walking person may also speed up to this (m/s, 0 = no)", "double"))
-    evasion_robust: bool = field(default=False, metadata=_doc(
-        "evasion: among safe candidates prefer the latest entry under the escape "
-        "hypotheses", "bool"))
+    evasion_checked: bool = field(default=False, metadata=_doc(
+        "evasion: prefer a safe candidate that passes the escape check itself", "bool"))
     evasion_graded_margin: bool = field(default=False, metadata=_doc(
         "evasion: no candidate clear by the full margin -> try half of it, then the "
         "drone radius", "bool"))

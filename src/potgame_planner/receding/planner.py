@@ -495,12 +495,8 @@ class RecedingPlanner:
         cfg = self.config
         if not (cfg.evasive_fallback and cfg.escape_check_s > 0 and self.humans):
             return False
-        t = min(now + cfg.escape_check_s, plan.end)
-        ahead = {d: sample(plan, d, t) for d in self.drones}
-        # half the margin: a plan may touch its keep-outs (to solver tolerance),
-        # and from the boundary of the full margin no escape is ever "strictly" clear
-        later = self._escape_later(x0, t - now, ahead)
-        if later.safe and later.escapable:
+        ok, later, t = self._escapable_along(plan, now, x0, detail=True)
+        if ok:
             return False
         evasion, ev = self._evasion(now, x0)
         if not ev.safe:                 # no escape either way: the solved plan is the best bet
@@ -512,6 +508,17 @@ class RecedingPlanner:
                         f"after {later.violation_s:.2f} s at best); evading at "
                         f"{np.linalg.norm(ev.velocity):.2f} m/s")
         return True
+
+    def _escapable_along(self, plan: Plan, now: float, x0, detail: bool = False):
+        """Whether the drones, ``escape_check_s`` along ``plan``, still have an escape.
+
+        Returns the verdict, or with ``detail`` ``(verdict, Evasion, time)``.
+        """
+        t = min(now + self.config.escape_check_s, plan.end)
+        ahead = {d: sample(plan, d, t) for d in self.drones}
+        later = self._escape_later(x0, t - now, ahead)
+        ok = later.safe and later.escapable
+        return (ok, later, t) if detail else ok
 
     def _escape_later(self, x0, ahead_s: float, ahead) -> Evasion:
         """The best escape from the plan's setpoints ``ahead`` (``ahead_s`` from now).
@@ -549,13 +556,13 @@ class RecedingPlanner:
                 out.append(Person(p, np.zeros(2), r))    # ... or stops where they are
         return out
 
-    def _choose_evasion(self, positions, velocities, people, hypotheses=(), prefer=False,
-                        relax=()):
+    def _choose_evasion(self, positions, velocities, people, hypotheses=(), relax=(),
+                        accept=None):
         cfg = self.config
         goals = {d: self.goals[d][:3] for d in positions}
         return choose_evasion(positions, velocities, goals, people, cfg.max_setpoint_speed_mps,
                               cfg.max_setpoint_accel_mps2, cfg.evasion_window_s, self.dt,
-                              self.arena, hypotheses, prefer, relax)
+                              self.arena, hypotheses, relax, accept)
 
     def _evasion_relax(self) -> tuple:
         """The evasion's radius reductions (m, :func:`.safety_filter.choose_evasion`).
@@ -603,9 +610,14 @@ class RecedingPlanner:
         vel = {d: (self._last_setpoints[d].velocity if d in self._last_setpoints
                    else np.zeros(3)) for d in drones}
         pos = {d: np.asarray(x0[d][:3], float) for d in drones}
+        accept = None
+        if cfg.evasion_checked and cfg.escape_check_s > 0 and set(drones) == set(self.drones):
+            def accept(v):      # the evasion must leave the escape check's escape itself
+                return self._escapable_along(evasive_plan(
+                    now, self.dt, self.horizon, {d: x0[d] for d in drones}, vel, v,
+                    cfg.max_setpoint_accel_mps2, {}, {}, self.arena), now, x0)
         ev = None if stop or not drones else self._choose_evasion(
-            pos, vel, self._people(x0), self._hypotheses(x0) if cfg.evasion_robust else (),
-            cfg.evasion_robust, self._evasion_relax())
+            pos, vel, self._people(x0), relax=self._evasion_relax(), accept=accept)
         speeds = {h: self.estimators[h].speed for h in humans}
         plan = evasive_plan(now, self.dt, self.horizon, {d: x0[d] for d in drones},
                             vel, np.zeros(3) if ev is None else ev.velocity,

@@ -40,7 +40,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Dict, Mapping, Optional, Sequence, Tuple
+from typing import Callable, Dict, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -233,7 +233,9 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
                    accel: float, window_s: float, dt: float,
                    arena: Optional[Tuple[np.ndarray, np.ndarray]] = None,
                    hypotheses: Sequence[Tuple[int, Person]] = (),
-                   prefer_hypotheses: bool = False, relax: Sequence[float] = ()) -> Evasion:
+                   relax: Sequence[float] = (),
+                   accept: Optional[Callable[[np.ndarray], bool]] = None,
+                   tries: int = 8) -> Evasion:
     """Choose the common evasive velocity of the drones (see the module docstring).
 
     Parameters
@@ -253,10 +255,6 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
         Other predictions: ``(i, q)`` = ``people`` with entry ``i`` replaced
         by ``q`` (e.g. that person turns).  :attr:`Evasion.escapable` says
         whether each has a safe candidate.
-    prefer_hypotheses : bool
-        Among the candidates safe against ``people``, keep those whose
-        earliest keep-out entry under any hypothesis is latest before the
-        goal decides (the evasion leaves room for what people may do).
     relax : sequence of float
         Radius reductions (m, increasing) tried in turn while no candidate
         is safe: already inside the margin of a keep-out, every candidate
@@ -264,17 +262,23 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
         keeps most of the margin from one that touches the person; the
         first reduction with a safe candidate decides (``relaxed_m``).  If
         none has one, the choice is made with the full radii.
+    accept : callable, optional
+        ``accept(velocity) -> bool``, asked of the safe candidates in order of
+        their progress to the goals (at most ``tries`` of them): the first
+        accepted one wins (the planner asks whether the drones still have an
+        escape once they fly it); if none is, the closest to the goals.
+    tries : int
 
     Returns
     -------
     Evasion
     """
     full = _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena,
-                   hypotheses, prefer_hypotheses)
+                   hypotheses, accept, tries)
     for r in ([] if full.safe else relax):
         ev = _choose(drones, velocities, goals, [_shrunk(q, r) for q in people], speed, accel,
                      window_s, dt, arena, [(i, _shrunk(q, r)) for i, q in hypotheses],
-                     prefer_hypotheses)
+                     accept, tries)
         if ev.safe:
             return dataclasses.replace(ev, relaxed_m=float(r))
     return full
@@ -285,7 +289,7 @@ def _shrunk(person: Person, by: float) -> Person:
 
 
 def _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena, hypotheses,
-            prefer_hypotheses) -> Evasion:
+            accept, tries) -> Evasion:
     """:func:`choose_evasion` with the radii given (no relaxation)."""
     names = list(drones)
     p = np.array([drones[n] for n in names], float)                 # (D, 3)
@@ -308,10 +312,10 @@ def _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena
     safe = clearance >= 0
     if safe.any():
         idx = np.flatnonzero(safe)
-        if prefer_hypotheses and hyp_clear:
-            worst = np.min([_first_entry(c[idx]) for c in hyp_clear], axis=0)
-            idx = idx[worst == worst.max()]
-        best = int(idx[np.argmin(progress[idx])])
+        order = idx[np.argsort(progress[idx], kind="stable")]
+        best = int(order[0])
+        if accept is not None:
+            best = next((int(j) for j in order[:tries] if accept(cand[j].copy())), best)
     else:
         # the latest entry buys the next solves the most time; among equally late
         # ones (e.g. all at once: the drones are inside already) the least total
