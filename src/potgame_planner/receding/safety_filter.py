@@ -303,9 +303,18 @@ def _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena
     per = _entry_clearance(pos, list(people) + [q for _, q in hypotheses], times)  # (C, J, E)
     n = len(people)
     clear = per[:, :, :n].min(axis=2) if n else np.full(per.shape[:2], np.inf)
-    hyp_clear = [np.minimum(np.delete(per[:, :, :n], i, axis=2).min(axis=2, initial=np.inf),
-                            per[:, :, n + k]) for k, (i, _) in enumerate(hypotheses)]
-    escapable = all(bool((c.min(axis=1) >= 0).any()) for c in hyp_clear)
+    escapable = True
+    if hypotheses:
+        # per hypothesis: the window's worst clearance of the others (each replaced
+        # entry once) and of the hypothetical person, per candidate
+        worst = per.min(axis=1)                                      # (C, E)
+        others = {i: np.delete(worst[:, :n], i, axis=1).min(axis=1, initial=np.inf)
+                  for i in {i for i, _ in hypotheses}}
+        rows = np.array([i for i, _ in hypotheses])
+        own = worst[:, n:]                                           # (C, K)
+        # the worst over the window of min(a, b) is min(worst a, worst b)
+        per_hyp = np.minimum(np.stack([others[i] for i in rows], axis=1), own)   # (C, K)
+        escapable = bool(np.all((per_hyp >= 0).any(axis=0)))
     clearance = clear.min(axis=1)
     first_bad = _first_entry(clear)
     progress = np.linalg.norm(pos[:, :, -1, :] - g[None], axis=-1).sum(axis=1)
@@ -339,8 +348,10 @@ def _entry_clearance(pos: np.ndarray, people: Sequence[Person], times: np.ndarra
     hv = np.array([h.velocity for h in people], float)
     hr = np.array([h.radius for h in people], float)
     hpos = hp[None, :, :] + times[:, None, None] * hv[None, :, :]   # (J, H, 2)
-    diff = pos[:, :, :, None, :2] - hpos[None, None, :, :, :]       # (C, D, J, H, 2)
-    return (np.linalg.norm(diff, axis=-1) - hr).min(axis=1)
+    # per coordinate: ~4x faster than a norm over a trailing axis of 2
+    dx = pos[:, :, :, None, 0] - hpos[None, None, :, :, 0]          # (C, D, J, H)
+    dy = pos[:, :, :, None, 1] - hpos[None, None, :, :, 1]
+    return (np.sqrt(dx * dx + dy * dy) - hr).min(axis=1)
 
 
 def _first_entry(clear: np.ndarray) -> np.ndarray:
