@@ -25,6 +25,9 @@ from .result import PlanResult
 from .safety_filter import Evasion, Person, choose_evasion, evasive_plan, person_hypotheses
 from .solver import CertificateOutcome, LocalSolver, SolveRequest
 
+WALL_OVERSHOOT_M = 0.1
+"""How far (m) a drone may overshoot an evasion's stop at an arena wall (horizontal)."""
+
 # Solve tokens, unique in this process: one LocalSolver may serve several
 # planners one after another (the campaign), and certificates name the token.
 _TOKENS = itertools.count(1)
@@ -68,6 +71,12 @@ class RecedingPlanner:
         self.drones, self.humans = problem.drones, problem.humans
         self.spec, self.game, self.settings = problem.spec, problem.game, problem.settings
         self.arena = problem.arena
+        # the evasion stops the drones' centres at its box's walls, at once: the box
+        # shrunk by the body radius and the tracking's overshoot of such a stop
+        # (a few cm) keeps the bodies inside (the monitor's test)
+        inset = np.array([1.0, 1.0, 0.0]) * (cfg.drone_radius_m + WALL_OVERSHOOT_M)
+        self.evasion_arena = None if self.arena is None else (self.arena[0] + inset,
+                                                              self.arena[1] - inset)
         self.dt, self.horizon = self.game.dt, self.game.horizon
         # the warm start's new tail is rolled out through each agent's model
         self._step_functions = {a.name: a.dynamics.discrete(self.dt) for a in self.game.agents}
@@ -562,7 +571,8 @@ class RecedingPlanner:
         goals = {d: self.goals[d][:3] for d in positions}
         return choose_evasion(positions, velocities, goals, people, cfg.max_setpoint_speed_mps,
                               cfg.max_setpoint_accel_mps2, cfg.evasion_window_s, self.dt,
-                              self.arena, hypotheses, relax, accept)
+                              self.evasion_arena, hypotheses, relax, accept,
+                              tail_s=cfg.evasion_tail_s)
 
     def _evasion_relax(self) -> tuple:
         """The evasion's radius reductions (m, :func:`.safety_filter.choose_evasion`).
@@ -615,14 +625,14 @@ class RecedingPlanner:
             def accept(v):      # the evasion must leave the escape check's escape itself
                 return self._escapable_along(evasive_plan(
                     now, self.dt, self.horizon, {d: x0[d] for d in drones}, vel, v,
-                    cfg.max_setpoint_accel_mps2, {}, {}, self.arena), now, x0)
+                    cfg.max_setpoint_accel_mps2, {}, {}, self.evasion_arena), now, x0)
         ev = None if stop or not drones else self._choose_evasion(
             pos, vel, self._people(x0), relax=self._evasion_relax(), accept=accept)
         speeds = {h: self.estimators[h].speed for h in humans}
         plan = evasive_plan(now, self.dt, self.horizon, {d: x0[d] for d in drones},
                             vel, np.zeros(3) if ev is None else ev.velocity,
                             cfg.max_setpoint_accel_mps2, {h: x0[h] for h in humans}, speeds,
-                            self.arena)
+                            self.evasion_arena)
         return plan, ev
 
     def _enter_hover(self, now: float, reason: str) -> None:
