@@ -169,11 +169,6 @@ class PlannerConfig:
         ... and if any one walking person walks at up to this speed (m/s)
         in those headings (the velocity estimate lags a person who speeds
         up; 0 = not checked).
-    evasion_tail_s : float
-        After ``evasion_window_s`` the evasion and the escape check take the
-        drones to hold their last position for this long (s) while the people
-        walk on: a candidate that ends in a person's way (ahead of a faster
-        walker, pinned at a wall they walk to) is not safe (0 = off).
     evasion_checked : bool
         With ``escape_check_s``: the evasion flies the safe candidate closest
         to the goals that passes the escape check itself (``escape_check_s``
@@ -343,9 +338,6 @@ class PlannerConfig:
         "double"))
     escape_speed_mps: float = field(default=0.0, metadata=_doc(
         "escape check: a walking person may also speed up to this (m/s, 0 = no)", "double"))
-    evasion_tail_s: float = field(default=0.0, metadata=_doc(
-        "evasion and escape check: after the window the drones hold, people walk on this "
-        "long (s)", "double"))
     evasion_checked: bool = field(default=False, metadata=_doc(
         "evasion: prefer a safe candidate that passes the escape check itself", "bool"))
     evasion_graded_margin: bool = field(default=False, metadata=_doc(
@@ -533,7 +525,7 @@ _RULES = {
         "tol", "keepout_margin_m", "max_solve_time_s", "human_speed_tol_mps",
         "human_turn_rate_max", "human_min_speed_mps", "solve_delay_s", "certify_delay_s",
         "human_lookahead_s", "escape_check_s", "escape_turn_deg", "escape_speed_mps",
-        "drone_radius_m", "evasion_tail_s",
+        "drone_radius_m",
         "human_lookahead_min_speed_mps")},
     "setpoint_rate_hz": _streaming_rate,
     # each disc is a constraint row per drone, person and step

@@ -571,8 +571,7 @@ class RecedingPlanner:
         goals = {d: self.goals[d][:3] for d in positions}
         return choose_evasion(positions, velocities, goals, people, cfg.max_setpoint_speed_mps,
                               cfg.max_setpoint_accel_mps2, cfg.evasion_window_s, self.dt,
-                              self.evasion_arena, hypotheses, relax, accept,
-                              tail_s=cfg.evasion_tail_s)
+                              self.evasion_arena, hypotheses, relax, accept)
 
     def _evasion_relax(self) -> tuple:
         """The evasion's radius reductions (m, :func:`.safety_filter.choose_evasion`).

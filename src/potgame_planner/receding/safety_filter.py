@@ -235,7 +235,7 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
                    hypotheses: Sequence[Tuple[int, Person]] = (),
                    relax: Sequence[float] = (),
                    accept: Optional[Callable[[np.ndarray], bool]] = None,
-                   tries: int = 8, tail_s: float = 0.0) -> Evasion:
+                   tries: int = 8) -> Evasion:
     """Choose the common evasive velocity of the drones (see the module docstring).
 
     Parameters
@@ -268,22 +268,17 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
         accepted one wins (the planner asks whether the drones still have an
         escape once they fly it); if none is, the closest to the goals.
     tries : int
-    tail_s : float
-        After the window the drones are taken to hold their last position
-        for this long (s) while the people walk on, scored like the window
-        (at twice its step): a candidate that ends in a person's way (ahead
-        of a faster walker, or pinned at a wall they walk to) is not safe.
 
     Returns
     -------
     Evasion
     """
     full = _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena,
-                   hypotheses, accept, tries, tail_s)
+                   hypotheses, accept, tries)
     for r in ([] if full.safe else relax):
         ev = _choose(drones, velocities, goals, [_shrunk(q, r) for q in people], speed, accel,
                      window_s, dt, arena, [(i, _shrunk(q, r)) for i, q in hypotheses],
-                     accept, tries, tail_s)
+                     accept, tries)
         if ev.safe:
             return dataclasses.replace(ev, relaxed_m=float(r))
     return full
@@ -294,7 +289,7 @@ def _shrunk(person: Person, by: float) -> Person:
 
 
 def _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena, hypotheses,
-            accept, tries, tail_s) -> Evasion:
+            accept, tries) -> Evasion:
     """:func:`choose_evasion` with the radii given (no relaxation)."""
     names = list(drones)
     p = np.array([drones[n] for n in names], float)                 # (D, 3)
@@ -304,10 +299,6 @@ def _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena
     times = np.arange(0.0, window_s + 1e-9, dt)                     # (J,)
     # every drone ramps to the same candidate velocity: (C, D, J, 3)
     pos = rigid_paths(p, v0, cand, times, accel, arena)
-    if tail_s > 0:          # the drones hold their last position, the people walk on
-        tail = times[-1] + np.arange(2 * dt, tail_s + 1e-9, 2 * dt)
-        pos = np.concatenate([pos, np.repeat(pos[:, :, -1:, :], len(tail), axis=2)], axis=2)
-        times = np.concatenate([times, tail])
     # one distance table for every person entry, nominal and hypothetical
     per = _entry_clearance(pos, list(people) + [q for _, q in hypotheses], times)  # (C, J, E)
     n = len(people)
