@@ -8,6 +8,7 @@ import pytest
 
 from potgame_planner.estimation import PoseSample, yaw_to_quaternion
 from potgame_planner.receding import PlannerConfig, RecedingPlanner, SolveOutcome
+from potgame_planner.receding.planner import WALL_OVERSHOOT_M
 from potgame_planner.receding.safety_filter import (Person, choose_evasion, evasive_plan,
                                                     person_hypotheses, ramp,
                                                     rigid_paths)
@@ -476,3 +477,55 @@ def test_relaxed_evasion_keeps_what_it_can_of_the_margin():
         w = half[0].position + t[:, None] * half[0].velocity
         gap = min(np.linalg.norm(paths[i, :, :2] - w, axis=1).min() for i in range(2))
         assert (gap >= half[0].radius) == ok, (ev, gap)
+
+
+def test_accept_picks_the_first_accepted_safe_candidate_in_order_of_progress():
+    drones, still = _pair(), {n: np.zeros(3) for n in ("cf1", "cf2")}
+    goals = {n: p + [4.0, 0, 0] for n, p in drones.items()}
+    far = [Person(np.array([0.0, 8.0]), np.array([0.0, 0.5]), RADIUS + 0.15)]
+    asked = []
+
+    def not_straight_on(v):
+        asked.append(v.copy())
+        return v[0] < 1.0                    # refuse the best one: straight to the goal
+    ev = choose_evasion(drones, still, goals, far, 1.2, 3.0, 2.0, 0.1, accept=not_straight_on)
+    assert ev.safe and np.allclose(ev.velocity, asked[-1])    # the first one accepted ...
+    assert asked[0][0] == pytest.approx(1.2)                   # ... asked after the best
+    assert all(v[0] >= 1.0 for v in asked[:-1]) and ev.velocity[0] < 1.0
+    nobody = choose_evasion(drones, still, goals, far, 1.2, 3.0, 2.0, 0.1,
+                            accept=lambda v: False, tries=3)
+    assert nobody.velocity[0] == pytest.approx(1.2)          # none accepted: the best
+
+
+def test_the_evasion_asks_the_escape_check_of_its_candidates(rod_two_humans, monkeypatch):
+    """With ``evasion_checked`` every evasion candidate it flies is first put
+    through the escape check (the planner's own ``_escapable_along``)."""
+    spec = _one_walker(rod_two_humans, HEAD_ON["start"], HEAD_ON["heading"])
+    calls = []
+    for checked in (False, True):
+        pl = RecedingPlanner(spec, PlannerConfig(evasive_fallback=True, evasion_checked=checked,
+                                                 escape_turn_deg=135.0, certify=False),
+                             solver=_Failing())
+        orig = pl._escapable_along
+        monkeypatch.setattr(pl, "_escapable_along",
+                            lambda *a, **k: calls.append(checked) or orig(*a, **k))
+        assert _walk(pl, spec, 0.0, 3, **HEAD_ON).mode == "evade"
+    assert False not in calls and calls.count(True) >= 3
+
+
+def test_an_evasion_to_the_wall_keeps_the_drones_bodies_inside(rod_two_humans):
+    """The walker comes head-on slightly left of the pair; the arena's wall is
+    0.2 m to the pair's right.  Stopping the centres at the wall (the first
+    version) would put the bodies (0.06 m) through it on the stop's
+    overshoot: the evasion's box is inset by both."""
+    spec = _with_arena(_one_walker(rod_two_humans, (-0.2, 0.35), math.pi),
+                       (-3.0, -0.45, 0.5), (3.0, 2.0, 2.0))
+    pl = RecedingPlanner(spec, PlannerConfig(evasive_fallback=True, certify=False),
+                         solver=_Failing())
+    inset = pl.config.drone_radius_m + WALL_OVERSHOOT_M
+    lowest = np.inf
+    for n in range(1, 8):
+        res = _walk(pl, spec, 0.0, n, speed=1.2, heading=math.pi, start=(-0.2, 0.35))
+        assert res.mode == "evade"
+        lowest = min(lowest, min(res.plan.states[d][:, 1].min() for d in ("cf1", "cf2")))
+    assert lowest >= -0.45 + inset - 1e-9
