@@ -53,7 +53,11 @@ Every person starts (and stands until their delay ends) at least
 ``min_start_distance_m`` (preset, default 3 m) from every drone: a start
 closer than that is moved back along the first leg of the walk, and the
 delay shortened by the extra walking time.  Speeds are 0.3-1.5 m/s
-(the simulator's limit is 1.5 m/s).
+(the simulator's limit is 1.5 m/s).  Every start from standing (the delay's
+end, each pause's end) accelerates at ``START_ACCEL_MPS2`` (2 m/s^2,
+:func:`accelerate`) instead of jumping to speed (changed in session 4 of
+issue 9: an instant 0 -> 1.3 m/s start next to a passing drone is not
+escapable within a planning cycle, and no person starts so).
 """
 from __future__ import annotations
 

@@ -388,6 +388,7 @@ def test_the_escape_check_also_covers_a_person_who_stops_where_they_are(rod_two_
     ``evade_stopping_people`` the plan is refused."""
     spec = _one_walker(rod_two_humans, (-0.8, -0.2), math.pi / 2)
     pl = RecedingPlanner(spec, PlannerConfig(evasive_fallback=True, evade_stopping_people=stop,
+                                             escape_turn_deg=0.0, escape_speed_mps=0.0,
                                              human_filter_tau_s=1e-3, certify=False),
                          solver=_Straight())
     res = _walk(pl, spec, 0.0, 2, speed=1.5, heading=math.pi / 2, start=(-0.8, -0.2))
@@ -446,8 +447,9 @@ def test_the_escape_check_covers_a_person_who_turns_or_speeds_up(rod_two_humans,
     spec = _one_walker(rod_two_humans, start, heading)
     modes = {}
     for on in (False, True):
+        off = {"escape_turn_deg": 0.0, "escape_speed_mps": 0.0}
         pl = RecedingPlanner(spec, PlannerConfig(evasive_fallback=True, human_filter_tau_s=1e-3,
-                                                 certify=False, **(field if on else {})),
+                                                 certify=False, **{**off, **(field if on else {})}),
                              solver=_Straight())
         res = _walk(pl, spec, 0.0, 2, speed=speed, heading=heading, start=start)
         modes[on] = (res.mode, pl.status()["no_escape_refused"])

@@ -25,6 +25,15 @@ current velocity to the candidate:
    at once, and the worst-case clearance, set by the present, ties them
    all).
 
+Three refinements (issue 9, session 4): ``relax`` (no candidate clear of
+the margin-inflated keep-outs -> the same choice with smaller radii, down
+to physical contact, before the latest-entry rule: once the drones are
+inside the margin, every candidate "enters at once"); ``hypotheses``
+(other predictions of one person each, :func:`person_hypotheses`: turns,
+speeding up; :attr:`Evasion.escapable` says whether each has an escape of
+its own, which the planner's escape check requires); ``accept`` (the
+planner asks whether a candidate still leaves that escape once flown).
+
 Scoring by the window's minimum clearance alone (the first version) let
 the drones run ahead of a group walking slightly faster than they fly:
 the gap closes slowly, so the worst clearance over the window looked
