@@ -12,7 +12,16 @@ latency: measured            # the solve's wall time (fixed:SECONDS for identica
 nominal_drone_speed_mps: 0.8 # people are timed to meet the drones flying at this speed
 min_start_distance_m: 3.0    # every person starts at least this far from every drone
 gallery: 8                   # worst episodes drawn in OUT/gallery/
-planner: {}                  # planner_node's defaults (PlannerConfig fields override them)
+# planner_node's defaults plus the session-4 safety fields (docs/safety.md,
+# "Session 4 changes"): the escape check's person hypotheses, the graded
+# evasion margin and the checked evasion.  Not yet planner_node's defaults:
+# with them every head-on flight of test_campaign_ros_replay.py evades, which
+# that test's lockstep/ROS agreement premise ("only planned cycles") excludes.
+planner:
+  escape_turn_deg: 135.0
+  escape_speed_mps: 1.5
+  evasion_graded_margin: true
+  evasion_checked: true
 drones: {start_xy_m: 0.2, start_z_m: 0.1, goal_xy_m: 0.2, goal_z_m: 0.1}
 disturbance: {probability: 0.2, gust_std_n: [0.0, 0.02], gust_tau_s: 0.5,
               pose_noise_std_m: [0.0, 0.005], yaw_noise_std_rad: [0.0, 0.01]}
