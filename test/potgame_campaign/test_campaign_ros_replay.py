@@ -76,7 +76,9 @@ FLIGHTS = {
                               "approach_m": [3.0, 3.0], "meet_offset_s": [-1.0, -1.0],
                               "speed_mps": [1.5, 1.5]},
                  {"nominal_drone_speed_mps": 1.6}, 17),
-    "overtaking": ("overtaking", {"behind_m": [3.0, 3.0], "speed_mps": [1.35, 1.35],
+    # 1.45 m/s: people now get up to speed at 2 m/s^2 (families.accelerate); at
+    # 1.35 m/s the walker no longer caught up before the drones arrived
+    "overtaking": ("overtaking", {"behind_m": [3.0, 3.0], "speed_mps": [1.45, 1.45],
                                   "start_delay_s": [0.0, 0.0]}, {}, 0),
 }
 AGREEMENT = ("head_on", "standing")
