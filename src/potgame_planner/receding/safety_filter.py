@@ -186,9 +186,8 @@ def person_hypotheses(velocity: np.ndarray, turn_deg: float, speed_mps: float,
 
     A person who walks (estimated speed at least ``min_speed_mps``) may
     turn by up to ``turn_deg`` either way (in steps of at most 45 deg), and
-    may walk at up to ``speed_mps`` (the estimate lags a person who speeds
-    up or starts walking; the sim's walkers change speed at once), in every
-    one of those headings.  The constant-velocity estimate itself is not
+    may walk at up to ``speed_mps`` (the velocity estimate lags a person
+    who speeds up or starts walking), in every one of those headings.  The constant-velocity estimate itself is not
     in the list; a standing person has no hypotheses (where they would
     start walking to is not observable).
 
@@ -277,6 +276,7 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
         accepted one wins (the planner asks whether the drones still have an
         escape once they fly it); if none is, the closest to the goals.
     tries : int
+        At most this many candidates are asked.
 
     Returns
     -------
