@@ -53,7 +53,11 @@ Every person starts (and stands until their delay ends) at least
 ``min_start_distance_m`` (preset, default 3 m) from every drone: a start
 closer than that is moved back along the first leg of the walk, and the
 delay shortened by the extra walking time.  Speeds are 0.3-1.5 m/s
-(the simulator's limit is 1.5 m/s).
+(the simulator's limit is 1.5 m/s).  Every start from standing (the delay's
+end, each pause's end) accelerates at ``START_ACCEL_MPS2`` (2 m/s^2,
+:func:`accelerate`) instead of jumping to speed (changed in session 4 of
+issue 9: an instant 0 -> 1.3 m/s start next to a passing drone is not
+escapable within a planning cycle, and no person starts so).
 """
 from __future__ import annotations
 
@@ -95,6 +99,12 @@ INTEGER_PARAMS = {"pauses", "size", "count"}
 
 MAX_SPEED_MPS = 1.5
 """The fastest scripted walk (the simulator's limit)."""
+
+START_ACCEL_MPS2 = 2.0
+"""How fast a standing person gets up to walking speed (m/s^2; see :func:`accelerate`)."""
+
+_RAMP_KNOTS = 4
+"""Linear pieces of each start-up (a TimedPath is piecewise linear)."""
 
 
 @dataclass(frozen=True)
@@ -182,6 +192,57 @@ def _keep_away(points: np.ndarray, delay: float, speed: float, c: Corridor):
     return pts, delay, extra
 
 
+def accelerate(path: TimedPath, accel_mps2: float = START_ACCEL_MPS2) -> TimedPath:
+    """``path`` with every start from standing (the first leg, each leg after a
+    pause) at constant acceleration ``accel_mps2`` instead of a jump to speed.
+
+    No person goes from standing to 1.5 m/s in an instant (the walks of the
+    first campaigns did); 2 m/s^2 is brisk (0 -> 1.5 m/s in 0.75 s, over
+    0.56 m).  The start-up is a parabola in ``_RAMP_KNOTS`` linear pieces
+    beginning when the walk began (the delay's end, the pause's end); the
+    rest of the walk comes later by the time it loses (``v / (2 a)``, at
+    most 0.375 s per start).  Legs after a walking knot (turns) are
+    unchanged.
+
+    Parameters
+    ----------
+    path : TimedPath
+    accel_mps2 : float
+        Acceleration (> 0) of each start-up.
+
+    Returns
+    -------
+    TimedPath
+    """
+    T, P = path.times, path.points
+    times, knots = [float(T[0])], [P[0].copy()]
+    lag = 0.0                   # by how much the knots after a start-up come later
+    for k in range(1, len(T)):
+        d = P[k] - P[k - 1]
+        length = float(np.hypot(*d))
+        standing_before = k == 1 or float(np.hypot(*(P[k - 1] - P[k - 2]))) == 0.0
+        if length == 0.0 or not standing_before:
+            times.append(float(T[k]) + lag)
+            knots.append(P[k].copy())
+            continue
+        v = length / float(T[k] - T[k - 1])
+        ramp = min(v * v / (2.0 * accel_mps2), length)        # m of start-up
+        tau = math.sqrt(2.0 * ramp / accel_mps2)               # s of start-up
+        start = times[-1]
+        u = d / length
+        for i in range(1, _RAMP_KNOTS + 1):
+            ti = tau * i / _RAMP_KNOTS
+            times.append(start + ti)
+            knots.append(P[k - 1] + 0.5 * accel_mps2 * ti * ti * u)
+        if length - ramp > 1e-9:
+            times.append(start + tau + (length - ramp) / v)
+            knots.append(P[k].copy())
+        else:
+            knots[-1] = P[k].copy()
+        lag += tau + (length - ramp) / v - length / v
+    return TimedPath(times, knots)
+
+
 def _meeting_delay(c: Corridor, along: float, walk_m: float, speed: float,
                    offset: float) -> float:
     return max(0.0, along / c.speed_mps + offset - walk_m / speed)
@@ -204,7 +265,7 @@ def _finish(family: str, p: dict, pts, speed: float, delay: float, c: Corridor,
         p["moved_back_m"] = round(extra, 3)
     p["start_delay_s"] = round(delay, 6)
     return Person(family, {k: (round(v, 6) if isinstance(v, float) else v)
-                           for k, v in p.items()}, walk(pts, speed, delay, pauses))
+                           for k, v in p.items()}, accelerate(walk(pts, speed, delay, pauses)))
 
 
 def crossing(rng, ranges, c: Corridor) -> List[Person]:
@@ -300,8 +361,8 @@ def group(rng, ranges, c: Corridor) -> List[Person]:
     p["start_delay_s"] = round(delay, 6)
     params = {k: (round(x, 6) if isinstance(x, float) else x) for k, x in p.items()}
     return [Person("group", dict(params, member=k),
-                   walk([start + o * side, cross + o * side, cross + 3.0 * heading + o * side],
-                        v, delay))
+                   accelerate(walk([start + o * side, cross + o * side,
+                                    cross + 3.0 * heading + o * side], v, delay)))
             for k, o in enumerate(offsets)]
 
 

@@ -161,6 +161,32 @@ class PlannerConfig:
         walking on at constant velocity, and stopping where they are now
         (people stop abruptly, e.g. at a point of the corridor; the OCP's
         ``bounded`` prediction never slows down).
+    escape_turn_deg : float
+        The escape check also requires an escape if any one walking person
+        turns now by up to this much (deg) either way, in steps of at most
+        45 deg (people turn abruptly; 0 = not checked).
+    escape_speed_mps : float
+        ... and if any one walking person walks at up to this speed (m/s)
+        in those headings (the velocity estimate lags a person who speeds
+        up; 0 = not checked).
+    evasion_checked : bool
+        With ``escape_check_s``: the evasion flies the safe candidate closest
+        to the goals that passes the escape check itself (``escape_check_s``
+        along it, every hypothesis still has an escape), trying up to 8 in
+        order of progress; if none passes, the closest to the goals (as
+        without it).  Else an evasion can lead the drones, each cycle, further
+        into a place a turning person traps them.
+    evasion_graded_margin : bool
+        When no evasion candidate stays clear of the keep-outs inflated by
+        ``keepout_margin_m``, the evasion tries half that margin (the escape
+        check's), then ``drone_radius_m`` (physical contact), before
+        choosing the latest entry; without it a drone already inside the full
+        margin scores every candidate as "inside".
+    drone_radius_m : float
+        The drones' horizontal body radius (m; a Crazyflie's rotors reach
+        about 0.06 m from its centre): contact with a person begins at the
+        keep-out radius plus this; the evasion keeps the centres this much
+        plus ``planner.WALL_OVERSHOOT_M`` inside the arena's walls.
     evasive_guess : bool
         When the warm-started solve fails and people are present, solve once
         more from the evasive plan as the initial guess (the side of the
@@ -308,6 +334,18 @@ class PlannerConfig:
         "(0 = off)", "double"))
     evade_stopping_people: bool = field(default=True, metadata=_doc(
         "evasion and escape check: every walking person may also stop where they are", "bool"))
+    escape_turn_deg: float = field(default=0.0, metadata=_doc(
+        "escape check: a walking person may also turn by up to this much (deg, 0 = no)",
+        "double"))
+    escape_speed_mps: float = field(default=0.0, metadata=_doc(
+        "escape check: a walking person may also speed up to this (m/s, 0 = no)", "double"))
+    evasion_checked: bool = field(default=False, metadata=_doc(
+        "evasion: prefer a safe candidate that passes the escape check itself", "bool"))
+    evasion_graded_margin: bool = field(default=False, metadata=_doc(
+        "evasion: no candidate clear by the full margin -> try half of it, then the "
+        "drone radius", "bool"))
+    drone_radius_m: float = field(default=0.06, metadata=_doc(
+        "the drones' horizontal body radius (m): the evasion's last clearance", "double"))
     evasive_guess: bool = field(default=False, metadata=_doc(
         "a failed solve is retried once from the evasive plan as initial guess", "bool"))
     human_speed_tol_mps: float = field(default=0.1, metadata=_doc(
@@ -487,7 +525,8 @@ _RULES = {
     **{name: _nonneg for name in (
         "tol", "keepout_margin_m", "max_solve_time_s", "human_speed_tol_mps",
         "human_turn_rate_max", "human_min_speed_mps", "solve_delay_s", "certify_delay_s",
-        "human_lookahead_s", "escape_check_s",
+        "human_lookahead_s", "escape_check_s", "escape_turn_deg", "escape_speed_mps",
+        "drone_radius_m",
         "human_lookahead_min_speed_mps")},
     "setpoint_rate_hz": _streaming_rate,
     # each disc is a constraint row per drone, person and step

@@ -22,8 +22,11 @@ from .components import failed_agents
 from .config import PlannerConfig, PlannerConfigError
 from .problem import build_problem
 from .result import PlanResult
-from .safety_filter import Person, choose_evasion, evasive_plan
+from .safety_filter import Evasion, Person, choose_evasion, evasive_plan, person_hypotheses
 from .solver import CertificateOutcome, LocalSolver, SolveRequest
+
+WALL_OVERSHOOT_M = 0.1
+"""How far (m) a drone may overshoot an evasion's stop at an arena wall (horizontal)."""
 
 # Solve tokens, unique in this process: one LocalSolver may serve several
 # planners one after another (the campaign), and certificates name the token.
@@ -68,6 +71,12 @@ class RecedingPlanner:
         self.drones, self.humans = problem.drones, problem.humans
         self.spec, self.game, self.settings = problem.spec, problem.game, problem.settings
         self.arena = problem.arena
+        # the evasion stops the drones' centres at its box's walls, at once: the box
+        # shrunk by the body radius and the tracking's overshoot of such a stop
+        # (a few cm) keeps the bodies inside (the monitor's test)
+        inset = np.array([1.0, 1.0, 0.0]) * (cfg.drone_radius_m + WALL_OVERSHOOT_M)
+        self.evasion_arena = None if self.arena is None else (self.arena[0] + inset,
+                                                              self.arena[1] - inset)
         self.dt, self.horizon = self.game.dt, self.game.horizon
         # the warm start's new tail is rolled out through each agent's model
         self._step_functions = {a.name: a.dynamics.discrete(self.dt) for a in self.game.agents}
@@ -495,14 +504,8 @@ class RecedingPlanner:
         cfg = self.config
         if not (cfg.evasive_fallback and cfg.escape_check_s > 0 and self.humans):
             return False
-        t = min(now + cfg.escape_check_s, plan.end)
-        ahead = {d: sample(plan, d, t) for d in self.drones}
-        # half the margin: a plan may touch its keep-outs (to solver tolerance),
-        # and from the boundary of the full margin no escape is ever "strictly" clear
-        later = self._choose_evasion({d: sp.position for d, sp in ahead.items()},
-                                     {d: sp.velocity for d, sp in ahead.items()},
-                                     self._people(x0, t - now, 0.5 * cfg.keepout_margin_m))
-        if later.safe:
+        ok, later, t = self._escapable_along(plan, now, x0, detail=True)
+        if ok:
             return False
         evasion, ev = self._evasion(now, x0)
         if not ev.safe:                 # no escape either way: the solved plan is the best bet
@@ -514,6 +517,37 @@ class RecedingPlanner:
                         f"after {later.violation_s:.2f} s at best); evading at "
                         f"{np.linalg.norm(ev.velocity):.2f} m/s")
         return True
+
+    def _escapable_along(self, plan: Plan, now: float, x0, detail: bool = False):
+        """Whether the drones, ``escape_check_s`` along ``plan``, still have an escape.
+
+        Returns the verdict, or with ``detail`` ``(verdict, Evasion, time)``.
+        """
+        t = min(now + self.config.escape_check_s, plan.end)
+        ahead = {d: sample(plan, d, t) for d in self.drones}
+        later = self._escape_later(x0, t - now, ahead)
+        ok = later.safe and later.escapable
+        return (ok, later, t) if detail else ok
+
+    def _escape_later(self, x0, ahead_s: float, ahead) -> Evasion:
+        """The best escape from the plan's setpoints ``ahead`` (``ahead_s`` from now).
+
+        Checked against the constant-velocity people and, with
+        ``escape_turn_deg`` / ``escape_speed_mps``, against every
+        hypothesis of :func:`.safety_filter.person_hypotheses` of one
+        person at a time (that person switches now; the others walk on):
+        the next cycles re-plan once a switch is seen, so each hypothesis
+        needs an escape of its own.  Returns the constant-velocity
+        :class:`Evasion` (``escapable``: every hypothesis has an escape).
+        """
+        cfg = self.config
+        pos = {d: sp.position for d, sp in ahead.items()}
+        vel = {d: sp.velocity for d, sp in ahead.items()}
+        # half the margin: a plan may touch its keep-outs (to solver tolerance),
+        # and from the boundary of the full margin no escape is ever "strictly" clear
+        margin = 0.5 * cfg.keepout_margin_m
+        return self._choose_evasion(pos, vel, self._people(x0, ahead_s, margin),
+                                    self._hypotheses(x0, ahead_s, margin))
 
     def _people(self, x0, ahead_s: float = 0.0, margin: float | None = None) -> list:
         """Every person as the evasion predicts them, ``ahead_s`` (s) from the poses ``x0``.
@@ -531,12 +565,46 @@ class RecedingPlanner:
                 out.append(Person(p, np.zeros(2), r))    # ... or stops where they are
         return out
 
-    def _choose_evasion(self, positions, velocities, people):
+    def _choose_evasion(self, positions, velocities, people, hypotheses=(), relax=(),
+                        accept=None):
         cfg = self.config
         goals = {d: self.goals[d][:3] for d in positions}
         return choose_evasion(positions, velocities, goals, people, cfg.max_setpoint_speed_mps,
                               cfg.max_setpoint_accel_mps2, cfg.evasion_window_s, self.dt,
-                              self.arena)
+                              self.evasion_arena, hypotheses, relax, accept)
+
+    def _evasion_relax(self) -> tuple:
+        """The evasion's radius reductions (m, :func:`.safety_filter.choose_evasion`).
+
+        With ``evasion_graded_margin``: down to the escape check's half
+        margin, then to the drones' body radius (contact), so a drone already
+        inside the full margin still keeps as much as it can.
+        """
+        cfg = self.config
+        if not cfg.evasion_graded_margin:
+            return ()
+        m = cfg.keepout_margin_m
+        return tuple(sorted({m - 0.5 * m, m - min(cfg.drone_radius_m, m)} - {0.0}))
+
+    def _hypotheses(self, x0, ahead_s: float = 0.0, margin: float | None = None) -> list:
+        """Each hypothesis of :func:`.safety_filter.person_hypotheses` as ``(i, Person)``.
+
+        ``i`` indexes that person's walking-on entry in :meth:`_people`
+        (same arguments), which the hypothesis replaces (the others walk
+        on); empty when ``escape_turn_deg`` and ``escape_speed_mps`` are off.
+        """
+        cfg = self.config
+        margin = cfg.keepout_margin_m if margin is None else margin
+        out, i = [], 0
+        for h in self.humans:
+            p, v = np.asarray(x0[h][:2], float), self.estimators[h].velocity
+            r = self.keepout.get(h, 0.0) + margin
+            for w in person_hypotheses(v, cfg.escape_turn_deg, cfg.escape_speed_mps,
+                                       cfg.human_min_speed_mps):
+                out.append((i, Person(p + ahead_s * w, w, r)))
+            # the layout of _people: walking on, then (optionally) stopping
+            i += 2 if cfg.evade_stopping_people and float(np.linalg.norm(v)) > 0.0 else 1
+        return out
 
     def _evasion(self, now: float, x0, drones=None, humans=None, stop: bool = False):
         """The evasive plan from the initial states ``x0`` and its :class:`Evasion`.
@@ -551,12 +619,19 @@ class RecedingPlanner:
         vel = {d: (self._last_setpoints[d].velocity if d in self._last_setpoints
                    else np.zeros(3)) for d in drones}
         pos = {d: np.asarray(x0[d][:3], float) for d in drones}
-        ev = None if stop or not drones else self._choose_evasion(pos, vel, self._people(x0))
+        accept = None
+        if cfg.evasion_checked and cfg.escape_check_s > 0 and set(drones) == set(self.drones):
+            def accept(v):      # the evasion must leave the escape check's escape itself
+                return self._escapable_along(evasive_plan(
+                    now, self.dt, self.horizon, {d: x0[d] for d in drones}, vel, v,
+                    cfg.max_setpoint_accel_mps2, {}, {}, self.evasion_arena), now, x0)
+        ev = None if stop or not drones else self._choose_evasion(
+            pos, vel, self._people(x0), relax=self._evasion_relax(), accept=accept)
         speeds = {h: self.estimators[h].speed for h in humans}
         plan = evasive_plan(now, self.dt, self.horizon, {d: x0[d] for d in drones},
                             vel, np.zeros(3) if ev is None else ev.velocity,
                             cfg.max_setpoint_accel_mps2, {h: x0[h] for h in humans}, speeds,
-                            self.arena)
+                            self.evasion_arena)
         return plan, ev
 
     def _enter_hover(self, now: float, reason: str) -> None:

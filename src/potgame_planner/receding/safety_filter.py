@@ -25,6 +25,15 @@ current velocity to the candidate:
    at once, and the worst-case clearance, set by the present, ties them
    all).
 
+Three refinements (issue 9, session 4): ``relax`` (no candidate clear of
+the margin-inflated keep-outs -> the same choice with smaller radii, down
+to physical contact, before the latest-entry rule: once the drones are
+inside the margin, every candidate "enters at once"); ``hypotheses``
+(other predictions of one person each, :func:`person_hypotheses`: turns,
+speeding up; :attr:`Evasion.escapable` says whether each has an escape of
+its own, which the planner's escape check requires); ``accept`` (the
+planner asks whether a candidate still leaves that escape once flown).
+
 Scoring by the window's minimum clearance alone (the first version) let
 the drones run ahead of a group walking slightly faster than they fly:
 the gap closes slowly, so the worst clearance over the window looked
@@ -37,9 +46,10 @@ from like a solved plan.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Dict, Mapping, Optional, Sequence, Tuple
+from typing import Callable, Dict, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -81,12 +91,21 @@ class Evasion:
     violation_s : float
         When (s from now) the chosen motion first enters a keep-out
         (``inf`` if never within the window).
+    escapable : bool
+        Every hypothesis given to :func:`choose_evasion` has some candidate
+        of its own that stays out of every keep-out over the window (``True``
+        without hypotheses).
+    relaxed_m : float
+        By how much (m) every keep-out radius was reduced for the scores
+        above (0 = the radii given; see ``relax`` of :func:`choose_evasion`).
     """
 
     velocity: np.ndarray
     clearance_m: float
     safe: bool
     violation_s: float = math.inf
+    escapable: bool = True
+    relaxed_m: float = 0.0
 
 
 def ramp(v0: np.ndarray, v: np.ndarray, times: np.ndarray, accel: float) -> np.ndarray:
@@ -161,6 +180,51 @@ def rigid_paths(positions: np.ndarray, velocities: np.ndarray, targets: np.ndarr
     return pos
 
 
+def person_hypotheses(velocity: np.ndarray, turn_deg: float, speed_mps: float,
+                      min_speed_mps: float) -> list:
+    """Other velocities a walking person may switch to now (m/s, world), shape (2,) each.
+
+    A person who walks (estimated speed at least ``min_speed_mps``) may
+    turn by up to ``turn_deg`` either way (in steps of at most 45 deg), and
+    may walk at up to ``speed_mps`` (the velocity estimate lags a person
+    who speeds up or starts walking), in every one of those headings.  The constant-velocity estimate itself is not
+    in the list; a standing person has no hypotheses (where they would
+    start walking to is not observable).
+
+    Parameters
+    ----------
+    velocity : ndarray (2,)
+        The estimated velocity (m/s).
+    turn_deg : float
+        Largest turn (deg, >= 0; 0 = none).
+    speed_mps : float
+        Largest speed (m/s; at most the estimate = no speed-up).
+    min_speed_mps : float
+        Below this estimated speed the person stands.
+
+    Returns
+    -------
+    list of ndarray (2,)
+    """
+    v = np.asarray(velocity, float)
+    s = float(np.hypot(*v))
+    if s < min_speed_mps or s == 0.0:
+        return []
+    heading = math.atan2(v[1], v[0])
+    steps = int(math.ceil(turn_deg / 45.0 - 1e-9)) if turn_deg > 0 else 0
+    turns = [0.0] + [sign * turn_deg * k / steps for k in range(1, steps + 1)
+                     for sign in (1.0, -1.0)]
+    speeds = [s] + ([speed_mps] if speed_mps > s else [])
+    out = []
+    for a in turns:
+        for sp in speeds:
+            if a == 0.0 and sp == s:
+                continue                    # the estimate itself
+            th = heading + math.radians(a)
+            out.append(np.array([sp * math.cos(th), sp * math.sin(th)]))
+    return out
+
+
 def candidate_velocities(speed: float, directions: int = 16,
                          fractions: Sequence[float] = (1.0, 0.5)) -> np.ndarray:
     """Standing still plus ``directions`` headings at each speed fraction, shape (C, 3)."""
@@ -175,7 +239,11 @@ def candidate_velocities(speed: float, directions: int = 16,
 def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np.ndarray],
                    goals: Mapping[str, np.ndarray], people: Sequence[Person], speed: float,
                    accel: float, window_s: float, dt: float,
-                   arena: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> Evasion:
+                   arena: Optional[Tuple[np.ndarray, np.ndarray]] = None,
+                   hypotheses: Sequence[Tuple[int, Person]] = (),
+                   relax: Sequence[float] = (),
+                   accept: Optional[Callable[[np.ndarray], bool]] = None,
+                   tries: int = 8) -> Evasion:
     """Choose the common evasive velocity of the drones (see the module docstring).
 
     Parameters
@@ -191,11 +259,47 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
         Prediction window and its time step (s).
     arena : (ndarray (3,), ndarray (3,)), optional
         Lower and upper corner of the box every drone must stay in (m).
+    hypotheses : sequence of (int, Person)
+        Other predictions: ``(i, q)`` = ``people`` with entry ``i`` replaced
+        by ``q`` (e.g. that person turns).  :attr:`Evasion.escapable` says
+        whether each has a safe candidate.
+    relax : sequence of float
+        Radius reductions (m, increasing) tried in turn while no candidate
+        is safe: already inside the margin of a keep-out, every candidate
+        "enters at once" and the full radii no longer tell a candidate that
+        keeps most of the margin from one that touches the person; the
+        first reduction with a safe candidate decides (``relaxed_m``).  If
+        none has one, the choice is made with the full radii.
+    accept : callable, optional
+        ``accept(velocity) -> bool``, asked of the safe candidates in order of
+        their progress to the goals (at most ``tries`` of them): the first
+        accepted one wins (the planner asks whether the drones still have an
+        escape once they fly it); if none is, the closest to the goals.
+    tries : int
+        At most this many candidates are asked.
 
     Returns
     -------
     Evasion
     """
+    full = _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena,
+                   hypotheses, accept, tries)
+    for r in ([] if full.safe else relax):
+        ev = _choose(drones, velocities, goals, [_shrunk(q, r) for q in people], speed, accel,
+                     window_s, dt, arena, [(i, _shrunk(q, r)) for i, q in hypotheses],
+                     accept, tries)
+        if ev.safe:
+            return dataclasses.replace(ev, relaxed_m=float(r))
+    return full
+
+
+def _shrunk(person: Person, by: float) -> Person:
+    return Person(person.position, person.velocity, person.radius - by)
+
+
+def _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena, hypotheses,
+            accept, tries) -> Evasion:
+    """:func:`choose_evasion` with the radii given (no relaxation)."""
     names = list(drones)
     p = np.array([drones[n] for n in names], float)                 # (D, 3)
     v0 = np.array([velocities[n] for n in names], float)            # (D, 3)
@@ -204,23 +308,32 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
     times = np.arange(0.0, window_s + 1e-9, dt)                     # (J,)
     # every drone ramps to the same candidate velocity: (C, D, J, 3)
     pos = rigid_paths(p, v0, cand, times, accel, arena)
-    if people:
-        hp = np.array([h.position for h in people], float)          # (H, 2)
-        hv = np.array([h.velocity for h in people], float)
-        hr = np.array([h.radius for h in people], float)
-        hpos = hp[None, :, :] + times[:, None, None] * hv[None, :, :]   # (J, H, 2)
-        diff = pos[:, :, :, None, :2] - hpos[None, None, :, :, :]       # (C, D, J, H, 2)
-        clear = (np.linalg.norm(diff, axis=-1) - hr).min(axis=(1, 3))   # (C, J)
-    else:
-        clear = np.full((len(cand), len(times)), np.inf)
+    # one distance table for every person entry, nominal and hypothetical
+    per = _entry_clearance(pos, list(people) + [q for _, q in hypotheses], times)  # (C, J, E)
+    n = len(people)
+    clear = per[:, :, :n].min(axis=2) if n else np.full(per.shape[:2], np.inf)
+    escapable = True
+    if hypotheses:
+        # per hypothesis: the window's worst clearance of the others (each replaced
+        # entry once) and of the hypothetical person, per candidate
+        worst = per.min(axis=1)                                      # (C, E)
+        others = {i: np.delete(worst[:, :n], i, axis=1).min(axis=1, initial=np.inf)
+                  for i in {i for i, _ in hypotheses}}
+        rows = np.array([i for i, _ in hypotheses])
+        own = worst[:, n:]                                           # (C, K)
+        # the worst over the window of min(a, b) is min(worst a, worst b)
+        per_hyp = np.minimum(np.stack([others[i] for i in rows], axis=1), own)   # (C, K)
+        escapable = bool(np.all((per_hyp >= 0).any(axis=0)))
     clearance = clear.min(axis=1)
-    bad = clear < 0
-    first_bad = np.where(bad.any(axis=1), np.argmax(bad, axis=1), len(times))
+    first_bad = _first_entry(clear)
     progress = np.linalg.norm(pos[:, :, -1, :] - g[None], axis=-1).sum(axis=1)
     safe = clearance >= 0
     if safe.any():
         idx = np.flatnonzero(safe)
-        best = int(idx[np.argmin(progress[idx])])
+        order = idx[np.argsort(progress[idx], kind="stable")]
+        best = int(order[0])
+        if accept is not None:
+            best = next((int(j) for j in order[:tries] if accept(cand[j].copy())), best)
     else:
         # the latest entry buys the next solves the most time; among equally late
         # ones (e.g. all at once: the drones are inside already) the least total
@@ -230,7 +343,30 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
         best = int(latest[np.argmin(penetration)])
     c = float(clearance[best])
     when = math.inf if first_bad[best] >= len(times) else float(times[first_bad[best]])
-    return Evasion(cand[best].copy(), c, c >= 0, when)
+    return Evasion(cand[best].copy(), c, c >= 0, when, escapable)
+
+
+def _entry_clearance(pos: np.ndarray, people: Sequence[Person], times: np.ndarray) -> np.ndarray:
+    """Smallest drone-centre to keep-out distance per candidate, time and person, (C, J, H).
+
+    ``pos`` (C, D, J, 3): the candidates' drone paths.
+    """
+    if not people:
+        return np.zeros(pos.shape[:1] + pos.shape[2:3] + (0,))
+    hp = np.array([h.position for h in people], float)              # (H, 2)
+    hv = np.array([h.velocity for h in people], float)
+    hr = np.array([h.radius for h in people], float)
+    hpos = hp[None, :, :] + times[:, None, None] * hv[None, :, :]   # (J, H, 2)
+    # per coordinate: ~4x faster than a norm over a trailing axis of 2
+    dx = pos[:, :, :, None, 0] - hpos[None, None, :, :, 0]          # (C, D, J, H)
+    dy = pos[:, :, :, None, 1] - hpos[None, None, :, :, 1]
+    return (np.sqrt(dx * dx + dy * dy) - hr).min(axis=1)
+
+
+def _first_entry(clear: np.ndarray) -> np.ndarray:
+    """Index of the first time step inside a keep-out per candidate (J = never), shape (C,)."""
+    bad = clear < 0
+    return np.where(bad.any(axis=1), np.argmax(bad, axis=1), clear.shape[1])
 
 
 def evasive_plan(t0: float, dt: float, steps: int, drones: Mapping[str, np.ndarray],
