@@ -62,14 +62,14 @@ planner_node:
     # Escape check: a walking person may also turn by up to escape_turn_deg
     # either way, or walk at up to escape_speed_mps; each such hypothesis
     # (one person at a time) needs an escape of its own (0 = not checked).
-    escape_turn_deg: 0.0
-    escape_speed_mps: 0.0
+    escape_turn_deg: 135.0
+    escape_speed_mps: 1.5
     # Evasion: nothing clear of the full margin -> try half of it, then the
     # drones' body radius (drone_radius_m, m) before the latest-entry rule.
-    evasion_graded_margin: false
+    evasion_graded_margin: true
     drone_radius_m: 0.06
     # Evasion: fly the best safe candidate that passes the escape check itself.
-    evasion_checked: false
+    evasion_checked: true
     evasive_guess: false          # retry a failed solve from the evasive plan
     human_speed_tol_mps: 0.1
     human_turn_rate_max: 0.0

@@ -6,22 +6,13 @@
 description: rod pair among people who do not yield (issue 9)
 base_scenario: ../scenarios/rod_two_humans_arena.yaml   # the rod pair in a lab arena box
 episodes: 1000
-seed: 2027                   # never used while the planner was tuned (seeds 0, 1, 9; seed 2026 held the first 1000-episode run)
+seed: 2028                   # never run before the reported run (tuning: seeds 0, 1, 3, 9; held out: 4; seeds 2026, 2027 held earlier 1000-episode runs)
 time_limit_s: 20.0           # sim seconds; not arrived by then = timeout
 latency: measured            # the solve's wall time (fixed:SECONDS for identical reruns)
 nominal_drone_speed_mps: 0.8 # people are timed to meet the drones flying at this speed
 min_start_distance_m: 3.0    # every person starts at least this far from every drone
 gallery: 8                   # worst episodes drawn in OUT/gallery/
-# planner_node's defaults plus the session-4 safety fields (docs/safety.md,
-# "Session 4 changes"): the escape check's person hypotheses, the graded
-# evasion margin and the checked evasion.  Not yet planner_node's defaults:
-# with them every head-on flight of test_campaign_ros_replay.py evades, which
-# that test's lockstep/ROS agreement premise ("only planned cycles") excludes.
-planner:
-  escape_turn_deg: 135.0
-  escape_speed_mps: 1.5
-  evasion_graded_margin: true
-  evasion_checked: true
+planner: {}                  # planner_node's defaults (PlannerConfig fields override them)
 drones: {start_xy_m: 0.2, start_z_m: 0.1, goal_xy_m: 0.2, goal_z_m: 0.1}
 disturbance: {probability: 0.2, gust_std_n: [0.0, 0.02], gust_tau_s: 0.5,
               pose_noise_std_m: [0.0, 0.005], yaw_noise_std_rad: [0.0, 0.01]}

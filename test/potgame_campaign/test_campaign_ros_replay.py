@@ -13,10 +13,11 @@ the one 10 above it, or below it near 101).
 - **standing**: a person who walks into the corridor and stands there
   before the drones get there (``standing``, people timed for drones at
   1.6 m/s: these fly at most 1.2 m/s, so the person is already standing);
-- **overtaking**: a person from 3 m behind at 1.35 m/s, without delay,
+- **overtaking**: a person from 3 m behind at 1.45 m/s, without delay,
   closing in on the drones until they arrive.
 
-Planner: planner_node's defaults (no sweep, the evasive fallback with its
+Planner: planner_node's defaults without the escape check's turn / speed-up
+hypotheses and the checked, graded evasion (``PLANNER``) (no sweep, the evasive fallback with its
 escape check, keep-out margin 0.25 m; with the old 0.15 m the in-corridor
 standing draws of this preset (episodes 2-6 and 8) ended, in lockstep,
 0.029-0.095 m outside the keep-out cylinder, which the drone's own 0.06 m
@@ -76,7 +77,12 @@ from potgame_planner.scenario import parse_scenario
 ROOT = Path(__file__).resolve().parents[2]
 SRC = ROOT / "src"
 SEED = 9
-PLANNER: dict = {}          # planner_node's defaults
+# planner_node's defaults but the escape check's turn / speed-up hypotheses
+# and the checked, graded evasion: with those every head-on flight of seed 9
+# refuses plans and evades, and the agreement of the two execution paths is
+# checked on planned flights (module docstring); the campaign measures them
+PLANNER: dict = {"escape_turn_deg": 0.0, "escape_speed_mps": 0.0, "evasion_checked": False,
+                 "evasion_graded_margin": False}
 CLEARANCE_TOL_M = 0.05
 # name -> (family, its ranges (people.yaml's elsewhere), preset fields, episode index)
 FLIGHTS = {

@@ -334,14 +334,14 @@ class PlannerConfig:
         "(0 = off)", "double"))
     evade_stopping_people: bool = field(default=True, metadata=_doc(
         "evasion and escape check: every walking person may also stop where they are", "bool"))
-    escape_turn_deg: float = field(default=0.0, metadata=_doc(
+    escape_turn_deg: float = field(default=135.0, metadata=_doc(
         "escape check: a walking person may also turn by up to this much (deg, 0 = no)",
         "double"))
-    escape_speed_mps: float = field(default=0.0, metadata=_doc(
+    escape_speed_mps: float = field(default=1.5, metadata=_doc(
         "escape check: a walking person may also speed up to this (m/s, 0 = no)", "double"))
-    evasion_checked: bool = field(default=False, metadata=_doc(
+    evasion_checked: bool = field(default=True, metadata=_doc(
         "evasion: prefer a safe candidate that passes the escape check itself", "bool"))
-    evasion_graded_margin: bool = field(default=False, metadata=_doc(
+    evasion_graded_margin: bool = field(default=True, metadata=_doc(
         "evasion: no candidate clear by the full margin -> try half of it, then the "
         "drone radius", "bool"))
     drone_radius_m: float = field(default=0.06, metadata=_doc(
