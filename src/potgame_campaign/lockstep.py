@@ -14,15 +14,18 @@ by control step and runs a ROS-free
   previous one was due, but starts no earlier than the previous cycle's end
   (a cycle that overran is followed at once) and, if it began a period or
   more late, the schedule restarts from its start;
-- **latency**: a cycle that solves ends ``latency`` after it began:
-  ``measured`` = the solve's wall time in this process (both attempts), or
-  ``fixed:SECONDS`` = that constant (bit-identical reruns); a cycle that does
-  not solve (bad inputs, infeasible start) ends at once.  The simulation is
-  paused while the solver computes, then advanced through the latency with
-  the setpoints the node would have streamed meanwhile: they are sampled
-  from the planner's state *during* the solve (after the warm start was read,
-  before the new plan is adopted; :class:`LatencySolver`), exactly when the
-  node's streaming timer would call ``planner.setpoint``;
+- **latency**: ``measured`` = the wall time of the whole planning cycle in
+  this process (``RecedingPlanner.update``: the solve, both attempts, and the
+  work after it -- the escape check, the evasion -- which delays the new
+  plan in the node as much), or ``fixed:SECONDS`` = that constant for a
+  cycle that solves (bit-identical reruns; a cycle that does not solve ends
+  at once).  The simulation is paused while the planner computes, then
+  advanced through the latency with the setpoints the node would have
+  streamed meanwhile: during the solve they are sampled from the planner's
+  state (after the warm start was read, before the new plan is adopted;
+  :class:`LatencySolver`), exactly when the node's streaming timer would
+  call ``planner.setpoint``; after it, from the plan flown before the cycle
+  (``RecedingPlanner.frozen_stream``);
 - **setpoints** stream at ``setpoint_rate_hz`` (20 Hz) at multiples of
   ``1 / setpoint_rate_hz`` of sim time; each is applied from the first
   control step at or after its time (DDS delay ~0); nothing is sent while the
@@ -279,8 +282,19 @@ def run_lockstep(spec, people, config, latency: Latency, time_limit_s: float,
             start = sim.time
             solver.solved_this_cycle = None
             pending.clear()
+            frozen = planner.frozen_stream()
+            t_wall = time.perf_counter()
             res = planner.update(start, dict(poses_d), dict(poses_h))
             lat = solver.solved_this_cycle or 0.0
+            if latency.mode == "measured":
+                # the whole cycle's wall time: the work around the solve (escape
+                # check, evasion) delays the new plan in the node too, while
+                # the old one streams on
+                lat = max(lat, time.perf_counter() - t_wall)
+                k = pending[-1][0] + 1 if pending else state["tick"]
+                while k * stream_dt < start + lat - _EPS:
+                    pending.append((k, frozen(k * stream_dt)))
+                    k += 1
             if res.status == "too_late" and latency.mode == "fixed" \
                     and lat < planner.horizon * planner.dt:
                 too_late += 1

@@ -1,5 +1,6 @@
 """The lockstep runner keeps the node's timing; outcomes see contact and keep-out."""
 import math
+import time
 
 import numpy as np
 import pytest
@@ -98,3 +99,21 @@ def test_a_person_walking_past_at_a_distance_is_no_collision(base_scene):
     rec = _hovering_drones_and(base_scene, people)
     assert rec.min_clear["h1"] == pytest.approx(0.75, abs=0.03)
     assert not rec.contacts and rec.inside_keepout_t is None
+
+
+def test_measured_latency_counts_the_work_after_the_solve(base_scene, monkeypatch):
+    # the escape check runs after the solve, before the plan is adopted: in
+    # the node it delays the plan as much as a slower solve would
+    from potgame_planner.receding import planner as planner_module
+    check = planner_module.RecedingPlanner._refuse_without_escape
+    pause_s = 0.15
+
+    def slow_check(self, *args, **kwargs):
+        time.sleep(pause_s)
+        return check(self, *args, **kwargs)
+    monkeypatch.setattr(planner_module.RecedingPlanner, "_refuse_without_escape", slow_check)
+    res, first_tracking, cfg = _run(base_scene, "measured")
+    first = res.cycles[0]
+    assert first["status"] == "solved" and first["latency_s"] >= pause_s
+    # the first plan streams only after the check (the old plan, none, until then)
+    assert first_tracking >= first["t"] + pause_s - 1e-9

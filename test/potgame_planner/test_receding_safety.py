@@ -531,3 +531,22 @@ def test_an_evasion_to_the_wall_keeps_the_drones_bodies_inside(rod_two_humans):
         assert res.mode == "evade"
         lowest = min(lowest, min(res.plan.states[d][:, 1].min() for d in ("cf1", "cf2")))
     assert lowest >= -0.45 + inset - 1e-9
+
+
+def test_the_cycle_time_includes_the_escape_check(rod_two_humans, monkeypatch):
+    """The escape check runs after the solve and before the plan is adopted:
+    its time is part of the cycle (and of a deadline miss), as it delays the
+    plan in the node."""
+    import time
+    check = RecedingPlanner._refuse_without_escape
+
+    def slow_check(self, *args, **kwargs):
+        time.sleep(0.12)
+        return check(self, *args, **kwargs)
+    monkeypatch.setattr(RecedingPlanner, "_refuse_without_escape", slow_check)
+    spec = _one_walker(rod_two_humans, (1.5, 3.0), math.pi / 2)      # walking away
+    pl = RecedingPlanner(spec, PlannerConfig(certify=False, human_filter_tau_s=1e-3),
+                         solver=_Straight())
+    res = _walk(pl, spec, 0.0, 1, speed=1.0, heading=math.pi / 2, start=(1.5, 3.0))
+    assert res.cycle_time_s >= 0.12 and res.deadline_miss
+    assert pl.status()["deadline_misses"] == 1

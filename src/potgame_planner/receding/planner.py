@@ -292,10 +292,6 @@ class RecedingPlanner:
                 status = "infeasible_start"
             else:
                 sol, status, reason, token = self._solve(now, x0, goals, t_start)
-        cycle_time = time.perf_counter() - t_start
-        miss = cycle_time > cfg.period_s
-        if miss:
-            self.counters["deadline_misses"] += 1
         with self._lock:
             plan = None if sol is None or status != "solved" else \
                 Plan(now, self.dt, sol.states, sol.inputs)
@@ -316,6 +312,11 @@ class RecedingPlanner:
             else:
                 self.counters["fallbacks"] += 1
                 self._fallback(now, reason, x0)
+            # the whole cycle: the escape check and the evasion delay the plan too
+            cycle_time = time.perf_counter() - t_start
+            miss = cycle_time > cfg.period_s
+            if miss:
+                self.counters["deadline_misses"] += 1
             result = PlanResult(
                 stamp=now, mode=self._mode, reason=self._reason, status=status,
                 solved=sol is not None and status == "solved",
@@ -656,6 +657,33 @@ class RecedingPlanner:
         self._reason = reason or self._reason or "plan exhausted"
 
     # ------------------------------------------------------------ output
+    def frozen_stream(self):
+        """The setpoint stream of what is flown now, unaffected by later cycles.
+
+        What a node keeps streaming while a cycle still computes (the solve,
+        then the escape check and the evasion): the lockstep campaign samples
+        it for the whole of a cycle's latency.  Unlike :meth:`setpoint` it
+        changes no state: past the active plan's end it holds its last
+        position.
+
+        Returns
+        -------
+        callable ``t (s) -> dict name -> Setpoint``
+        """
+        cfg = self.config
+        with self._lock:
+            active, hover = self._active, dict(self._hover or {})
+        if active is None:
+            return lambda t: dict(hover)
+        end = {d: sample(active, d, active.end) for d in self.drones}
+
+        def at(t: float) -> Dict[str, Setpoint]:
+            if active.covers(t):
+                return {d: sample(active, d, t, cfg.max_setpoint_speed_mps,
+                                  cfg.max_setpoint_accel_mps2) for d in self.drones}
+            return {d: Setpoint.hold(sp.position, sp.yaw) for d, sp in end.items()}
+        return at
+
     def setpoint(self, now: float) -> Dict[str, Setpoint]:
         """Per-drone setpoints at time ``now`` (s); empty while ``idle``.
 
