@@ -3,7 +3,7 @@
 :func:`potgame_planner.ros.demo.run_demo` flies ``config/scenarios/
 swarm_eight.yaml`` floor to floor with the swarm planner settings
 (``config/planner_swarm.yaml`` over ``planner.yaml``: ``decompose``,
-``human_model: exogenous``, ``horizon_steps: 3``, IPOPT), at real time, in a
+``human_model: exogenous``, IPOPT, the scenario's T = 5), at real time, in a
 ROS domain of its own.  Properties of the flight: every drone arrives and
 lands, nothing crashes or touches a person, both rods hold, the planner
 really planned in components (the swarm split in most cycles, no person a
@@ -40,12 +40,17 @@ def flight(tmp_path_factory):
                        log=lambda m: print(m, flush=True))
     print("\n".join(f"{k}: {v}" for k, v in summary.items()))
     status = [json.loads(line) for line in open(out / "status.jsonl")]
+    sim = json.loads((out / "sim_summary.json").read_text())
+    print(f"contacts: {sim['contacts']}; closest drones {sim['min_drone_distance_m']:.3f} m")
+    summary = dict(summary, contacts=sim["contacts"])
     return summary, status
 
 
 def test_the_swarm_arrives_and_lands_without_touching_anyone(flight):
     s, _ = flight
     assert not s["crashed"], s.get("sim_result")
+    # physical contact (drone-person, drone-drone, rods) per the simulator's monitor
+    assert s["contacts"] == [], s["contacts"]
     assert s["sim_exit_code"] == 0 and s["arrived"], s.get("sim_result")
     assert s["lifecycle"]["confirmed"] is True, s["lifecycle"]
     assert not s["clearance_violated"] and s["min_clearance_m"] >= RADIUS, s["min_clearance_m"]
