@@ -330,13 +330,20 @@ def test_lockstep_rod_is_the_planners_doing():
 
 
 def test_lockstep_plans_keep_the_margin_from_the_predicted_people():
-    """Every adopted plan keeps radius + keepout_margin_m from the predicted people."""
+    """Every adopted plan keeps radius + keepout_margin_m from the predicted people.
+
+    The escape check's turn / speed-up hypotheses and the checked, graded
+    evasion are off here: with them the planner refuses plans that pass a
+    person at the margin and evades (at half the margin) instead, and this
+    test is about the OCP's keep-out rows being held *and used*.
+    """
     from potgame_planner.receding import PlannerConfig
     from potgame_planner.scenario import load_scenario
     from potgame_sim import world_config_from_scenario
 
     spec = load_scenario(SCENARIO)
-    config = PlannerConfig()
+    config = PlannerConfig(escape_turn_deg=0.0, escape_speed_mps=0.0, evasion_checked=False,
+                           evasion_graded_margin=False)
     run = _lockstep(spec, world_config_from_scenario(spec), config)
     mon = run["monitor"]
     assert mon.arrived and not mon.crashed and not mon.clearance_violated, mon
