@@ -83,10 +83,12 @@ class PlannerConfig:
         0 deadline misses (before the projection's rescue pass and that
         penalty, six runs: altro failed in 5-19 % of 399 cycles, p95
         22-49 ms).  IPOPT alone: p50 21-26 ms / p95 41-62 ms, 1 deadline
-        miss in 283 cycles.  The first start on a machine compiles
-        altro's functions with the C compiler (~12 s, cached under
-        ``~/.cache/potgame``); without a compiler they run in CasADi's
-        virtual machine (~7x slower).  FATROP was about twice as fast as
+        miss in 283 cycles.  The first start of a problem structure on a
+        machine compiles altro's functions with the C compiler in a
+        background process (cached under ``~/.cache/potgame``) while IPOPT
+        plans (the node reports ``backend_path``; the rod scene's first plan
+        came 3-5 s after the start with an empty cache, docs/benchmarks.md);
+        without a compiler they run in CasADi's virtual machine (~7x slower).  FATROP was about twice as fast as
         IPOPT, but on hard instances (people at 1.5 m/s closing in) its
         failing solves ran 1000 iterations (~0.5 s) regardless of
         ``max_iter``.
