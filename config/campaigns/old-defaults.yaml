@@ -6,9 +6,9 @@
 description: people.yaml with the planner's pre-issue-9 defaults
 base_scenario: ../scenarios/rod_two_humans_arena.yaml
 episodes: 1000
-seed: 2026                   # the episodes of the rows in docs/safety.md
+seed: 2028                   # the episodes of the rows in docs/safety.md (its first 200)
 time_limit_s: 20.0           # sim seconds; not arrived by then = timeout
-latency: measured            # the solve's wall time (fixed:SECONDS for identical reruns)
+latency: fixed:0.02          # the planners compared, not the load (docs/safety.md)
 nominal_drone_speed_mps: 0.8 # people are timed to meet the drones flying at this speed
 min_start_distance_m: 3.0    # every person starts at least this far from every drone
 gallery: 8                   # worst episodes drawn in OUT/gallery/
