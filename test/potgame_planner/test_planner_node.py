@@ -486,3 +486,17 @@ def test_sigint_exits_130_without_a_traceback(tmp_path, sigints):
     text = log.read_text()
     assert code == 130, text
     assert "Traceback" not in text and "KeyboardInterrupt" not in text, text
+
+
+def test_status_times_never_go_back(ros):
+    # a service answer publishes at once with its arrival clock, a cycle at its
+    # end with its start clock: the later publication must not carry the earlier time
+    planner, world = ros()
+    ros.start()
+    world.wait_status(lambda s: True, what="any status")
+    planner._publish_status(planner._now() + 5.0)     # e.g. an answer's clock
+    planner._publish_status(planner._now())           # a cycle that began before it
+    time.sleep(0.3)
+    with world.lock:
+        times = [s["time"] for _, s in world.status]
+    assert np.all(np.diff(times) >= 0), times

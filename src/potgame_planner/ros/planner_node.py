@@ -407,6 +407,7 @@ class PlannerNode(Node):
                            for n in p.drones}
         self._marker_pub = self.create_publisher(MarkerArray, "/planner/markers", _RELIABLE_1)
         self._status_pub = self.create_publisher(String, "/planner/status", _RELIABLE_10)
+        self._status_lock, self._status_time = threading.Lock(), float("-inf")
         # the high-level commander's services (take-off, hand-over, landing)
         self._hl = {n: hl.HighLevelClient(self, n, cfg.command_interface) for n in p.drones}
         self._stream_timer = self.create_timer(1.0 / self.config.setpoint_rate_hz,
@@ -536,7 +537,7 @@ class PlannerNode(Node):
         try:
             if not self._lifecycle_step(now, drones):
                 # no planning in this phase; the status is still the heartbeat
-                self._status_pub.publish(String(data=json.dumps(self.status(now))))
+                self._publish_status(now)
                 return
             p = self.planner
             t_plan = cycle_time(now, drones, humans, p.drones, p.humans,
@@ -667,7 +668,7 @@ class PlannerNode(Node):
         if then is not None:
             self._call(drone, then)
         # at once, not at the next cycle: guardian_node learns of the hand-over
-        self._status_pub.publish(String(data=json.dumps(self.status(self._now()))))
+        self._publish_status(self._now())
 
     def shut_down_flight(self, why: str) -> None:
         """Hand every streamed drone to its high-level commander, waiting for the answers.
@@ -719,7 +720,19 @@ class PlannerNode(Node):
                                                  [d for d, _ in p.rods], p.keepout,
                                                  self.config.keepout_margin_m,
                                                  p.human_height))
-        self._status_pub.publish(String(data=json.dumps(self.status(now))))
+        self._publish_status(now)
+
+    def _publish_status(self, now: float) -> None:
+        """Publish ``/planner/status`` stamped ``now``, never earlier than the last one.
+
+        A service answer (another executor thread) publishes at once, with
+        the clock of its arrival, while a cycle publishes at its end with the
+        clock of its start: without the max, status times could go back.
+        """
+        with self._status_lock:
+            now = max(now, self._status_time)
+            self._status_time = now
+            self._status_pub.publish(String(data=json.dumps(self.status(now))))
 
     def status(self, now: float) -> dict:
         """The ``/planner/status`` content (JSON-ready)."""
