@@ -49,8 +49,13 @@ def _add_up(status):
     assert status["plans_adopted"] == sum(status[k] for k in COUNTERS), status
 
 
+# the escape check's turn / speed-up hypotheses may refuse a solved plan near
+# the scene's walkers (the drones then evade): these tests count adopted plans
+NO_HYPOTHESES = dict(escape_turn_deg=0.0, escape_speed_mps=0.0)
+
+
 def _planner(spec, worker=False, **kw):
-    cfg = PlannerConfig(**kw)
+    cfg = PlannerConfig(**{**NO_HYPOTHESES, **kw})
     if worker:
         return RecedingPlanner(spec, cfg, solver_factory=lambda: WorkerSolver(spec, cfg,
                                                                               timeout_s=10.0))
