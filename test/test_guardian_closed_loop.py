@@ -92,7 +92,7 @@ def _wait(pred, limit_s, what, procs):
 
 
 def _flight(out: Path, event: str, guardian: bool, on_ground: bool = False) -> dict:
-    """Fly the default scenario, do ``event`` to the planner mid-flight, report.
+    """Fly the default scenario (people standing), do ``event`` to the planner mid-flight, report.
 
     ``event``: ``kill`` (SIGKILL), ``sigterm``, ``sigint`` or ``sigint2`` (two
     SIGINTs 20 ms apart).  Returns the sim summary plus ``t_event`` (monotonic s),
@@ -113,6 +113,10 @@ def _flight(out: Path, event: str, guardian: bool, on_ground: bool = False) -> d
             "--ros-args", "--params-file", str(config / "sim.yaml"),
             "-p", f"scenario:={SCENARIO}", "-p", "timeout_s:=60.0",
             "-p", f"summary_path:={summary_path}", "-p", "exit_on_arrival:=false",
+            # the people stand at their starts (2.2-2.4 m off the corridor): these
+            # flights test what holds a drone up when the planner dies; a person
+            # walking into a drone held in place is another hazard (issue 9)
+            "-p", "human_start_delay_s:=600.0",
             "-p", f"start_on_ground:={'true' if on_ground else 'false'}"],
         "guardian": guardian_cmd + [
             "--ros-args", "--params-file", str(config / "guardian.yaml"),
