@@ -64,10 +64,11 @@ the first solve infeasible whenever someone walked toward the drones, who
 then hovered and were walked into.  The defaults now keep the paper's
 time-indexed keep-outs (``human_lookahead_s = 0``) and put the foresight in
 the evasive layer (:mod:`.safety_filter`): a plan that leaves the drones no
-escape 0.3 s along it is refused while evading still works, and a cycle
-without a solved plan evades instead of hovering (docs/safety.md has the
-campaign numbers: 7 collisions in 1000 randomized episodes; 46 % of 200
-with the sweep).
+escape 0.3 s along it -- also if one person turns by up to 135 deg or
+speeds up to 1.5 m/s -- is refused while evading still works, and a cycle
+without a solved plan evades instead of hovering, flying a candidate that
+passes the same check (docs/safety.md has the campaign numbers: 5
+collisions in 1000 randomized episodes; 39 % of 200 with the sweep).
 
 Fallbacks (``mode``)
 --------------------
