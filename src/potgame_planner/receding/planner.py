@@ -547,24 +547,46 @@ class RecedingPlanner:
         # half the margin: a plan may touch its keep-outs (to solver tolerance),
         # and from the boundary of the full margin no escape is ever "strictly" clear
         margin = 0.5 * cfg.keepout_margin_m
-        return self._choose_evasion(pos, vel, self._people(x0, ahead_s, margin),
-                                    self._hypotheses(x0, ahead_s, margin))
+        people, hypotheses = self._predictions(x0, ahead_s, margin, hypotheses=True)
+        return self._choose_evasion(pos, vel, people, hypotheses)
 
     def _people(self, x0, ahead_s: float = 0.0, margin: float | None = None) -> list:
         """Every person as the evasion predicts them, ``ahead_s`` (s) from the poses ``x0``.
 
         ``margin`` (m) is added to each keep-out radius (default ``keepout_margin_m``).
         """
+        return self._predictions(x0, ahead_s, margin)[0]
+
+    def _predictions(self, x0, ahead_s: float = 0.0, margin: float | None = None,
+                     hypotheses: bool = False):
+        """:meth:`_people`, and with ``hypotheses`` the escape check's other predictions.
+
+        Returns
+        -------
+        people : list of Person
+            Per person: walking on at the estimate, then (``evade_stopping_people``,
+            walking) stopped where they are.
+        others : list of (int, Person)
+            Each hypothesis of :func:`.safety_filter.person_hypotheses` with the
+            index in ``people`` of the walking-on entry it replaces (the others
+            walk on); empty without ``hypotheses`` or when ``escape_turn_deg``
+            and ``escape_speed_mps`` are off.
+        """
         cfg = self.config
         margin = cfg.keepout_margin_m if margin is None else margin
-        out = []
+        people, others = [], []
         for h in self.humans:
             p, v = np.asarray(x0[h][:2], float), self.estimators[h].velocity.copy()
             r = self.keepout.get(h, 0.0) + margin
-            out.append(Person(p + ahead_s * v, v, r))
+            walking_on = len(people)
+            people.append(Person(p + ahead_s * v, v, r))
             if cfg.evade_stopping_people and float(np.linalg.norm(v)) > 0.0:
-                out.append(Person(p, np.zeros(2), r))    # ... or stops where they are
-        return out
+                people.append(Person(p, np.zeros(2), r))    # ... or stops where they are
+            if hypotheses:
+                for w in person_hypotheses(v, cfg.escape_turn_deg, cfg.escape_speed_mps,
+                                           cfg.human_min_speed_mps):
+                    others.append((walking_on, Person(p + ahead_s * w, w, r)))
+        return people, others
 
     def _choose_evasion(self, positions, velocities, people, hypotheses=(), relax=(),
                         accept=None):
@@ -586,26 +608,6 @@ class RecedingPlanner:
             return ()
         m = cfg.keepout_margin_m
         return tuple(sorted({m - 0.5 * m, m - min(cfg.drone_radius_m, m)} - {0.0}))
-
-    def _hypotheses(self, x0, ahead_s: float = 0.0, margin: float | None = None) -> list:
-        """Each hypothesis of :func:`.safety_filter.person_hypotheses` as ``(i, Person)``.
-
-        ``i`` indexes that person's walking-on entry in :meth:`_people`
-        (same arguments), which the hypothesis replaces (the others walk
-        on); empty when ``escape_turn_deg`` and ``escape_speed_mps`` are off.
-        """
-        cfg = self.config
-        margin = cfg.keepout_margin_m if margin is None else margin
-        out, i = [], 0
-        for h in self.humans:
-            p, v = np.asarray(x0[h][:2], float), self.estimators[h].velocity
-            r = self.keepout.get(h, 0.0) + margin
-            for w in person_hypotheses(v, cfg.escape_turn_deg, cfg.escape_speed_mps,
-                                       cfg.human_min_speed_mps):
-                out.append((i, Person(p + ahead_s * w, w, r)))
-            # the layout of _people: walking on, then (optionally) stopping
-            i += 2 if cfg.evade_stopping_people and float(np.linalg.norm(v)) > 0.0 else 1
-        return out
 
     def _evasion(self, now: float, x0, drones=None, humans=None, stop: bool = False):
         """The evasive plan from the initial states ``x0`` and its :class:`Evasion`.
