@@ -23,12 +23,12 @@ echo "[swarm_measure] after: $(uptime)"
 import json, sys
 s = json.load(open(f"{sys.argv[1]}/summary.json"))
 st = [json.loads(l) for l in open(f"{sys.argv[1]}/status.jsonl")]
-first = next((x for x in st if x.get("solve_time_s") is not None), None)
 print(json.dumps({k: s.get(k) for k in (
     "arrived", "arrival_time_s", "crashed", "rod_broke", "min_clearance_m", "keepout_radius_m",
     "solve_time_s", "cycle_time_s", "cycles", "deadline_misses", "deadline_met_fraction",
     "fallbacks", "modes", "components", "certified_fraction", "sim_connect_wait_s",
     "sim_speed_x_real_time")}, indent=1))
-print("contacts:", (s.get("recorded") or {}).get("contacts"), "| backend paths:",
-      sorted({x.get("backend_path") for x in st if x.get("backend_path")}))
+sim = json.load(open(f"{sys.argv[1]}/sim_summary.json"))    # the simulator's monitor
+print("contacts:", sim["contacts"], "| closest drones:", sim["min_drone_distance_m"],
+      "m | backend paths:", sorted({x.get("backend_path") for x in st if x.get("backend_path")}))
 PY
