@@ -59,24 +59,12 @@ def test_step_response(axis):
         assert abs(xs[-1] - 0.5) < 0.005
 
 
-def _trapezoid(t, dist=2.0, v=1.0, a=2.0):
-    ta = v / a
-    T = dist / v + ta
-    if t < ta:
-        return 0.5 * a * t * t, a * t, a
-    if t < T - ta:
-        return 0.5 * a * ta * ta + v * (t - ta), v, 0.0
-    if t < T:
-        r = T - t
-        return dist - 0.5 * a * r * r, a * r, -a
-    return dist, 0.0, 0.0
-
-
-def test_full_state_tracking_with_feed_forward():
+def test_full_state_tracking_with_feed_forward(trapezoid):
+    move = trapezoid(2.0)
     with _single() as sim:
         errs = []
         while sim.time < 3.5:
-            s, v, a = _trapezoid(sim.time)
+            s, v, a = move(sim.time)
             ref = np.array([s, 0.0, 1.0])
             sim.set_setpoint("cf1", Setpoint(ref, (v, 0, 0), (a, 0, 0)))
             sim.step()

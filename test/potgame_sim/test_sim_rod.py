@@ -8,26 +8,6 @@ from potgame_sim import DroneConfig, RodConfig, Setpoint, Simulation, WorldConfi
 
 RATE = 240
 
-def _duration(d: float, v: float = 1.0, a: float = 2.0) -> float:
-    """Time (s) of the trapezoidal move of :func:`_trapezoid`."""
-    return d / v + v / a
-
-
-def _trapezoid(t: float, d: float, v: float = 1.0, a: float = 2.0) -> tuple:
-    """Distance (m), speed (m/s) and acceleration (m/s^2) at ``t`` (s) of a
-    trapezoidal move of ``d`` m at top speed ``v`` with ramps of ``a``."""
-    ta, total = v / a, _duration(d, v, a)
-    if t < ta:
-        return 0.5 * a * t * t, a * t, a
-    if t < total - ta:
-        return 0.5 * a * ta * ta + v * (t - ta), v, 0.0
-    if t < total:
-        r = total - t
-        return d - 0.5 * a * r * r, a * r, -a
-    return d, 0.0, 0.0
-
-
-
 def _pair(axis="y", **rod_kw):
     b = (0.0, 0.5, 1.0) if axis == "y" else (0.5, 0.0, 1.0)
     cfg = WorldConfig(drones=[DroneConfig("cf1", (0.0, 0.0, 1.0)), DroneConfig("cf2", b)],
@@ -65,7 +45,7 @@ def test_hover_with_rod_holds_altitude():
 
 
 @pytest.mark.parametrize("axis, offset", [("x", 0.0), ("y", 0.0), ("y", 0.02)])
-def test_rod_pair_translation_keeps_rod_attached(axis, offset):
+def test_rod_pair_translation_keeps_rod_attached(axis, offset, trapezoid):
     """Both setpoints move together at 1 m/s (trapezoid, 2 m/s^2), 0.5 m apart.
 
     Measured: drone distance error and pivot separation ~2e-6 m.
@@ -73,9 +53,9 @@ def test_rod_pair_translation_keeps_rod_attached(axis, offset):
     with _pair(axis, attach_offset_z=offset) as sim:
         starts = {n: np.array(sim.config.drone(n).start) for n in sim.drone_names}
         dist_err, sep = [], []
-        d = 2.0
-        while sim.time < _duration(d) + 1.5:
-            s, vel, acc = _trapezoid(sim.time, d)
+        move = trapezoid(2.0)
+        while sim.time < move.duration + 1.5:
+            s, vel, acc = move(sim.time)
             direction = np.array([1.0, 1.0, 0.0]) / np.sqrt(2.0)    # diagonal
             for n in sim.drone_names:
                 sim.set_setpoint(n, Setpoint(starts[n] + s * direction, vel * direction,
@@ -88,10 +68,10 @@ def test_rod_pair_translation_keeps_rod_attached(axis, offset):
         assert max(sep) < 0.005
         assert not summary.rod_broke and not summary.crashed
         final = sim.drone_state("cf1").position
-        np.testing.assert_allclose(final, starts["cf1"] + d * direction, atol=0.02)
+        np.testing.assert_allclose(final, starts["cf1"] + move.d * direction, atol=0.02)
 
 
-def test_two_rods_in_one_world_both_hold_their_length_while_flying():
+def test_two_rods_in_one_world_both_hold_their_length_while_flying(trapezoid):
     """Two rod pairs (0.5 m along y, 0.4 m along x) fly 2 m apart-ways; a free drone hovers."""
     starts = {"cf1": (0.0, 0.0, 1.0), "cf2": (0.0, 0.5, 1.0), "cf3": (2.0, 0.0, 1.0),
               "cf4": (2.4, 0.0, 1.0), "cf5": (1.0, -1.0, 1.0)}
@@ -102,9 +82,9 @@ def test_two_rods_in_one_world_both_hold_their_length_while_flying():
         starts = {n: np.array(p) for n, p in starts.items()}
         heading = {"cf1": (-1, 1, 0), "cf2": (-1, 1, 0), "cf3": (1, 1, 0.2), "cf4": (1, 1, 0.2)}
         worst = {name: 0.0 for name in ("rod:cf1-cf2", "rod:cf3-cf4")}
-        d = 2.0
-        while sim.time < _duration(d) + 1.0:
-            s, vel, acc = _trapezoid(sim.time, d)
+        move = trapezoid(2.0)
+        while sim.time < move.duration + 1.0:
+            s, vel, acc = move(sim.time)
             for n, h in heading.items():
                 u = np.array(h, dtype=float) / np.linalg.norm(h)
                 sim.set_setpoint(n, Setpoint(starts[n] + s * u, vel * u, acc * u))
@@ -119,7 +99,7 @@ def test_two_rods_in_one_world_both_hold_their_length_while_flying():
         assert not summary.rod_broke and not summary.crashed and summary.contacts == []
         for n, h in heading.items():                # both pairs got where they were sent
             u = np.array(h, dtype=float) / np.linalg.norm(h)
-            np.testing.assert_allclose(sim.drone_state(n).position, starts[n] + d * u, atol=0.03)
+            np.testing.assert_allclose(sim.drone_state(n).position, starts[n] + move.d * u, atol=0.03)
         assert np.linalg.norm(sim.drone_state("cf5").position - starts["cf5"]) < 0.01
         # the feed-forward: half a rod on each rod drone, none on the free one
         assert sim.controllers["cf3"].mass_ff == pytest.approx(0.027 + 0.005)
