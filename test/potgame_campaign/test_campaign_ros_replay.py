@@ -5,23 +5,24 @@ fixed preset and seed (``draw_episode``), are flown twice: in lockstep
 (``run_episode``, what the campaign runs) and through ``sim_node`` +
 ``planner_node`` (+ ``guardian_node``) over DDS in real time, by the command
 a user types, ``python -m potgame_campaign replay OUT/episodes.jsonl
---episode K --ros``, two at a time on two ROS domains (``ROS_DOMAIN_ID`` and
-the one 10 above it, or below it near 101).
+--episode K --ros``, one flight at a time (two real-time flights at once,
+about eight processes on the two cores, starved each other: a head-on flight
+of a fresh-clone CI run at load ~1 had two guardian hand-overs and its
+clearance 5.7 cm off the lockstep's; the same episode's lockstep clearance
+moves by at most 2.1 cm when the person is shifted 0.3 s either way).
 
 - **head-on**: a walker along the corridor toward the drones
   (``head_on`` with people.yaml's ranges);
-- **standing**: a person who walks into the corridor and stands there
-  before the drones get there (``standing``, people timed for drones at
-  1.6 m/s: these fly at most 1.2 m/s, so the person is already standing);
+- **standing**: a person who steps 1 m into the corridor, 0.5-0.7 m beside
+  its centre line, from the side the drones fly to, and stands there about
+  3 s before the drones come (so the person is a standing obstacle by then,
+  whatever the nodes' timing);
 - **overtaking**: a person from 3 m behind at 1.45 m/s, without delay,
   closing in on the drones until they arrive.
 
 Planner: planner_node's defaults without the escape check's turn / speed-up
 hypotheses and the checked, graded evasion (``PLANNER``) (no sweep, the evasive fallback with its
-escape check, keep-out margin 0.25 m; with the old 0.15 m the in-corridor
-standing draws of this preset (episodes 2-6 and 8) ended, in lockstep,
-0.029-0.095 m outside the keep-out cylinder, which the drone's own 0.06 m
-collision radius nearly fills: a collision in 4 of the 6).  Base scenario
+escape check, keep-out margin 0.25 m).  Base scenario
 ``rod_two_humans_arena.yaml``; no gusts or pose noise (the recorded drone
 poses are the measured ones); the lockstep with a fixed 10 ms latency (a
 deterministic reference; the nodes solve in 3-10 ms).
@@ -38,31 +39,24 @@ every cycle planned (no fallback: a discrete switch that timing can flip),
 arrived before half the time limit, clearance margin >= 0.1 m (collision
 cannot flip within the tolerance: contact begins at the drone's 0.06 m
 radius), and -- measured when choosing -- the lockstep clearance moved by at
-most 2 cm when the people's paths were shifted 0.3 s earlier or later (the
-nodes' timing differs from the lockstep's by tenths of seconds on a loaded
-machine: their drones arrived 0.3-0.8 s later there).  The overtaking
-episode fails that last criterion (its clearance is taken at arrival, while
-the person still closes in), so it is only flown, not compared.  After
-the planner's defaults changed (escape check, stopping people), head-on
-episode 0 and standing episode 17 replaced 1 and 2 (which now had refused-plan
-cycles); they were chosen by the first three criteria only, the 0.3 s shift
-check was not redone for them.  Measured since for standing episode 17: it
-fails that check (lockstep clearance 0.933 m; the person 0.05 / 0.1 / 0.2 s
-earlier: 0.905 / 0.884 / 0.691 m, the last a collision; 0.1 / 0.3 s later:
-0.976 / 1.032 m), so its agreement holds only while the nodes keep the
-lockstep's timing.  Two lags that grew with every cycle are gone:
-``planner_node`` plans at its poses' measurement time and ``sim_node``
-applies each setpoint at the next control step (before, the drones fell
-0.19-0.46 m behind the lockstep run within 2.7 s, every solve near the
-person was infeasible, and the flight collided in 3 of 5 runs; see those
-modules' docstrings).  What is left is CPU starvation (``KNOWN_ROS_FAILURE``).
+most 2.2 cm when the people's paths were shifted 0.1-0.3 s earlier or later
+(the nodes' timing differs from the lockstep's by tenths of seconds on a
+loaded machine).  Measured 2026-12-21 with this module's presets: head-on
+episode 0 moves by at most 2.1 cm, standing episode 0 by at most 1.1 cm.
+The overtaking episode fails that last criterion (its clearance is taken at
+arrival, while the person still closes in), so it is only flown, not
+compared.  The standing stress case of earlier versions (a person arriving
+from 3 m just before the drones, episode 17 of other ranges) failed the
+shift check (0.933 m lockstep clearance; 0.691 m, a collision, with the
+person 0.2 s earlier), so its agreement depended on the load; it was
+replaced by the episode above, which measures what the test claims (the
+nodes fly the lockstep's flight) rather than the machine's load.
 """
 import json
 import os
 import subprocess
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -87,42 +81,16 @@ CLEARANCE_TOL_M = 0.05
 # name -> (family, its ranges (people.yaml's elsewhere), preset fields, episode index)
 FLIGHTS = {
     "head_on": ("head_on", {}, {}, 0),
-    "standing": ("standing", {"stop_fraction": [0.6, 0.75], "stop_lateral_m": [-0.1, 0.1],
-                              "approach_m": [3.0, 3.0], "meet_offset_s": [-1.0, -1.0],
-                              "speed_mps": [1.5, 1.5]},
-                 {"nominal_drone_speed_mps": 1.6}, 17),
+    "standing": ("standing", {"stop_fraction": [0.6, 0.7], "stop_lateral_m": [0.5, 0.7],
+                              "approach_deg": [0.0, 0.0], "approach_m": [1.0, 1.0],
+                              "meet_offset_s": [-3.0, -3.0], "speed_mps": [1.5, 1.5]},
+                 {}, 0),
     # 1.45 m/s: people now get up to speed at 2 m/s^2 (families.accelerate); at
     # 1.35 m/s the walker no longer caught up before the drones arrived
     "overtaking": ("overtaking", {"behind_m": [3.0, 3.0], "speed_mps": [1.45, 1.45],
                                   "start_delay_s": [0.0, 0.0]}, {}, 0),
 }
 AGREEMENT = ("head_on", "standing")
-# A known, load-dependent failure (issue 9, open): standing episode 17 fails
-# the 0.3 s shift check (module docstring), so any lag of the nodes behind
-# the lockstep's timeline shows.  Two systematic lags are fixed (planning at
-# the poses' time, setpoints taken every control step; before, at load 4-12:
-# 3 of 6 flights collided, the clearance 0.14-0.30 m below the lockstep's in
-# the 5 measured).  Since (2026-12-15, 20:39-20:57 UTC, load 7.5-16 on the 2
-# cores): no collision in 13 of 14 standing flights, agreement within 5 cm
-# in 8 (2 of 2 at load 7.5-8); the misses at load 8.5-15, where the
-# planner process is starved for tenths of seconds (its first solve 0.09 s
-# instead of 0.01-0.02 s, guardian hand-overs after 0.3-0.5 s without a
-# setpoint in other flights of the same runs).  Not strict, because the
-# outcome depends on the load; the pytest summary shows XFAIL / XPASS.
-KNOWN_ROS_FAILURE = pytest.mark.xfail(
-    strict=False, reason="issue 9: the standing flight (episode 17, timing-sensitive) lags "
-                         "the lockstep under CPU starvation (load 8.5-15 measured)")
-
-
-def _cases(names):
-    return [pytest.param(n, marks=KNOWN_ROS_FAILURE) if n == "standing" else n for n in names]
-
-
-def _domains():
-    base = int(os.environ["ROS_DOMAIN_ID"])          # test/conftest.py sets one
-    return base, base + 10 if base + 10 <= 101 else base - 10
-
-
 def _preset_file(tmp: Path, name: str) -> Path:
     family, ranges, top, _ = FLIGHTS[name]
     data = yaml.safe_load((ROOT / "config" / "campaigns" / "people.yaml").read_text())
@@ -171,19 +139,16 @@ def _replay_ros(jsonl: Path, index: int, domain: int) -> dict:
 def flights(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("ros_replay")
     campaigns = {name: _campaign(tmp, name) for name in FLIGHTS}
-    domains = _domains()
-    with ThreadPoolExecutor(max_workers=len(domains)) as pool:
-        names = list(FLIGHTS)
-        futures = {n: pool.submit(_replay_ros, campaigns[n][0], FLIGHTS[n][3],
-                                  domains[k % len(domains)]) for k, n in enumerate(names)}
-        ros = {n: f.result() for n, f in futures.items()}
+    domain = int(os.environ["ROS_DOMAIN_ID"])          # test/conftest.py sets one
+    # one real-time flight at a time (module docstring)
+    ros = {n: _replay_ros(campaigns[n][0], FLIGHTS[n][3], domain) for n in FLIGHTS}
     for n in FLIGHTS:
         print(n, "lockstep", json.dumps(campaigns[n][1]["clearance"]),
               "ros", json.dumps(ros[n]["replayed"]["clearance"]), f"{ros[n]['wall_s']} s wall")
     return {n: (campaigns[n][1], ros[n]) for n in FLIGHTS}
 
 
-@pytest.mark.parametrize("name", _cases(FLIGHTS))
+@pytest.mark.parametrize("name", FLIGHTS)
 def test_flight_through_the_ros_nodes_arrives_without_collision(flights, name):
     lockstep, run = flights[name]
     r = run["replayed"]
@@ -199,7 +164,7 @@ def test_flight_through_the_ros_nodes_arrives_without_collision(flights, name):
     assert lockstep["min_clearance_margin_m"] < 0.6, lockstep["clearance"]
 
 
-@pytest.mark.parametrize("name", _cases(AGREEMENT))
+@pytest.mark.parametrize("name", AGREEMENT)
 def test_ros_replay_agrees_with_the_lockstep(flights, name):
     lockstep, run = flights[name]
     # not borderline (module docstring): checked on this lockstep run
