@@ -164,3 +164,20 @@ def test_a_constraint_on_unplanned_agents_only_is_skipped_not_the_rest(rod_two_h
     assert _types(prob.spec) == ["cylinder_clearance", "max_speed", "min_distance"]
     (speed,) = [c for c in prob.spec.constraints if c.type == "max_speed"]
     assert speed.agents == ["cf1"] and speed.speed == 1.2
+
+
+def test_exogenous_people_share_no_row_among_themselves(rod_two_humans):
+    # people as data (exogenous): a distance row between two of them is a
+    # constant, and one their straight-line predictions violate would make
+    # the OCP infeasible; drone-person rows of the same constraint stay
+    mixed = ConstraintSpec(type="min_distance", agents=["cf1", "h1", "h2"], distance=0.4,
+                           dims=[0, 1])
+    spec = dataclasses.replace(rod_two_humans,
+                               constraints=rod_two_humans.constraints + [mixed])
+
+    def pairs(cfg):
+        return sorted(tuple(c.agents) for c in build_problem(spec, cfg).spec.constraints
+                      if c.type == "min_distance")
+    assert pairs(PlannerConfig(human_model="exogenous")) == [("cf1", "h1"), ("cf1", "h2")]
+    # bounded people are players: they may keep apart in the plan
+    assert pairs(PlannerConfig(human_model="bounded")) == [("cf1", "h1", "h2"), ("h1", "h2")]

@@ -550,3 +550,26 @@ def test_the_cycle_time_includes_the_escape_check(rod_two_humans, monkeypatch):
     res = _walk(pl, spec, 0.0, 1, speed=1.0, heading=math.pi / 2, start=(1.5, 3.0))
     assert res.cycle_time_s >= 0.12 and res.deadline_miss
     assert pl.status()["deadline_misses"] == 1
+
+
+def test_exogenous_people_walking_at_each_other_leave_the_drones_plan_feasible(rod_two_humans):
+    # both people far ahead of the drones, 1 m apart, walking at each other at
+    # 1 m/s: their predictions cross, which concerns no drone (before
+    # build_problem dropped the person-person rows: timeout, then infeasible,
+    # and the drones evaded)
+    pl = RecedingPlanner(rod_two_humans, PlannerConfig(human_model="exogenous",
+                                                       human_filter_tau_s=1e-3))
+    try:
+        for i in range(3):
+            t = 0.1 * i
+            drones = {a.name: PoseSample(t, np.array(a.x0[:3], float),
+                                         yaw_to_quaternion(a.x0[5]))
+                      for a in rod_two_humans.drones}
+            people = {"h1": PoseSample(t, np.array([3.0, -0.5 + t, 1.0]),
+                                       yaw_to_quaternion(math.pi / 2)),
+                      "h2": PoseSample(t, np.array([3.0, 0.5 - t, 1.0]),
+                                       yaw_to_quaternion(-math.pi / 2))}
+            res = pl.update(t, drones, people)
+            assert (res.status, res.mode) == ("solved", "plan"), res.reason
+    finally:
+        pl.close()

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 from dataclasses import dataclass
 from typing import Optional
 
@@ -114,6 +115,14 @@ def build_problem(spec: ScenarioSpec, config: PlannerConfig) -> PlanningProblem:
         around = [n for n in (c.around or []) if n in keep]
         if c.type in ("min_distance", "fixed_distance"):
             if len(names) < 2 or (c.type == "fixed_distance" and len(names) != 2):
+                continue
+            if cfg.human_model == "exogenous" and sum(n in humans for n in names) >= 2:
+                # two people's predictions are data: a row between them is a
+                # constant, and a violated constant (their straight-line paths
+                # crossing) would make the whole OCP infeasible
+                cons.extend(dataclasses.replace(c, agents=list(pair))
+                            for pair in itertools.combinations(names, 2)
+                            if not (pair[0] in humans and pair[1] in humans))
                 continue
         elif not names:
             continue
