@@ -156,8 +156,10 @@ def rigid_paths(positions: np.ndarray, velocities: np.ndarray, targets: np.ndarr
     arena : (ndarray (3,), ndarray (3,)), optional
         Lower and upper corner of the box (m).  From the first time any drone
         of a candidate would be outside, all of them hold the positions of
-        the step before (a rigid stop at the wall; drones already outside at
-        ``times[0]`` are not moved back).
+        the step before (a rigid stop at the wall).  A drone already outside
+        at ``times[0]`` is not moved back, and may move anywhere that takes
+        it no further out (its box is widened to its position; else every
+        candidate would stop at once and the drone could not evade at all).
 
     Returns
     -------
@@ -170,6 +172,7 @@ def rigid_paths(positions: np.ndarray, velocities: np.ndarray, targets: np.ndarr
     pos = p[None, :, None, :] + disp
     if arena is not None:
         lo, hi = (np.asarray(b, float) for b in arena)
+        lo, hi = np.minimum(lo, p)[None, :, None, :], np.maximum(hi, p)[None, :, None, :]
         inside = np.all((pos >= lo) & (pos <= hi), axis=(1, 3))         # (C, J)
         inside[:, 0] = True
         out = ~inside
