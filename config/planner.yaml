@@ -64,6 +64,9 @@ planner_node:
     # (one person at a time) needs an escape of its own (0 = not checked).
     escape_turn_deg: 135.0
     escape_speed_mps: 1.5
+    # ... and a standing person may start walking at escape_speed_mps within
+    # escape_turn_deg of the way they face or last walked.
+    escape_standing_people: true
     # Evasion: nothing clear of the full margin -> try half of it, then the
     # drones' body radius (drone_radius_m, m) before the latest-entry rule.
     evasion_graded_margin: true

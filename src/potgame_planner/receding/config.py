@@ -171,6 +171,10 @@ class PlannerConfig:
         ... and if any one walking person walks at up to this speed (m/s)
         in those headings (the velocity estimate lags a person who speeds
         up; 0 = not checked).
+    escape_standing_people : bool
+        ... and if any one standing person starts walking at
+        ``escape_speed_mps`` in a heading within ``escape_turn_deg`` of the
+        way they face or last walked (people who stopped walk on).
     evasion_checked : bool
         With ``escape_check_s``: the evasion flies the safe candidate closest
         to the goals that passes the escape check itself (``escape_check_s``
@@ -341,6 +345,9 @@ class PlannerConfig:
         "double"))
     escape_speed_mps: float = field(default=1.5, metadata=_doc(
         "escape check: a walking person may also speed up to this (m/s, 0 = no)", "double"))
+    escape_standing_people: bool = field(default=True, metadata=_doc(
+        "escape check: a standing person may also start walking (escape_speed_mps, within "
+        "escape_turn_deg of their heading)", "bool"))
     evasion_checked: bool = field(default=True, metadata=_doc(
         "evasion: prefer a safe candidate that passes the escape check itself", "bool"))
     evasion_graded_margin: bool = field(default=True, metadata=_doc(

@@ -583,8 +583,9 @@ class RecedingPlanner:
             if cfg.evade_stopping_people and float(np.linalg.norm(v)) > 0.0:
                 people.append(Person(p, np.zeros(2), r))    # ... or stops where they are
             if hypotheses:
+                heading = self.estimators[h].heading if cfg.escape_standing_people else None
                 for w in person_hypotheses(v, cfg.escape_turn_deg, cfg.escape_speed_mps,
-                                           cfg.human_min_speed_mps):
+                                           cfg.human_min_speed_mps, heading):
                     others.append((walking_on, Person(p + ahead_s * w, w, r)))
         return people, others
 

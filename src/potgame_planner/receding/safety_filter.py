@@ -184,15 +184,18 @@ def rigid_paths(positions: np.ndarray, velocities: np.ndarray, targets: np.ndarr
 
 
 def person_hypotheses(velocity: np.ndarray, turn_deg: float, speed_mps: float,
-                      min_speed_mps: float) -> list:
-    """Other velocities a walking person may switch to now (m/s, world), shape (2,) each.
+                      min_speed_mps: float, heading: Optional[float] = None) -> list:
+    """Other velocities a person may switch to now (m/s, world), shape (2,) each.
 
     A person who walks (estimated speed at least ``min_speed_mps``) may
     turn by up to ``turn_deg`` either way (in steps of at most 45 deg), and
     may walk at up to ``speed_mps`` (the velocity estimate lags a person
-    who speeds up or starts walking), in every one of those headings.  The constant-velocity estimate itself is not
-    in the list; a standing person has no hypotheses (where they would
-    start walking to is not observable).
+    who speeds up or starts walking), in every one of those headings.  The
+    constant-velocity estimate itself is not in the list.  A standing person
+    has hypotheses only if their ``heading`` is given (the way they face, or
+    last walked): they may start walking at ``speed_mps`` in every heading
+    within ``turn_deg`` of it (people who stopped walk on; where else a
+    standing person would go is not observable).
 
     Parameters
     ----------
@@ -204,6 +207,9 @@ def person_hypotheses(velocity: np.ndarray, turn_deg: float, speed_mps: float,
         Largest speed (m/s; at most the estimate = no speed-up).
     min_speed_mps : float
         Below this estimated speed the person stands.
+    heading : float, optional
+        A standing person's heading (rad, world); None = no hypotheses for
+        a standing person.
 
     Returns
     -------
@@ -211,19 +217,20 @@ def person_hypotheses(velocity: np.ndarray, turn_deg: float, speed_mps: float,
     """
     v = np.asarray(velocity, float)
     s = float(np.hypot(*v))
-    if s < min_speed_mps or s == 0.0:
+    standing = s < min_speed_mps or s == 0.0
+    if standing and (heading is None or speed_mps <= 0.0):
         return []
-    heading = math.atan2(v[1], v[0])
+    base = heading if standing else math.atan2(v[1], v[0])
     steps = int(math.ceil(turn_deg / 45.0 - 1e-9)) if turn_deg > 0 else 0
     turns = [0.0] + [sign * turn_deg * k / steps for k in range(1, steps + 1)
                      for sign in (1.0, -1.0)]
-    speeds = [s] + ([speed_mps] if speed_mps > s else [])
+    speeds = [speed_mps] if standing else [s] + ([speed_mps] if speed_mps > s else [])
     out = []
     for a in turns:
         for sp in speeds:
-            if a == 0.0 and sp == s:
+            if not standing and a == 0.0 and sp == s:
                 continue                    # the estimate itself
-            th = heading + math.radians(a)
+            th = base + math.radians(a)
             out.append(np.array([sp * math.cos(th), sp * math.sin(th)]))
     return out
 
