@@ -65,8 +65,10 @@ planner_node:
     escape_turn_deg: 135.0
     escape_speed_mps: 1.5
     # ... and a standing person may start walking at escape_speed_mps within
-    # escape_turn_deg of the way they face or last walked.
-    escape_standing_people: true
+    # escape_standing_turn_deg of the way they face or last walked (off: it
+    # can trap the drones in evasion near a standing person, docs/safety.md).
+    escape_standing_people: false
+    escape_standing_turn_deg: 45.0
     # Evasion: nothing clear of the full margin -> try half of it, then the
     # drones' body radius (drone_radius_m, m) before the latest-entry rule.
     evasion_graded_margin: true

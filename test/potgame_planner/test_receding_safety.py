@@ -248,11 +248,7 @@ def _with_arena(spec, lower, upper):
 def test_arena_is_a_hard_constraint_of_the_plan(rod_two_humans):
     # the goal (x = 2) lies beyond the arena's wall at x = -1.5
     spec = _with_arena(rod_two_humans, (-3.0, -2.0, 0.8), (-1.5, 2.0, 1.2))
-    # the people stand 1.2-1.9 m outside this 1.5 m x 4 m box, facing it: if
-    # either started walking through it, no escape would be left inside it,
-    # so the escape check's standing-people hypotheses refuse every plan here
-    pl = RecedingPlanner(spec, PlannerConfig(horizon_steps=20, human_lookahead_s=0.0,
-                                             escape_standing_people=False))
+    pl = RecedingPlanner(spec, PlannerConfig(horizon_steps=20, human_lookahead_s=0.0))
     try:
         assert pl.arena is not None
         res = None
@@ -582,11 +578,13 @@ def test_exogenous_people_walking_at_each_other_leave_the_drones_plan_feasible(r
 # ------------------------------------------------------------ standing people (session 5)
 def test_a_standing_person_may_start_walking_within_the_turn_of_their_heading():
     still = np.zeros(2)
-    hyp = person_hypotheses(still, 135.0, 1.5, 0.15, heading=math.pi)
+    hyp = person_hypotheses(still, 10.0, 1.5, 0.15, heading=math.pi, standing_turn_deg=135.0)
     angles = sorted({round(math.degrees(math.atan2(w[1], w[0])) % 360.0, 6) for w in hyp})
     assert angles == [45.0, 90.0, 135.0, 180.0, 225.0, 270.0, 315.0]
     assert np.allclose([np.hypot(*w) for w in hyp], 1.5) and len(hyp) == 7
     assert person_hypotheses(still, 0.0, 1.5, 0.15, heading=0.0)[0] == pytest.approx([1.5, 0])
+    # a walker's turns stay escape_turn_deg
+    assert len(person_hypotheses(np.array([1.0, 0.0]), 90.0, 1.5, 0.15, 0.0, 0.0)) == 9
     assert person_hypotheses(still, 135.0, 1.5, 0.15) == []               # heading unknown
     assert person_hypotheses(still, 135.0, 0.0, 0.15, heading=0.0) == []  # speed-up off
 
@@ -595,14 +593,15 @@ def test_the_escape_check_covers_a_standing_person_who_walks_on(rod_two_humans):
     """A person stands 0.95 m beside the drones' line, 0.8 m ahead of them,
     facing the way the drones fly; the (scripted) straight plan flies past at
     1.2 m/s.  Standing, they leave it an escape; walking on from there at
-    1.5 m/s, turned toward the drones' line, they do not.  Only with
-    ``escape_standing_people`` is the plan refused."""
+    1.5 m/s, turned by 90 deg toward the drones' line, they do not.  Only
+    with ``escape_standing_people`` is the plan refused."""
     start = (-1.2, -1.2)
     spec = _one_walker(rod_two_humans, start, 0.0)
     modes = {}
     for on in (False, True):
         pl = RecedingPlanner(spec, PlannerConfig(evasive_fallback=True, human_filter_tau_s=1e-3,
-                                                 certify=False, escape_standing_people=on),
+                                                 certify=False, escape_standing_people=on,
+                                                 escape_standing_turn_deg=90.0),
                              solver=_Straight())
         res = _walk(pl, spec, 0.0, 2, speed=0.0, heading=0.0, start=start)
         modes[on] = (res.mode, pl.status()["no_escape_refused"])

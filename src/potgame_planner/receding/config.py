@@ -173,8 +173,13 @@ class PlannerConfig:
         up; 0 = not checked).
     escape_standing_people : bool
         ... and if any one standing person starts walking at
-        ``escape_speed_mps`` in a heading within ``escape_turn_deg`` of the
-        way they face or last walked (people who stopped walk on).
+        ``escape_speed_mps`` in a heading within ``escape_standing_turn_deg``
+        of the way they face or last walked (people who stopped walk on).
+        Off by default: the OCP does not know these hypotheses, so near a
+        standing person it keeps proposing the refused route and the drones
+        can evade until the time limit (docs/safety.md, session 5).
+    escape_standing_turn_deg : float
+        The largest turn (deg) of a standing person's start.
     evasion_checked : bool
         With ``escape_check_s``: the evasion flies the safe candidate closest
         to the goals that passes the escape check itself (``escape_check_s``
@@ -345,9 +350,12 @@ class PlannerConfig:
         "double"))
     escape_speed_mps: float = field(default=1.5, metadata=_doc(
         "escape check: a walking person may also speed up to this (m/s, 0 = no)", "double"))
-    escape_standing_people: bool = field(default=True, metadata=_doc(
+    escape_standing_people: bool = field(default=False, metadata=_doc(
         "escape check: a standing person may also start walking (escape_speed_mps, within "
-        "escape_turn_deg of their heading)", "bool"))
+        "escape_standing_turn_deg of their heading)", "bool"))
+    escape_standing_turn_deg: float = field(default=45.0, metadata=_doc(
+        "escape check: a standing person's start within this much (deg) of their heading",
+        "double"))
     evasion_checked: bool = field(default=True, metadata=_doc(
         "evasion: prefer a safe candidate that passes the escape check itself", "bool"))
     evasion_graded_margin: bool = field(default=True, metadata=_doc(
@@ -535,6 +543,7 @@ _RULES = {
         "tol", "keepout_margin_m", "max_solve_time_s", "human_speed_tol_mps",
         "human_turn_rate_max", "human_min_speed_mps", "solve_delay_s", "certify_delay_s",
         "human_lookahead_s", "escape_check_s", "escape_turn_deg", "escape_speed_mps",
+        "escape_standing_turn_deg",
         "drone_radius_m",
         "human_lookahead_min_speed_mps")},
     "setpoint_rate_hz": _streaming_rate,

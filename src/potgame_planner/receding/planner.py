@@ -585,7 +585,8 @@ class RecedingPlanner:
             if hypotheses:
                 heading = self.estimators[h].heading if cfg.escape_standing_people else None
                 for w in person_hypotheses(v, cfg.escape_turn_deg, cfg.escape_speed_mps,
-                                           cfg.human_min_speed_mps, heading):
+                                           cfg.human_min_speed_mps, heading,
+                                           cfg.escape_standing_turn_deg):
                     others.append((walking_on, Person(p + ahead_s * w, w, r)))
         return people, others
 

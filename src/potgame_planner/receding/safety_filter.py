@@ -184,7 +184,8 @@ def rigid_paths(positions: np.ndarray, velocities: np.ndarray, targets: np.ndarr
 
 
 def person_hypotheses(velocity: np.ndarray, turn_deg: float, speed_mps: float,
-                      min_speed_mps: float, heading: Optional[float] = None) -> list:
+                      min_speed_mps: float, heading: Optional[float] = None,
+                      standing_turn_deg: Optional[float] = None) -> list:
     """Other velocities a person may switch to now (m/s, world), shape (2,) each.
 
     A person who walks (estimated speed at least ``min_speed_mps``) may
@@ -221,6 +222,8 @@ def person_hypotheses(velocity: np.ndarray, turn_deg: float, speed_mps: float,
     if standing and (heading is None or speed_mps <= 0.0):
         return []
     base = heading if standing else math.atan2(v[1], v[0])
+    if standing and standing_turn_deg is not None:
+        turn_deg = standing_turn_deg
     steps = int(math.ceil(turn_deg / 45.0 - 1e-9)) if turn_deg > 0 else 0
     turns = [0.0] + [sign * turn_deg * k / steps for k in range(1, steps + 1)
                      for sign in (1.0, -1.0)]
