@@ -16,7 +16,10 @@ sim_node:
     # solve: above ~1-2 it falls behind and the drones' watchdogs hold them.
     real_time_factor: 1.0
     physics_rate_hz: 480.0      # >= 240, an integer multiple of control_rate_hz
-    control_rate_hz: 240.0      # onboard controller; /clock published at this rate
+    control_rate_hz: 240.0      # onboard controller
+    # /clock rate (sim time; also with every pose message); 0 = every control step.
+    # Each /clock wakes every node with use_sim_time (and the demo recorder).
+    clock_rate_hz: 100.0
     pose_rate_hz: 100.0         # /<name>/pose rate (sim time)
     monitor_rate_hz: 5.0        # /sim/monitor rate (sim time)
     timeout_s: 60.0             # sim-time limit; exit 1 when reached without arrival

@@ -111,8 +111,10 @@ class SimNodeConfig:
         RatesConfig.physics_rate_hz,
         "PyBullet step rate, >= 240 Hz, a multiple of control_rate_hz", above=0)
     control_rate_hz: float = _param(
-        RatesConfig.control_rate_hz, "onboard controller rate; /clock is published at this rate",
-        above=0)
+        RatesConfig.control_rate_hz, "onboard controller rate", above=0)
+    clock_rate_hz: float = _param(
+        100.0, "/clock publishing rate (sim time; at most one per control step, 0 = every "
+               "control step)", minimum=0)
     pose_rate_hz: float = _param(100.0, "pose publishing rate (sim time)", above=0)
     monitor_rate_hz: float = _param(5.0, "/sim/monitor rate (sim time)", above=0)
     timeout_s: float = _param(60.0, "sim-time limit; reaching it without arrival exits 1",

@@ -534,3 +534,34 @@ def test_each_control_step_takes_the_setpoint_that_arrived_before_it(tmp_path):
             if n is not None:
                 n.destroy_node()
         rclpy.try_shutdown(context=ctx)
+
+
+@pytest.mark.parametrize("rate, gap_s", [("100.0", 0.01), ("0.0", 1.0 / 240.0)])
+def test_clock_rate_and_every_pose_stamp_is_a_clock(ros, tmp_path, rate, gap_s):
+    """``/clock`` at ``clock_rate_hz`` of sim time (0: every control step), and also
+    with every pose message: the planner never holds a pose stamped after its clock."""
+    node, executor = ros
+    clocks, stamps = [], []
+    reliable = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
+                          history=HistoryPolicy.KEEP_LAST, depth=1000)
+    node.create_subscription(Clock, "/clock",
+                             lambda m: clocks.append(round(m.clock.sec + m.clock.nanosec
+                                                           * 1e-9, 6)), reliable)
+    node.create_subscription(
+        PoseStamped, "/cf1/pose",
+        lambda m: stamps.append(round(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, 6)),
+        qos_profile_sensor_data)
+    proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=1.0", "timeout_s:=1.5",
+                                          "start_when_connected:=false",
+                                          f"clock_rate_hz:={rate}")
+    try:
+        _spin_until_exit(executor, proc)
+    finally:
+        _stop(proc)
+    running = [c for c in clocks if c > 0.2]          # the run, once we surely listen
+    assert len(running) > 20, log.read_text()
+    gaps = np.diff(running)
+    dt = 1.0 / 240.0
+    assert gaps.min() > dt - 1e-6 if rate == "0.0" else gaps.min() > gap_s - dt - 1e-6
+    assert np.median(gaps) == pytest.approx(gap_s, abs=dt / 2 + 1e-6)
+    assert set(s for s in stamps if s > 0.2) <= set(running)

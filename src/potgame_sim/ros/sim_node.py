@@ -6,7 +6,9 @@ then steps the simulation on a wall-clock timer and
 
 - publishes ``/<cf>/pose`` and ``/<human>/pose`` (``geometry_msgs/PoseStamped``,
   frame ``world``, sensor-data QoS, stamped with sim time) at
-  ``pose_rate_hz`` of sim time, ``/clock`` every control step, and
+  ``pose_rate_hz`` of sim time, ``/clock`` at ``clock_rate_hz`` (default 100 Hz
+  of sim time: every subscriber, e.g. each node with ``use_sim_time``, wakes
+  for each one; 0 = every control step), and
   ``/sim/monitor`` (``std_msgs/String`` JSON,
   :meth:`potgame_sim.monitor.SafetyMonitor.snapshot`:
   per rod in ``rods``, the rod load ``rod_force_n`` / ``max_rod_force_n``
@@ -144,6 +146,13 @@ from .conversions import pose_msg, setpoint_from_full_state, setpoint_from_pose
 
 EXIT_ARRIVED, EXIT_FAILED, EXIT_CONFIG, EXIT_INTERRUPTED = 0, 1, 2, 130
 
+def _next_due(due: float, period: float, t: float) -> float:
+    """The first ``due + k * period`` (k >= 1) after ``t``; ``t`` itself for period 0."""
+    if period <= 0.0:
+        return t
+    return due + period * max(1, math.floor((t - due) / period) + 1)
+
+
 _TICK_S = 0.005            # wall period of the stepping timer when paced
 _CATCH_UP_S = 0.05         # paced: a late tick may catch up this much wall time
 _FAST_CHUNK_S = 0.05       # sim time per tick with real_time_factor = 0
@@ -194,6 +203,9 @@ class SimNode(Node):
 
         self._pose_period = 1.0 / cfg.pose_rate_hz
         self._monitor_period = 1.0 / cfg.monitor_rate_hz
+        # 0: every control step; else at most one per control step
+        self._clock_period = 1.0 / cfg.clock_rate_hz if cfg.clock_rate_hz > 0 else 0.0
+        self._next_clock = 0.0
         self._next_pose = 0.0
         self._next_monitor = 0.0
         self._exit_on_arrival = cfg.exit_on_arrival and not cfg.exit_when_landed
@@ -396,11 +408,14 @@ class SimNode(Node):
             self._take_setpoints()
             self.sim.step()
             t = self.sim.time
-            self._publish_clock()
-            if t >= self._next_pose - 1e-9:
+            pose_due = t >= self._next_pose - 1e-9
+            # with the poses always: no pose is stamped later than the last /clock
+            if pose_due or t >= self._next_clock - 1e-9:
+                self._publish_clock()
+                self._next_clock = _next_due(self._next_clock, self._clock_period, t)
+            if pose_due:
                 self._publish_poses()
-                self._next_pose += self._pose_period * max(
-                    1, math.floor((t - self._next_pose) / self._pose_period) + 1)
+                self._next_pose = _next_due(self._next_pose, self._pose_period, t)
             if t >= self._next_monitor - 1e-9:
                 self._publish_monitor()
                 self._next_monitor += self._monitor_period
