@@ -422,7 +422,7 @@ def test_lifecycle_takeoff_plan_arrive_land(ros):
 def test_human_pose_topics_are_per_person(ros):
     planner, world = ros(human_pose_topics=["h1=/mocap/h1/pose"])
     assert planner._topics["h1"] == "/mocap/h1/pose" and planner._topics["h2"] == "/h2/pose"
-    subs = {sub.topic_name for sub in planner._subs}
+    subs = {sub.topic_name for _, sub in planner._pose_subs}
     assert "/mocap/h1/pose" in subs and "/h1/pose" not in subs and "/cf1/pose" in subs
 
 
@@ -500,3 +500,23 @@ def test_status_times_never_go_back(ros):
     with world.lock:
         times = [s["time"] for _, s in world.status]
     assert np.all(np.diff(times) >= 0), times
+
+
+def test_poses_are_taken_by_the_planning_thread_not_the_executor(ros):
+    """The pose subscriptions are not the executor's (module docstring, "Poses"):
+    the node it spins has none, a second one never spun has them, the planning
+    thread takes every queued message at a cycle (each rejected one counted)."""
+    planner, world = ros()
+    topics = {sub.topic_name for sub in planner.subscriptions}
+    assert not any(t.endswith("/pose") for t in topics), topics
+    assert {s.topic_name for _, s in planner._pose_subs} == {
+        "/cf1/pose", "/cf2/pose", "/h1/pose", "/h2/pose"}
+    assert planner._pose_node.get_name() == "planner_node_poses"
+    ros.start()
+    s0 = world.wait_status(lambda s: s["mode"] == "plan", what="mode plan")
+    with world.lock:
+        world.nan.add("cf1")
+    s = world.wait_status(lambda s: s["rejected"]["cf1"] - s0["rejected"]["cf1"] >= 10,
+                          what="10 rejected cf1 poses")
+    # World publishes 50 poses/s, the planner cycles at 10 Hz: several taken per cycle
+    assert s["cycles"] - s0["cycles"] < s["rejected"]["cf1"] - s0["rejected"]["cf1"], s

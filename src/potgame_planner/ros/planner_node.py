@@ -147,9 +147,19 @@ Two measurements decided the design:
    0.9 s (cf. ros2/rclpy#1223); a ``SingleThreadedExecutor`` with the same
    traffic used 15 %.
 
-Hence: ROS callbacks (pose and goal subscriptions, the setpoint timer at
+Hence: ROS callbacks (goal subscriptions, the setpoint timer at
 ``setpoint_rate_hz``, the ``/clock`` subscription of ``use_sim_time``) run
-in one ``SingleThreadedExecutor``; none of them blocks.  Planning runs in a
+in one ``SingleThreadedExecutor``; none of them blocks.
+
+Poses: not executor callbacks.  Their subscriptions (sensor-data QoS,
+depth 5) are on a second node of the same context that no executor spins
+(``<name>_poses``, no parameter services); the planning thread takes every
+queued message of each at the start of a cycle, in order, and keeps the
+newest valid one as before (a rejected one is counted as it is taken; a
+pose without stamp gets the time it was taken).  Measured in a
+``swarm_eight`` flight (12 bodies at 100 Hz: 1200 poses/s): the executor
+spent about 280 us of Python per message, a third of a core, competing for
+the GIL with the planning thread (docs/scaling.md, "Swarms in real time").  Planning runs in a
 dedicated thread paced by the node's clock (ROS time, i.e. ``/clock`` with
 ``use_sim_time``): one cycle every ``period_s``; a cycle that overruns is
 followed immediately by the next one (missed periods are skipped, not
@@ -392,10 +402,15 @@ class PlannerNode(Node):
         self._pending_calls = 0
 
         self._subs = []
-        for name in p.drones + p.humans:
-            self._subs.append(self.create_subscription(
-                PoseStamped, self._topics[name], lambda m, n=name: self._on_pose(n, m),
-                qos_profile_sensor_data))
+        # Poses are taken by the planning thread when a cycle starts
+        # (_take_poses), not by executor callbacks: their subscriptions live on
+        # a second node that no executor spins (module docstring, "Poses").
+        self._pose_node = rclpy.create_node(
+            f"{self.get_name()}_poses", context=self.context,
+            start_parameter_services=False, enable_rosout=False)
+        self._pose_subs = [(name, self._pose_node.create_subscription(
+            PoseStamped, self._topics[name], lambda _m: None, qos_profile_sensor_data))
+            for name in p.drones + p.humans]
         for name in p.drones:
             self._subs.append(self.create_subscription(
                 PoseStamped, f"/{name}/goal", lambda m, n=name: self._on_goal(n, m),
@@ -444,6 +459,9 @@ class PlannerNode(Node):
         planner = getattr(self, "planner", None)
         if planner is not None:
             planner.close()
+        pose_node = getattr(self, "_pose_node", None)
+        if pose_node is not None:
+            pose_node.destroy_node()
         super().destroy_node()
 
     # ------------------------------------------------------------ params
@@ -477,6 +495,19 @@ class PlannerNode(Node):
         if sample is None:
             self.get_logger().warning(f"{name}: rejected pose: {reason}",
                                       throttle_duration_sec=1.0)
+
+    def _take_poses(self) -> None:
+        """Take every pose message queued since the last cycle, in order (``_on_pose``).
+
+        Called by the planning thread only (nobody else touches the pose node).
+        """
+        for name, sub in self._pose_subs:
+            while True:
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                if taken is None:
+                    break
+                self._on_pose(name, taken[0])
 
     def _on_goal(self, name: str, msg: PoseStamped) -> None:
         sample, reason = pose_from_msg(msg, self._now())
@@ -530,6 +561,7 @@ class PlannerNode(Node):
     def _on_plan_tick(self) -> None:
         if not self.context.ok():
             return
+        self._take_poses()
         now = self._now()
         with self._lock:
             drones, humans = dict(self._drone_poses), dict(self._human_poses)
