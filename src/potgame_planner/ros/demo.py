@@ -201,6 +201,55 @@ def _expected_topics(bodies: List[str], drones: List[str]):
     return out
 
 
+_RECORDER_NICE = 10
+"""Niceness added to the recorder's spinning thread (see :class:`_Recorder`)."""
+
+
+def _executor(context):
+    """rclpy's ``EventsExecutor`` (C++ event queue) if this rclpy has one, else the
+    ``SingleThreadedExecutor``: the demo's recorder only subscribes and runs a
+    steady-time discovery timer, which both executors serve alike."""
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:
+        from rclpy.executors import SingleThreadedExecutor
+        return SingleThreadedExecutor(context=context)
+    return EventsExecutor(context=context)
+
+
+def _lower_thread_priority(nice: int) -> None:
+    """Raise the calling thread's niceness by ``nice`` (Linux: per thread; a no-op
+    where that is not possible)."""
+    try:
+        tid = threading.get_native_id()
+        os.setpriority(os.PRIO_PROCESS, tid, os.getpriority(os.PRIO_PROCESS, tid) + nice)
+    except (AttributeError, OSError):
+        pass
+
+
+def _TappedTopicRecorder(node, mcap, wanted):
+    """A :class:`~potgame_shared.ros.recorder.TopicRecorder` that also hands the
+    messages of ``wanted`` (topic -> (message class, handler)) to their handler,
+    deserialised from the raw bytes it records: the summary's topics need no
+    second subscription (one DDS reader and one callback per message, not two)."""
+    from rclpy.serialization import deserialize_message
+
+    from potgame_shared.ros.recorder import TopicRecorder
+
+    class Tapped(TopicRecorder):
+        def _on_message(self, topic: str, type_name: str, data: bytes) -> None:
+            super()._on_message(topic, type_name, data)
+            tap = wanted.get(topic)
+            if tap is not None:
+                try:
+                    msg = deserialize_message(data, tap[0])
+                except Exception:       # not the type the summary expects: skip it
+                    return
+                tap[1](msg)
+
+    return Tapped(node, mcap)
+
+
 class _Recorder:
     """The demo's recorder node, in a private rclpy context.
 
@@ -210,20 +259,28 @@ class _Recorder:
     (:class:`~potgame_shared.ros.recorder.TopicRecorder` writing to a
     :class:`~potgame_shared.recording.McapRecorder`; the topics of
     :func:`_expected_topics` subscribed in advance).
+
+    CPU: the recorder shares the two cores with the nodes it records.  With
+    a recording, the summary's topics are read from the recording's raw
+    subscriptions (:class:`_TappedTopicRecorder`: one DDS reader per topic,
+    not two), and the executor is rclpy's ``EventsExecutor`` when there is
+    one (measured in a ``swarm_eight`` flight, docs/scaling.md: the
+    recorder with a second subscription per topic and the Python
+    ``SingleThreadedExecutor`` took ~60 % of a core, ~280 us per message);
+    its spinning thread runs at ``nice`` +``_RECORDER_NICE`` (Linux: per
+    thread) so that it yields to the simulator and the planner.
     """
 
     def __init__(self, domain_id: int, bodies: List[str], mcap_path: Optional[Path] = None,
                  drones: List[str] = ()):
         import rclpy
         from geometry_msgs.msg import PoseStamped
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import (HistoryPolicy, QoSProfile, ReliabilityPolicy,
                                qos_profile_sensor_data)
         from rosgraph_msgs.msg import Clock
         from std_msgs.msg import String
 
         from potgame_shared.recording import McapRecorder
-        from potgame_shared.ros.recorder import TopicRecorder
 
         self._rclpy = rclpy
         self.ctx = rclpy.Context()
@@ -237,37 +294,40 @@ class _Recorder:
         self.poses: Dict[str, Dict[float, tuple]] = {b: {} for b in bodies}
         self.clock: List[tuple] = []      # (time.monotonic(), sim time) of every /clock
         self._lock = threading.Lock()
-        self._subs = [
-            self.node.create_subscription(String, "/planner/status",
-                                          lambda m: self._append_json(self.status, m), reliable),
-            self.node.create_subscription(String, "/sim/monitor",
-                                          lambda m: self._append_json(self.monitor, m), reliable),
-            self.node.create_subscription(String, "/guardian/status",
-                                          lambda m: self._append_json(self.guardian, m),
-                                          reliable),
-            self.node.create_subscription(Clock, "/clock", self._on_clock, 10)]
+        # what the summary reads: topic -> (message class, handler)
+        wanted = {"/planner/status": (String, lambda m: self._append_json(self.status, m)),
+                  "/sim/monitor": (String, lambda m: self._append_json(self.monitor, m)),
+                  "/guardian/status": (String, lambda m: self._append_json(self.guardian, m)),
+                  "/clock": (Clock, self._on_clock)}
         for b in bodies:
-            self._subs.append(self.node.create_subscription(
-                PoseStamped, f"/{b}/pose", lambda m, n=b: self._on_pose(n, m),
-                qos_profile_sensor_data))
+            wanted[f"/{b}/pose"] = (PoseStamped, lambda m, n=b: self._on_pose(n, m))
+        self._subs = []
         self.mcap = self.topics = None
         if mcap_path is not None:
             self.mcap = McapRecorder(mcap_path)
             try:
-                self.topics = TopicRecorder(self.node, self.mcap)
-                for topic, type_name, reliable, depth in _expected_topics(bodies, drones):
-                    self.topics.expect(topic, type_name, reliable, depth)
+                self.topics = _TappedTopicRecorder(self.node, self.mcap, wanted)
+                for topic, type_name, rel, depth in _expected_topics(bodies, drones):
+                    self.topics.expect(topic, type_name, rel, depth)
             except Exception:
                 self.mcap.abort()           # no half-written file
                 raise
-        self.executor = SingleThreadedExecutor(context=self.ctx)
+        else:
+            for topic, (cls, handler) in wanted.items():
+                qos = (qos_profile_sensor_data if topic.endswith("/pose")
+                       else 10 if topic == "/clock" else reliable)
+                self._subs.append(self.node.create_subscription(cls, topic, handler, qos))
+        self.executor = _executor(self.ctx)
         self.executor.add_node(self.node)
+        self._spinning = True
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
     def _spin(self):
+        _lower_thread_priority(_RECORDER_NICE)
         try:
-            self.executor.spin()
+            while self._spinning and self.ctx.ok():
+                self.executor.spin_once(timeout_sec=0.1)
         except Exception:       # context shut down
             pass
 
@@ -303,6 +363,8 @@ class _Recorder:
         """Stop; finish the MCAP file.  Returns what was recorded (None without a file)."""
         if self.topics is not None:
             self.topics.stop()
+        self._spinning = False
+        self._thread.join(timeout=2.0)
         try:
             self.executor.shutdown(timeout_sec=2.0)
         except Exception:
