@@ -46,8 +46,10 @@ class SimNodeConfig:
         planner cannot keep up).
     physics_rate_hz, control_rate_hz : float
         PyBullet step rate and onboard controller rate, Hz
-        (:class:`~potgame_sim.config.RatesConfig`); ``/clock`` is published
-        at the control rate.
+        (:class:`~potgame_sim.config.RatesConfig`).
+    clock_rate_hz : float
+        ``/clock`` rate, Hz of sim time (at most once per control step, and
+        with every pose message); 0 = every control step.
     pose_rate_hz : float
         ``/<name>/pose`` rate, Hz of sim time.
     monitor_rate_hz : float
