@@ -38,9 +38,14 @@ DRONES = [f"cf{i}" for i in range(1, 9)]
 # 16-28 % of the cycles late.  In lockstep (one process, measured latency)
 # the same scene arrives without contact (docs/scaling.md).  Not strict: on
 # a quieter or faster machine it passes; the summary shows XFAIL / XPASS.
+# 2026-12-21 (after the recorder, /clock and pose-taking cuts; load 7-12, the
+# machine shared with another session's batch jobs): 6 of 6 flights crashed
+# at 7.2-8.1 s after the 8-drone component's IPOPT hit its 0.1 s cap, 51-98 %
+# of the cycles late (docs/scaling.md, "What the processes cost").
 KNOWN_SWARM_FAILURE = pytest.mark.xfail(
-    strict=False, reason="issue 10: swarm_eight through the nodes on 2 cores: 2 of 5 "
-                         "flights crashed, 1 touched a person, 16-28 % of cycles late")
+    strict=False, reason="issue 10: swarm_eight through the nodes on 2 cores: 2026-12-21 "
+                         "6 of 6 flights crashed (8-drone component over its 0.1 s cap), "
+                         "51-98 % of cycles late (machine shared, load 7-12)")
 
 
 @pytest.fixture(scope="module")
