@@ -63,7 +63,8 @@ tuned on one scene and, over randomized encounters (docs/safety.md), made
 the first solve infeasible whenever someone walked toward the drones, who
 then hovered and were walked into.  The defaults now keep the paper's
 time-indexed keep-outs (``human_lookahead_s = 0``) and put the foresight in
-the evasive layer (:mod:`.safety_filter`): a plan that leaves the drones no
+the evasive layer (:mod:`.escape`, the planner's escape check and evasion,
+on the geometry of :mod:`.safety_filter`): a plan that leaves the drones no
 escape 0.3 s along it -- also if one person turns by up to 135 deg or
 speeds up to 1.5 m/s -- is refused while evading still works, and a cycle
 without a solved plan evades instead of hovering, flying a candidate that

@@ -197,7 +197,7 @@ class PlannerConfig:
         The drones' horizontal body radius (m; a Crazyflie's rotors reach
         about 0.06 m from its centre): contact with a person begins at the
         keep-out radius plus this; the evasion keeps the centres this much
-        plus ``planner.WALL_OVERSHOOT_M`` inside the arena's walls.
+        plus ``escape.WALL_OVERSHOOT_M`` inside the arena's walls.
     evasive_guess : bool
         When the warm-started solve fails and people are present, solve once
         more from the evasive plan as the initial guess (the side of the
