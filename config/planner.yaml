@@ -75,6 +75,9 @@ planner_node:
     drone_radius_m: 0.06
     # Evasion: fly the best safe candidate that passes the escape check itself.
     evasion_checked: true
+    # Checked evasion, trapped (no candidate passes the escape check): fly the one
+    # with the most clearance under every hypothesis (false: the closest to the goals).
+    evasion_trapped_robust: false
     evasive_guess: false          # retry a failed solve from the evasive plan
     human_speed_tol_mps: 0.1
     human_turn_rate_max: 0.0

@@ -187,6 +187,13 @@ class PlannerConfig:
         order of progress; if none passes, the closest to the goals (as
         without it).  Else an evasion can lead the drones, each cycle, further
         into a place a turning person traps them.
+    evasion_trapped_robust : bool
+        With ``evasion_checked``: when no candidate tried passes the escape
+        check (the drones are trapped: wherever they fly, some hypothesis
+        of the check has no escape), fly the safe candidate with the largest
+        worst clearance over the window under the people's predictions and
+        every hypothesis of the check (at the full margin), instead of the
+        one closest to the goals.
     evasion_graded_margin : bool
         When no evasion candidate stays clear of the keep-outs inflated by
         ``keepout_margin_m``, the evasion tries half that margin (the escape
@@ -358,6 +365,9 @@ class PlannerConfig:
         "double"))
     evasion_checked: bool = field(default=True, metadata=_doc(
         "evasion: prefer a safe candidate that passes the escape check itself", "bool"))
+    evasion_trapped_robust: bool = field(default=False, metadata=_doc(
+        "checked evasion: no candidate passes the escape check -> fly the one with the "
+        "most clearance under every hypothesis", "bool"))
     evasion_graded_margin: bool = field(default=True, metadata=_doc(
         "evasion: no candidate clear by the full margin -> try half of it, then the "
         "drone radius", "bool"))

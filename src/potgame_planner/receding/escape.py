@@ -138,12 +138,12 @@ class EscapeMixin:
         return people, others
 
     def _choose_evasion(self, positions, velocities, people, hypotheses=(), relax=(),
-                        accept=None):
+                        accept=None, robust=False):
         cfg = self.config
         goals = {d: self.goals[d][:3] for d in positions}
         return choose_evasion(positions, velocities, goals, people, cfg.max_setpoint_speed_mps,
                               cfg.max_setpoint_accel_mps2, cfg.evasion_window_s, self.dt,
-                              self.evasion_arena, hypotheses, relax, accept)
+                              self.evasion_arena, hypotheses, relax, accept, robust=robust)
 
     def _evasion_relax(self) -> tuple:
         """The evasion's radius reductions (m, :func:`.safety_filter.choose_evasion`).
@@ -177,8 +177,14 @@ class EscapeMixin:
                 return self._escapable_along(evasive_plan(
                     now, self.dt, self.horizon, {d: x0[d] for d in drones}, vel, v,
                     cfg.max_setpoint_accel_mps2, {}, {}, self.evasion_arena), now, x0)
+        hyps = ()
+        if accept is not None and cfg.evasion_trapped_robust:
+            people, hyps = self._predictions(x0, hypotheses=True)
+        else:
+            people = self._people(x0)
         ev = None if stop or not drones else self._choose_evasion(
-            pos, vel, self._people(x0), relax=self._evasion_relax(), accept=accept)
+            pos, vel, people, hyps, relax=self._evasion_relax(), accept=accept,
+            robust=cfg.evasion_trapped_robust)
         speeds = {h: self.estimators[h].speed for h in humans}
         plan = evasive_plan(now, self.dt, self.horizon, {d: x0[d] for d in drones},
                             vel, np.zeros(3) if ev is None else ev.velocity,

@@ -256,7 +256,7 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
                    hypotheses: Sequence[Tuple[int, Person]] = (),
                    relax: Sequence[float] = (),
                    accept: Optional[Callable[[np.ndarray], bool]] = None,
-                   tries: int = 8) -> Evasion:
+                   tries: int = 8, robust: bool = False) -> Evasion:
     """Choose the common evasive velocity of the drones (see the module docstring).
 
     Parameters
@@ -290,17 +290,25 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
         escape once they fly it); if none is, the closest to the goals.
     tries : int
         At most this many candidates are asked.
+    robust : bool
+        With ``accept`` and ``hypotheses``: if no candidate asked is
+        accepted (the drones are trapped: no flight leaves an escape under
+        every hypothesis), the safe candidate with the largest worst
+        clearance over the window under the predictions and every
+        hypothesis wins, instead of the closest to the goals (which, near a
+        person walking faster than the drones fly, leads toward where a
+        turn catches them).
 
     Returns
     -------
     Evasion
     """
     full = _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena,
-                   hypotheses, accept, tries)
+                   hypotheses, accept, tries, robust)
     for r in ([] if full.safe else relax):
         ev = _choose(drones, velocities, goals, [_shrunk(q, r) for q in people], speed, accel,
                      window_s, dt, arena, [(i, _shrunk(q, r)) for i, q in hypotheses],
-                     accept, tries)
+                     accept, tries, robust)
         if ev.safe:
             return dataclasses.replace(ev, relaxed_m=float(r))
     return full
@@ -311,7 +319,7 @@ def _shrunk(person: Person, by: float) -> Person:
 
 
 def _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena, hypotheses,
-            accept, tries) -> Evasion:
+            accept, tries, robust=False) -> Evasion:
     """:func:`choose_evasion` with the radii given (no relaxation)."""
     names = list(drones)
     p = np.array([drones[n] for n in names], float)                 # (D, 3)
@@ -346,7 +354,12 @@ def _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena
         order = idx[np.argsort(progress[idx], kind="stable")]
         best = int(order[0])
         if accept is not None:
-            best = next((int(j) for j in order[:tries] if accept(cand[j].copy())), best)
+            chosen = next((int(j) for j in order[:tries] if accept(cand[j].copy())), None)
+            if chosen is not None:
+                best = chosen
+            elif robust and hypotheses:
+                worst = np.minimum(per_hyp.min(axis=1), clearance)           # (C,)
+                best = int(idx[np.argmax(worst[idx])])
     else:
         # the latest entry buys the next solves the most time; among equally late
         # ones (e.g. all at once: the drones are inside already) the least total

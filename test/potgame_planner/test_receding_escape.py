@@ -1,0 +1,121 @@
+"""The planner's escape check and evasion (receding/escape.py), fourth round of issue 9:
+the trapped evasion's robust choice and the people's velocity estimate."""
+import dataclasses
+import math
+
+import numpy as np
+
+from potgame_planner.estimation import PoseSample, yaw_to_quaternion
+from potgame_planner.receding import PlannerConfig, RecedingPlanner, SolveOutcome
+from potgame_planner.receding import escape
+from potgame_planner.receding.safety_filter import (Person, choose_evasion, person_hypotheses,
+                                                    rigid_paths)
+
+RADIUS = math.sqrt(0.4)
+DRONES = {"cf1": np.array([0.0, -0.25, 1.0]), "cf2": np.array([0.0, 0.25, 1.0])}
+GOALS = {"cf1": np.array([3.0, -0.25, 1.0]), "cf2": np.array([3.0, 0.25, 1.0])}
+FLYING = {n: np.array([1.2, 0.0, 0.0]) for n in DRONES}     # on their way to the goals (+x)
+
+
+def _worst_clearance(velocity, people, window_s=3.0, dt=0.1):
+    """Smallest drone-centre to keep-out distance (m) of one candidate over the window."""
+    times = np.arange(0.0, window_s + 1e-9, dt)
+    p = np.array([DRONES[n] for n in DRONES])
+    v0 = np.array([FLYING[n] for n in DRONES])
+    pos = rigid_paths(p, v0, np.asarray(velocity, float)[None, :], times, 3.0)[0]  # (D, J, 3)
+    worst = math.inf
+    for q in people:
+        hp = q.position[None, :] + times[:, None] * q.velocity[None, :]           # (J, 2)
+        d = np.hypot(pos[:, :, 0] - hp[None, :, 0], pos[:, :, 1] - hp[None, :, 1]) - q.radius
+        worst = min(worst, float(d.min()))
+    return worst
+
+
+def test_a_trapped_evasion_steps_off_a_faster_walkers_line_with_robust():
+    """A walker 1.8 m behind the pair at 1.45 m/s, faster than the drones fly:
+    running on toward the goals (+x) stays clear for the 3 s window if the
+    walker keeps their speed, but a walker speeding up to 1.5 m/s (a hypothesis of
+    the escape check) catches the pair within it.  When no candidate passes
+    the escape check (``accept`` says no to all), the evasion used to fly the
+    one closest to the goals (straight on, ahead of the walker); with
+    ``robust`` it flies the safe candidate with the most clearance under every
+    hypothesis, which steps off the walker's line and keeps 0.2 m more."""
+    v = np.array([1.45, 0.0])
+    r = RADIUS + 0.25
+    walker = [Person(np.array([-1.8, 0.0]), v, r), Person(np.array([-1.8, 0.0]), np.zeros(2), r)]
+    hyps = [(0, Person(np.array([-1.8, 0.0]), w, r)) for w in person_hypotheses(v, 135, 1.5, 0.15)]
+    args = (DRONES, FLYING, GOALS, walker, 1.2, 3.0, 3.0, 0.1, None, hyps)
+    plain = choose_evasion(*args, accept=lambda c: False)
+    robust = choose_evasion(*args, accept=lambda c: False, robust=True)
+    assert plain.safe and robust.safe
+    assert plain.velocity[0] > 1.1 and abs(plain.velocity[1]) < 1e-9      # straight on
+    assert abs(robust.velocity[1]) > 0.5                                    # off the line
+    everyone = walker + [q for _, q in hyps]
+    assert _worst_clearance(robust.velocity, everyone) > \
+        _worst_clearance(plain.velocity, everyone) + 0.2
+    # an accepted candidate still wins over the robust rule
+    first = choose_evasion(*args, accept=lambda c: True, robust=True)
+    assert np.allclose(first.velocity, plain.velocity)
+
+
+class _Failing:
+    """A solver whose every solve fails."""
+
+    build_time_s = 0.0
+
+    def solve(self, req):
+        return SolveOutcome("infeasible", "scripted", 5, 0.001, 1.0, None, None)
+
+    def close(self):
+        pass
+
+
+def _one_walker(spec, start, heading):
+    agents = []
+    for a in spec.agents:
+        if a.name == "h2":
+            continue
+        if a.name == "h1":
+            far = [start[0] + 10 * math.cos(heading), start[1] + 10 * math.sin(heading)]
+            a = dataclasses.replace(a, x0=[start[0], start[1], 1.0, heading],
+                                    goal=[far[0], far[1], 1.0, heading])
+        agents.append(a)
+    cons = []
+    for c in spec.constraints:
+        if c.type == "min_distance":
+            continue
+        if c.around:
+            c = dataclasses.replace(c, around=["h1"])
+        cons.append(c)
+    return dataclasses.replace(spec, agents=agents, constraints=cons)
+
+
+def test_the_evasion_gives_the_hypotheses_and_robust_to_its_choice(rod_two_humans, monkeypatch):
+    """With ``evasion_trapped_robust`` the checked evasion's choice gets the
+    escape check's hypotheses (else it has none to be robust against)."""
+    spec = _one_walker(rod_two_humans, (1.5, 0.0), math.pi)          # head-on, 1 m/s
+    calls = []
+    orig = escape.choose_evasion
+
+    def spy(*args, **kwargs):
+        accept = args[11] if len(args) > 11 else kwargs.get("accept")
+        if accept is not None:              # the evasion's choice (not the escape check)
+            hyps = args[9] if len(args) > 9 else kwargs.get("hypotheses", ())
+            calls.append((kwargs.get("robust"), len(hyps)))
+        return orig(*args, **kwargs)
+    monkeypatch.setattr(escape, "choose_evasion", spy)
+    for robust in (False, True):
+        pl = RecedingPlanner(spec, PlannerConfig(evasion_trapped_robust=robust, certify=False,
+                                                 human_filter_tau_s=1e-3), solver=_Failing())
+        for i in range(3):
+            t = 0.1 * i
+            drones = {a.name: PoseSample(t, np.array(a.x0[:3], float),
+                                         yaw_to_quaternion(a.x0[5])) for a in spec.drones}
+            p = np.array([1.5 - 1.0 * t, 0.0, 1.0])
+            res = pl.update(t, drones, {"h1": PoseSample(t, p, yaw_to_quaternion(math.pi))})
+        assert res.mode == "evade"
+    plain = [c for c in calls if not c[0]]
+    robust = [c for c in calls if c[0]]
+    assert plain and all(n == 0 for _, n in plain)
+    assert any(n > 0 for _, n in robust)      # (none in the first cycle: standing)
+
