@@ -77,7 +77,7 @@ planner_node:
     evasion_checked: true
     # Checked evasion, trapped (no candidate passes the escape check): fly the one
     # with the most clearance under every hypothesis (false: the closest to the goals).
-    evasion_trapped_robust: false
+    evasion_trapped_robust: true
     evasive_guess: false          # retry a failed solve from the evasive plan
     human_speed_tol_mps: 0.1
     human_turn_rate_max: 0.0
@@ -89,7 +89,7 @@ planner_node:
     # human_Q: [0.1, 0.1, 0.0, 0.0]   # cost overrides; default: the scenario's
     # human_R: [1.0, 1.0]
     # human_Qf: [1.0, 1.0, 0.0, 0.0]
-    human_filter_tau_s: 0.15      # velocity low-pass time constant (s)
+    human_filter_tau_s: 0.05      # velocity low-pass time constant (s; 0.15 before issue 9's fourth round)
     human_min_speed_mps: 0.15     # slower = standing: heading held
     max_setpoint_speed_mps: 1.2
     max_setpoint_accel_mps2: 3.0

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from potgame_planner.estimation import PoseSample, yaw_to_quaternion
+from potgame_planner.estimation import HumanEstimator, PoseSample, yaw_to_quaternion
 from potgame_planner.receding import PlannerConfig, RecedingPlanner, SolveOutcome
 from potgame_planner.receding import escape
 from potgame_planner.receding.safety_filter import (Person, choose_evasion, person_hypotheses,
@@ -118,4 +118,25 @@ def test_the_evasion_gives_the_hypotheses_and_robust_to_its_choice(rod_two_human
     robust = [c for c in calls if c[0]]
     assert plain and all(n == 0 for _, n in plain)
     assert any(n > 0 for _, n in robust)      # (none in the first cycle: standing)
+    assert PlannerConfig().evasion_trapped_robust          # planner_node's default
 
+
+def test_the_default_estimate_sees_a_turn_within_one_cycle():
+    """A person walking at 1.4 m/s turns by 90 deg; the planner samples their
+    pose once per cycle (0.1 s).  The evasion and the escape check predict
+    from the filtered velocity: with the old 0.15 s filter the heading was
+    still 44 deg off one cycle after the turn (and 19 deg after two), which at
+    1.4 m/s is 0.1-0.2 s of a wrong prediction on top of the cycle and its
+    latency (the grazes of the third round).  The default filter (0.05 s)
+    is within 10 deg after one cycle."""
+    cfg = PlannerConfig()
+    est = HumanEstimator(cfg.human_filter_tau_s, cfg.human_min_speed_mps)
+    p = np.zeros(3)
+    for k in range(11):                     # east for 1 s
+        est.update(PoseSample(0.1 * k, p.copy(), yaw_to_quaternion(0.0)))
+        p[0] += 0.14
+    p[0] -= 0.14
+    p[1] += 0.14                            # then north
+    est.update(PoseSample(1.1, p.copy(), yaw_to_quaternion(math.pi / 2)))
+    heading = math.degrees(math.atan2(est.velocity[1], est.velocity[0]))
+    assert abs(heading - 90.0) < 10.0, heading

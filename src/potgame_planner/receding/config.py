@@ -227,7 +227,11 @@ class PlannerConfig:
         Overrides of the humans' cost diagonals (4, 2, 4 numbers); empty =
         the scenario's.
     human_filter_tau_s : float
-        Time constant (s) of the humans' velocity low-pass filter.
+        Time constant (s) of the humans' velocity low-pass filter (fed once
+        per cycle).  0.05 s: one cycle after a turn the estimate is within
+        10 deg of the new heading (0.15 s, the default before issue 9's
+        fourth round: 44 deg off after one cycle, 19 deg after two, a
+        prediction 0.1-0.2 s late on top of the cycle and its latency).
     human_min_speed_mps : float
         Below this speed (m/s) a human counts as standing; its heading is held.
     max_setpoint_speed_mps : float
@@ -365,7 +369,7 @@ class PlannerConfig:
         "double"))
     evasion_checked: bool = field(default=True, metadata=_doc(
         "evasion: prefer a safe candidate that passes the escape check itself", "bool"))
-    evasion_trapped_robust: bool = field(default=False, metadata=_doc(
+    evasion_trapped_robust: bool = field(default=True, metadata=_doc(
         "checked evasion: no candidate passes the escape check -> fly the one with the "
         "most clearance under every hypothesis", "bool"))
     evasion_graded_margin: bool = field(default=True, metadata=_doc(
@@ -394,7 +398,7 @@ class PlannerConfig:
     human_Qf: List[float] = field(default_factory=list, metadata=_doc(
         "override of the humans' terminal weights (4 numbers; empty: scenario)",
         "double_array"))
-    human_filter_tau_s: float = field(default=0.15, metadata=_doc(
+    human_filter_tau_s: float = field(default=0.05, metadata=_doc(
         "time constant of the humans' velocity filter (s)", "double"))
     human_min_speed_mps: float = field(default=0.15, metadata=_doc(
         "below this speed a human stands; its heading is held (m/s)", "double"))
