@@ -118,7 +118,6 @@ def test_the_evasion_gives_the_hypotheses_and_robust_to_its_choice(rod_two_human
     robust = [c for c in calls if c[0]]
     assert plain and all(n == 0 for _, n in plain)
     assert any(n > 0 for _, n in robust)      # (none in the first cycle: standing)
-    assert PlannerConfig().evasion_trapped_robust          # planner_node's default
 
 
 def test_the_default_estimate_sees_a_turn_within_one_cycle():

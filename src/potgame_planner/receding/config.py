@@ -193,7 +193,10 @@ class PlannerConfig:
         of the check has no escape), fly the safe candidate with the largest
         worst clearance over the window under the people's predictions and
         every hypothesis of the check (at the full margin), instead of the
-        one closest to the goals.
+        one closest to the goals.  Off by default: on tuning seed 5 it
+        delayed arrival (p90 8.5 -> 9.5 s, one episode 14.4 -> 18.5 s of the
+        20 s limit) without a collision it prevented (docs/safety.md,
+        fourth round).
     evasion_graded_margin : bool
         When no evasion candidate stays clear of the keep-outs inflated by
         ``keepout_margin_m``, the evasion tries half that margin (the escape
@@ -369,7 +372,7 @@ class PlannerConfig:
         "double"))
     evasion_checked: bool = field(default=True, metadata=_doc(
         "evasion: prefer a safe candidate that passes the escape check itself", "bool"))
-    evasion_trapped_robust: bool = field(default=True, metadata=_doc(
+    evasion_trapped_robust: bool = field(default=False, metadata=_doc(
         "checked evasion: no candidate passes the escape check -> fly the one with the "
         "most clearance under every hypothesis", "bool"))
     evasion_graded_margin: bool = field(default=True, metadata=_doc(
