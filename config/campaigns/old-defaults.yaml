@@ -6,7 +6,7 @@
 description: people.yaml with the planner's pre-issue-9 defaults
 base_scenario: ../scenarios/rod_two_humans_arena.yaml
 episodes: 1000
-seed: 2028                   # the episodes of the rows in docs/safety.md (its first 200)
+seed: 2029                   # the episodes of the rows in docs/safety.md (its first 200)
 time_limit_s: 20.0           # sim seconds; not arrived by then = timeout
 latency: fixed:0.02          # the planners compared, not the load (docs/safety.md)
 nominal_drone_speed_mps: 0.8 # people are timed to meet the drones flying at this speed
@@ -20,6 +20,7 @@ planner:                     # the pre-issue-9 defaults, explicit
   horizon_steps: 0             # the scenario's 5 x 0.1 s
   evasive_fallback: false
   keepout_margin_m: 0.15
+  human_filter_tau_s: 0.15     # the velocity filter before issue 9's fourth round
 drones: {start_xy_m: 0.2, start_z_m: 0.1, goal_xy_m: 0.2, goal_z_m: 0.1}
 disturbance: {probability: 0.2, gust_std_n: [0.0, 0.02], gust_tau_s: 0.5,
               pose_noise_std_m: [0.0, 0.005], yaw_noise_std_rad: [0.0, 0.01]}
