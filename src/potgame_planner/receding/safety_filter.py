@@ -195,8 +195,9 @@ def person_hypotheses(velocity: np.ndarray, turn_deg: float, speed_mps: float,
     constant-velocity estimate itself is not in the list.  A standing person
     has hypotheses only if their ``heading`` is given (the way they face, or
     last walked): they may start walking at ``speed_mps`` in every heading
-    within ``turn_deg`` of it (people who stopped walk on; where else a
-    standing person would go is not observable).
+    within ``standing_turn_deg`` (default ``turn_deg``) of it (people who
+    stopped walk on; where else a standing person would go is not
+    observable).
 
     Parameters
     ----------
@@ -211,6 +212,8 @@ def person_hypotheses(velocity: np.ndarray, turn_deg: float, speed_mps: float,
     heading : float, optional
         A standing person's heading (rad, world); None = no hypotheses for
         a standing person.
+    standing_turn_deg : float, optional
+        A standing person's largest turn (deg, >= 0); None = ``turn_deg``.
 
     Returns
     -------
