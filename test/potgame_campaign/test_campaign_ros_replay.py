@@ -38,11 +38,14 @@ borderline, chosen so beforehand and re-checked here on the lockstep run:
 every cycle planned (no fallback: a discrete switch that timing can flip),
 arrived before half the time limit, clearance margin >= 0.1 m (collision
 cannot flip within the tolerance: contact begins at the drone's 0.06 m
-radius), and -- measured when choosing -- the lockstep clearance moved by at
-most 2.2 cm when the people's paths were shifted 0.1-0.3 s earlier or later
-(the nodes' timing differs from the lockstep's by tenths of seconds on a
-loaded machine).  Measured 2026-12-21 with this module's presets: head-on
-episode 0 moves by at most 2.1 cm, standing episode 0 by at most 1.1 cm.
+radius), and -- measured when choosing -- the lockstep clearance moved by
+about 2 cm at most when the people's paths were shifted 0.1-0.3 s earlier or
+later (the nodes' timing differs from the lockstep's by tenths of seconds on
+a loaded machine).  Measured 2026-12-21 with this module's presets: head-on
+episode 0 moves by at most 2.1 cm, standing episode 0 by at most 1.1 cm
+with the people's velocity filter of the time (0.15 s); with today's 0.05 s
+by at most 1.7 cm within 0.2 s and 2.6 cm with the person 0.3 s early
+(head-on unchanged).
 The overtaking episode fails that last criterion (its clearance is taken at
 arrival, while the person still closes in), so it is only flown, not
 compared.  The standing stress case of earlier versions (a person arriving
