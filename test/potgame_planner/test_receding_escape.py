@@ -1,15 +1,15 @@
 """The planner's escape check and evasion (receding/escape.py), fourth round of issue 9:
 the trapped evasion's robust choice and the people's velocity estimate."""
-import dataclasses
 import math
 
 import numpy as np
 
 from potgame_planner.estimation import HumanEstimator, PoseSample, yaw_to_quaternion
-from potgame_planner.receding import PlannerConfig, RecedingPlanner, SolveOutcome
+from potgame_planner.receding import PlannerConfig, RecedingPlanner
 from potgame_planner.receding import escape
 from potgame_planner.receding.safety_filter import (Person, choose_evasion, person_hypotheses,
                                                     rigid_paths)
+from walker_scenes import FailingSolver, one_walker
 
 RADIUS = math.sqrt(0.4)
 DRONES = {"cf1": np.array([0.0, -0.25, 1.0]), "cf2": np.array([0.0, 0.25, 1.0])}
@@ -58,42 +58,10 @@ def test_a_trapped_evasion_steps_off_a_faster_walkers_line_with_robust():
     assert np.allclose(first.velocity, plain.velocity)
 
 
-class _Failing:
-    """A solver whose every solve fails."""
-
-    build_time_s = 0.0
-
-    def solve(self, req):
-        return SolveOutcome("infeasible", "scripted", 5, 0.001, 1.0, None, None)
-
-    def close(self):
-        pass
-
-
-def _one_walker(spec, start, heading):
-    agents = []
-    for a in spec.agents:
-        if a.name == "h2":
-            continue
-        if a.name == "h1":
-            far = [start[0] + 10 * math.cos(heading), start[1] + 10 * math.sin(heading)]
-            a = dataclasses.replace(a, x0=[start[0], start[1], 1.0, heading],
-                                    goal=[far[0], far[1], 1.0, heading])
-        agents.append(a)
-    cons = []
-    for c in spec.constraints:
-        if c.type == "min_distance":
-            continue
-        if c.around:
-            c = dataclasses.replace(c, around=["h1"])
-        cons.append(c)
-    return dataclasses.replace(spec, agents=agents, constraints=cons)
-
-
 def test_the_evasion_gives_the_hypotheses_and_robust_to_its_choice(rod_two_humans, monkeypatch):
     """With ``evasion_trapped_robust`` the checked evasion's choice gets the
     escape check's hypotheses (else it has none to be robust against)."""
-    spec = _one_walker(rod_two_humans, (1.5, 0.0), math.pi)          # head-on, 1 m/s
+    spec = one_walker(rod_two_humans, (1.5, 0.0), math.pi)          # head-on, 1 m/s
     calls = []
     orig = escape.choose_evasion
 
@@ -106,7 +74,7 @@ def test_the_evasion_gives_the_hypotheses_and_robust_to_its_choice(rod_two_human
     monkeypatch.setattr(escape, "choose_evasion", spy)
     for robust in (False, True):
         pl = RecedingPlanner(spec, PlannerConfig(evasion_trapped_robust=robust, certify=False,
-                                                 human_filter_tau_s=1e-3), solver=_Failing())
+                                                 human_filter_tau_s=1e-3), solver=FailingSolver())
         for i in range(3):
             t = 0.1 * i
             drones = {a.name: PoseSample(t, np.array(a.x0[:3], float),

@@ -13,29 +13,9 @@ from potgame_planner.receding.safety_filter import (Person, choose_evasion, evas
                                                     person_hypotheses, ramp,
                                                     rigid_paths)
 from potgame_planner.scenario import ConstraintSpec, ScenarioError, parse_scenario
+from walker_scenes import FailingSolver, one_walker
 
 RADIUS = math.sqrt(0.4)
-
-
-def _one_walker(spec, start, heading):
-    """The rod scenario with one person (h1) at ``start`` walking along ``heading``."""
-    agents = []
-    for a in spec.agents:
-        if a.name == "h2":
-            continue
-        if a.name == "h1":
-            far = [start[0] + 10 * math.cos(heading), start[1] + 10 * math.sin(heading)]
-            a = dataclasses.replace(a, x0=[start[0], start[1], 1.0, heading],
-                                    goal=[far[0], far[1], 1.0, heading])
-        agents.append(a)
-    cons = []
-    for c in spec.constraints:
-        if c.type == "min_distance":        # among the people: only one is left
-            continue
-        if c.around:
-            c = dataclasses.replace(c, around=["h1"])
-        cons.append(c)
-    return dataclasses.replace(spec, agents=agents, constraints=cons)
 
 
 def _walk(planner, spec, t0, n, speed, heading, start):
@@ -57,7 +37,7 @@ SAFE = dict(human_lookahead_s=0.0, horizon_steps=20, human_model="exogenous",
 
 
 def test_exogenous_prediction_is_exact_for_a_constant_velocity_walker(rod_two_humans):
-    spec = _one_walker(rod_two_humans, (1.5, 2.0), -math.pi / 2)     # crossing ahead
+    spec = one_walker(rod_two_humans, (1.5, 2.0), -math.pi / 2)     # crossing ahead
     pl = RecedingPlanner(spec, PlannerConfig(**SAFE))
     try:
         res = _walk(pl, spec, 0.0, 3, 0.8, -math.pi / 2, (1.5, 2.0))
@@ -76,7 +56,7 @@ KEPT = dict(human_lookahead_s=0.0, evasive_fallback=True)     # planner_node's d
 
 @pytest.mark.parametrize("config", [KEPT, SAFE], ids=["kept", "2s-exogenous"])
 def test_head_on_walker_no_longer_makes_the_first_solve_infeasible(rod_two_humans, config):
-    spec = _one_walker(rod_two_humans, HEAD_ON["start"], HEAD_ON["heading"])
+    spec = one_walker(rod_two_humans, HEAD_ON["start"], HEAD_ON["heading"])
     old = RecedingPlanner(spec, PlannerConfig(human_lookahead_s=4.0, keepout_margin_m=0.15))
     try:       # the measured failure of the old defaults (the 4 s swept keep-out)
         assert _walk(old, spec, 0.0, 1, **HEAD_ON).status != "solved"
@@ -197,25 +177,13 @@ def test_evasive_plan_is_rigid_and_consistent():
     assert np.allclose(plan.states["h1"][-1, :2], [0.0, 0.0])
 
 
-class _Failing:
-    """A solver whose every solve fails (the infeasible cycles of issue 9)."""
-
-    build_time_s = 0.0
-
-    def solve(self, req):
-        return SolveOutcome("infeasible", "scripted", 5, 0.001, 1.0, None, None)
-
-    def close(self):
-        pass
-
-
 @pytest.mark.parametrize("evasive", [False, True])
 def test_failed_cycles_evade_a_head_on_walker_as_one_rigid_body(rod_two_humans, evasive):
     """Every solve fails; the drones track their setpoints perfectly for 4 s
     while the walker comes straight at them: hovering is walked into, the
     evasion keeps both drones out of the keep-out and the rod's length."""
-    spec = _one_walker(rod_two_humans, HEAD_ON["start"], HEAD_ON["heading"])
-    pl = RecedingPlanner(spec, PlannerConfig(evasive_fallback=evasive), solver=_Failing())
+    spec = one_walker(rod_two_humans, HEAD_ON["start"], HEAD_ON["heading"])
+    pl = RecedingPlanner(spec, PlannerConfig(evasive_fallback=evasive), solver=FailingSolver())
     pos = {a.name: np.array(a.x0[:3], float) for a in spec.drones}
     closest, modes = np.inf, set()
     for i in range(40):
@@ -312,7 +280,7 @@ class _Scripted:
 
 @pytest.mark.parametrize("retry", [False, True])
 def test_a_failed_solve_is_retried_from_the_evasive_guess(rod_two_humans, retry):
-    spec = _one_walker(rod_two_humans, HEAD_ON["start"], HEAD_ON["heading"])
+    spec = one_walker(rod_two_humans, HEAD_ON["start"], HEAD_ON["heading"])
     solver = _Scripted()
     pl = RecedingPlanner(spec, PlannerConfig(evasive_guess=retry, evasive_fallback=False),
                          solver=solver)
@@ -358,7 +326,7 @@ def test_a_plan_that_leaves_no_escape_is_refused_while_evading_still_can(rod_two
     crosses the keep-out, while standing back now is safe.  With the escape
     check the plan is refused and the drones evade; without it the plan is
     flown."""
-    spec = _one_walker(rod_two_humans, (-0.8, -1.8), math.pi / 2)
+    spec = one_walker(rod_two_humans, (-0.8, -1.8), math.pi / 2)
     pl = RecedingPlanner(spec, PlannerConfig(evasive_fallback=True, escape_check_s=check_s,
                                              human_filter_tau_s=1e-3, certify=False),
                          solver=_Straight())
@@ -386,7 +354,7 @@ def test_the_escape_check_also_covers_a_person_who_stops_where_they_are(rod_two_
     stopping where they are, that plan leaves the drones no escape.  People
     do stop (the standing and stop-and-go families), so with
     ``evade_stopping_people`` the plan is refused."""
-    spec = _one_walker(rod_two_humans, (-0.8, -0.2), math.pi / 2)
+    spec = one_walker(rod_two_humans, (-0.8, -0.2), math.pi / 2)
     pl = RecedingPlanner(spec, PlannerConfig(evasive_fallback=True, evade_stopping_people=stop,
                                              escape_turn_deg=0.0, escape_speed_mps=0.0,
                                              human_filter_tau_s=1e-3, certify=False),
@@ -444,7 +412,7 @@ def test_the_escape_check_covers_a_person_who_turns_or_speeds_up(rod_two_humans,
     start, heading, speed, field = {
         "turn": ((-1.2, -1.2), 0.0, 1.0, {"escape_turn_deg": 135.0}),
         "speed": ((-0.8, -1.6), math.pi / 2, 0.6, {"escape_speed_mps": 1.5})}[case]
-    spec = _one_walker(rod_two_humans, start, heading)
+    spec = one_walker(rod_two_humans, start, heading)
     modes = {}
     for on in (False, True):
         off = {"escape_turn_deg": 0.0, "escape_speed_mps": 0.0}
@@ -502,12 +470,12 @@ def test_accept_picks_the_first_accepted_safe_candidate_in_order_of_progress():
 def test_the_evasion_asks_the_escape_check_of_its_candidates(rod_two_humans, monkeypatch):
     """With ``evasion_checked`` every evasion candidate it flies is first put
     through the escape check (the planner's own ``_escapable_along``)."""
-    spec = _one_walker(rod_two_humans, HEAD_ON["start"], HEAD_ON["heading"])
+    spec = one_walker(rod_two_humans, HEAD_ON["start"], HEAD_ON["heading"])
     calls = []
     for checked in (False, True):
         pl = RecedingPlanner(spec, PlannerConfig(evasive_fallback=True, evasion_checked=checked,
                                                  escape_turn_deg=135.0, certify=False),
-                             solver=_Failing())
+                             solver=FailingSolver())
         orig = pl._escapable_along
         monkeypatch.setattr(pl, "_escapable_along",
                             lambda *a, **k: calls.append(checked) or orig(*a, **k))
@@ -520,10 +488,10 @@ def test_an_evasion_to_the_wall_keeps_the_drones_bodies_inside(rod_two_humans):
     0.2 m to the pair's right.  Stopping the centres at the wall (the first
     version) would put the bodies (0.06 m) through it on the stop's
     overshoot: the evasion's box is inset by both."""
-    spec = _with_arena(_one_walker(rod_two_humans, (-0.2, 0.35), math.pi),
+    spec = _with_arena(one_walker(rod_two_humans, (-0.2, 0.35), math.pi),
                        (-3.0, -0.45, 0.5), (3.0, 2.0, 2.0))
     pl = RecedingPlanner(spec, PlannerConfig(evasive_fallback=True, certify=False),
-                         solver=_Failing())
+                         solver=FailingSolver())
     inset = pl.config.drone_radius_m + WALL_OVERSHOOT_M
     lowest = np.inf
     for n in range(1, 8):
@@ -544,7 +512,7 @@ def test_the_cycle_time_includes_the_escape_check(rod_two_humans, monkeypatch):
         time.sleep(0.12)
         return check(self, *args, **kwargs)
     monkeypatch.setattr(RecedingPlanner, "_refuse_without_escape", slow_check)
-    spec = _one_walker(rod_two_humans, (1.5, 3.0), math.pi / 2)      # walking away
+    spec = one_walker(rod_two_humans, (1.5, 3.0), math.pi / 2)      # walking away
     pl = RecedingPlanner(spec, PlannerConfig(certify=False, human_filter_tau_s=1e-3),
                          solver=_Straight())
     res = _walk(pl, spec, 0.0, 1, speed=1.0, heading=math.pi / 2, start=(1.5, 3.0))
@@ -596,7 +564,7 @@ def test_the_escape_check_covers_a_standing_person_who_walks_on(rod_two_humans):
     1.5 m/s, turned by 90 deg toward the drones' line, they do not.  Only
     with ``escape_standing_people`` is the plan refused."""
     start = (-1.2, -1.2)
-    spec = _one_walker(rod_two_humans, start, 0.0)
+    spec = one_walker(rod_two_humans, start, 0.0)
     modes = {}
     for on in (False, True):
         pl = RecedingPlanner(spec, PlannerConfig(evasive_fallback=True, human_filter_tau_s=1e-3,
