@@ -68,6 +68,14 @@ class SimNodeConfig:
         ``exit_on_arrival``.
     start_when_connected : bool
         Hold sim time at 0 until every drone's setpoint topic has a publisher.
+    start_subscribers : int
+        ``start_when_connected``: also hold until every pose topic and
+        ``/clock`` has at least this many matched subscriptions (e.g. 2: the
+        planner and a recorder); 0 = do not wait for subscribers.  A run
+        orchestrator sets it so that every observer is connected before the
+        clock starts: a DDS reader that matches later can block a publisher
+        for a moment (measured in the planner: one ``publish`` of 0.33 s,
+        docs/scaling.md).
     connect_timeout_s : float
         ``start_when_connected``: wall seconds to wait for them; then exit 1.
     human_speed_mps : float
@@ -134,9 +142,12 @@ class SimNodeConfig:
     start_when_connected: bool = _param(
         True, "hold sim time at 0 (poses and /clock published, no physics, humans standing) "
               "until every drone's cmd_full_state or cmd_position topic has a publisher")
+    start_subscribers: int = _param(
+        0, "start_when_connected: also hold until every pose topic and /clock has at least "
+           "this many matched subscriptions (0 = do not wait for subscribers)", minimum=0)
     connect_timeout_s: float = _param(
-        30.0, "start_when_connected: wall seconds to wait for the setpoint publishers; "
-              "then exit 1", above=0)
+        30.0, "start_when_connected: wall seconds to wait for the setpoint publishers "
+              "(and start_subscribers); then exit 1", above=0)
     human_speed_mps: float = _param(
         HumanConfig.speed_mps,
         "walking speed of every human (<= 1.5); humans.<name>.speed_mps overrides",
@@ -208,6 +219,9 @@ class SimNodeConfig:
                 F.boolean(f.name, v, error=ConfigError)
             elif isinstance(f.default, str):
                 F.text(f.name, v, error=ConfigError)
+            elif isinstance(f.default, int):
+                setattr(self, f.name, F.integer(f.name, v, error=ConfigError,
+                                                **f.metadata["limits"]))
             else:
                 setattr(self, f.name, F.number(f.name, v, error=ConfigError,
                                                **f.metadata["limits"]))

@@ -247,6 +247,65 @@ def test_without_setpoint_publishers_it_holds_t0_and_gives_up(ros, tmp_path):
     assert all(math.dist((m.pose.position.x, m.pose.position.y), (3.0, -2.0)) < 1e-9 for m in h1)
 
 
+def test_start_subscribers_holds_t0_until_every_pose_has_its_readers(ros, tmp_path):
+    """``start_subscribers`` 2: setpoint publishers are there, but every topic has one
+    reader (this test's) and h1's pose none: the run never starts, the error names them."""
+    node, executor = ros
+    clocks = []
+    node.create_subscription(Clock, "/clock",
+                             lambda m: clocks.append(m.clock.sec + m.clock.nanosec * 1e-9), 10)
+    for body in ("cf1", "cf2"):
+        node.create_subscription(PoseStamped, f"/{body}/pose", lambda _m: None,
+                                 qos_profile_sensor_data)
+    qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                     depth=1)
+    node.create_publisher(MultiDOFJointTrajectory, "/cf1/cmd_full_state", qos)
+    node.create_publisher(MultiDOFJointTrajectory, "/cf2/cmd_full_state", qos)
+    proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=0.0", "timeout_s:=1.0",
+                                          "connect_timeout_s:=4.0", "start_subscribers:=2")
+    try:
+        _spin_until_exit(executor, proc)
+    finally:
+        _stop(proc)
+    text = log.read_text()
+    assert proc.returncode == 1, text
+    summary = json.loads(summary_path.read_text())
+    assert summary["sim_time_s"] == 0.0 and "run started" not in text
+    assert summary["result"].startswith("fewer than start_subscribers 2 matched subscriptions "
+                                        "on /cf1/pose, /cf2/pose, /h1/pose, /clock"), summary
+    assert clocks and max(clocks) == 0.0
+
+
+def test_start_subscribers_met_starts_the_run(ros, tmp_path):
+    """The same with a second reader of every pose and /clock (a second node): it runs."""
+    node, executor = ros
+    other = rclpy.create_node("second_reader", context=node.context)
+    executor.add_node(other)
+    clocks = []
+    for n in (node, other):
+        n.create_subscription(Clock, "/clock",
+                              lambda m: clocks.append(m.clock.sec + m.clock.nanosec * 1e-9), 10)
+        for body in ("cf1", "cf2", "h1"):
+            n.create_subscription(PoseStamped, f"/{body}/pose", lambda _m: None,
+                                  qos_profile_sensor_data)
+    qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                     depth=1)
+    node.create_publisher(MultiDOFJointTrajectory, "/cf1/cmd_full_state", qos)
+    node.create_publisher(MultiDOFJointTrajectory, "/cf2/cmd_full_state", qos)
+    proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=0.0", "timeout_s:=1.0",
+                                          "connect_timeout_s:=30.0", "start_subscribers:=2")
+    try:
+        _spin_until_exit(executor, proc)
+    finally:
+        _stop(proc)
+        executor.remove_node(other)
+        other.destroy_node()
+    text = log.read_text()
+    assert proc.returncode == 1, text          # no setpoints sent: the sim-time limit
+    assert json.loads(summary_path.read_text())["result"] == "timeout"
+    assert "every pose topic its subscribers" in text and max(clocks) > 0.5
+
+
 def test_with_setpoint_publishers_the_run_starts_and_time_advances(ros, tmp_path):
     node, executor = ros
     clocks = []

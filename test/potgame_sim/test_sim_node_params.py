@@ -75,6 +75,8 @@ def _values(**changes):
     ("gui", 1, "gui: expected true or false, got 1"),
     ("scenario", 3, "scenario: expected a string, got 3"),
     ("disturbance.seed", 1.5, "disturbance.seed: expected an integer, got 1.5"),
+    ("start_subscribers", -1, "start_subscribers: must be >= 0, got -1"),
+    ("start_subscribers", 2.0, "start_subscribers: expected an integer, got 2.0"),
     ("disturbance.wind_force_n", [0.0, 1.0], "disturbance.wind_force_n: expected 3 numbers"),
 ])
 def test_bad_parameter_names_itself(name, value, message):

@@ -63,9 +63,14 @@ humans do not start walking -- until every drone's setpoint topic
 (``/<cf>/cmd_full_state`` or ``/<cf>/cmd_position``) has at least one
 publisher.  DDS discovery between two freshly started processes can take a
 few seconds (2.6-2.9 s seen on a loaded machine); without the hold the sim
-clock would run and the humans walk while the planner is not yet connected.  If the publishers are not all there within
-``connect_timeout_s`` of wall time, the node exits 1.  One line is logged
-when the run starts.
+clock would run and the humans walk while the planner is not yet connected.
+With ``start_subscribers`` N > 0 it also holds until every pose topic and
+``/clock`` has N matched subscriptions: an orchestrator that starts the
+observers first (the demo runner: planner + recorder) then starts the clock
+only when all of them are connected (a reader matched later can block a
+writer for a while; docs/scaling.md).  If the publishers (or subscribers) are
+not all there within ``connect_timeout_s`` of wall time, the node exits 1.
+One line is logged when the run starts.
 
 Parameters: one per field of :class:`potgame_sim.node_config.SimNodeConfig`
 (the one source of their defaults and descriptions; ``config/sim.yaml`` lists
@@ -212,6 +217,7 @@ class SimNode(Node):
         self._exit_when_landed = cfg.exit_when_landed
         self._start_when_connected = cfg.start_when_connected
         self._connect_timeout_s = cfg.connect_timeout_s
+        self._start_subscribers = cfg.start_subscribers
         self._make_interfaces()
 
         dt = self.sim.control_dt
@@ -227,10 +233,12 @@ class SimNode(Node):
         self._publish_clock()
         self._publish_poses()
         if self._start_when_connected:
+            subscribers = (f" and every pose topic and /clock has {self._start_subscribers} "
+                           f"matched subscriptions" if self._start_subscribers else "")
             self.get_logger().info(
                 f"holding sim time at 0 until every drone's setpoint topic "
-                f"(/<cf>/cmd_full_state or /<cf>/cmd_position) has a publisher "
-                f"(connect_timeout_s {self._connect_timeout_s:g} s wall)")
+                f"(/<cf>/cmd_full_state or /<cf>/cmd_position) has a publisher"
+                f"{subscribers} (connect_timeout_s {self._connect_timeout_s:g} s wall)")
             self._timer = self.create_timer(self._pose_period, self._wait_tick,
                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
         else:
@@ -358,26 +366,43 @@ class SimNode(Node):
                 if self.count_publishers(f"/{n}/cmd_full_state") == 0
                 and self.count_publishers(f"/{n}/cmd_position") == 0]
 
+    def _unobserved_topics(self) -> list:
+        """Pose topics and ``/clock`` with fewer than ``start_subscribers`` matched readers."""
+        if not self._start_subscribers:
+            return []
+        pubs = [(f"/{n}/pose", p) for n, p in self._pose_pubs.items()]
+        pubs.append(("/clock", self._clock_pub))
+        return [t for t, p in pubs if p.get_subscription_count() < self._start_subscribers]
+
     def _wait_tick(self) -> None:
-        """``start_when_connected``: hold t = 0 until every drone has a setpoint publisher."""
+        """``start_when_connected``: hold t = 0 until every drone has a setpoint publisher
+        (and, with ``start_subscribers``, every pose topic and ``/clock`` its readers)."""
         if self.exit_code is not None:
             return
         waited = time.monotonic() - self._wall_start
         missing = self._missing_setpoint_publishers()
-        if not missing:
+        unobserved = self._unobserved_topics()
+        if not missing and not unobserved:
             self._connect_wait_s = round(waited, 3)
             self._timer.cancel()
             self.destroy_timer(self._timer)
-            self._start_run(f"every drone's setpoint topic has a publisher after "
-                            f"{waited:.2f} s wall")
+            self._start_run(f"every drone's setpoint topic has a publisher"
+                            f"{' and every pose topic its subscribers' if self._start_subscribers else ''}"
+                            f" after {waited:.2f} s wall")
             return
         if waited >= self._connect_timeout_s:
-            reason = (f"no setpoint publisher for {', '.join(missing)} within "
-                      f"connect_timeout_s {self._connect_timeout_s:g} s")
+            if missing:
+                reason = (f"no setpoint publisher for {', '.join(missing)} within "
+                          f"connect_timeout_s {self._connect_timeout_s:g} s")
+                detail = (": nobody publishes " + ", ".join(
+                    f"/{n}/cmd_full_state or /{n}/cmd_position" for n in missing))
+            else:
+                reason = (f"fewer than start_subscribers {self._start_subscribers} matched "
+                          f"subscriptions on {', '.join(unobserved)} within connect_timeout_s "
+                          f"{self._connect_timeout_s:g} s")
+                detail = ""
             self.get_logger().error(
-                f"{reason}: nobody publishes "
-                + ", ".join(f"/{n}/cmd_full_state or /{n}/cmd_position" for n in missing)
-                + f" (is planner_node running on ROS_DOMAIN_ID "
+                f"{reason}{detail} (is planner_node running on ROS_DOMAIN_ID "
                 f"{self._domain_id()}?); giving up, exit {EXIT_FAILED}")
             self.finish(EXIT_FAILED, reason)
             return
