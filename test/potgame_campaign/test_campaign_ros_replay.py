@@ -6,10 +6,13 @@ fixed preset and seed (``draw_episode``), are flown twice: in lockstep
 ``planner_node`` (+ ``guardian_node``) over DDS in real time, by the command
 a user types, ``python -m potgame_campaign replay OUT/episodes.jsonl
 --episode K --ros``, one flight at a time (two real-time flights at once,
-about eight processes on the two cores, starved each other: a head-on flight
-of a fresh-clone CI run at load ~1 had two guardian hand-overs and its
-clearance 5.7 cm off the lockstep's; the same episode's lockstep clearance
-moves by at most 2.1 cm when the person is shifted 0.3 s either way).
+about eight processes on the two cores, starved each other).  The runner
+starts the nodes so that no DDS reader matches during a flight
+(``demo._fly``): with the older order a fresh-clone CI run failed the
+head-on agreement by 7.2 cm -- the recorder's readers matched the planner's
+writers 1-2 s into the run, a planner ``publish`` blocked 0.33 s with the
+GIL held, and the side-step came late (docs/scaling.md, "A reader that
+matches during the flight stalls the planner").
 
 - **head-on**: a walker along the corridor toward the drones
   (``head_on`` with people.yaml's ranges);
@@ -161,6 +164,10 @@ def test_flight_through_the_ros_nodes_arrives_without_collision(flights, name):
     assert not r["collision"], r
     assert not r["crashed"] and not r["rod_broke"]
     assert run["ros"]["guardian_handovers"] == 0
+    # every node was connected before the clock started (demo._fly): the recorder
+    # had the planner's first cycles (the first plan is at 0.1 s); with the old
+    # start order it often first heard the planner 1.0-1.8 s into the run
+    assert run["ros"]["first_status_sim_time_s"] <= 0.5, run["ros"]
     for person, c in r["clearance"].items():
         assert c["margin_m"] > 0, (person, c)        # outside the physical cylinder
     # a real encounter: the person came within 0.6 m of the keep-out in the lockstep
@@ -180,7 +187,8 @@ def test_ros_replay_agrees_with_the_lockstep(flights, name):
     assert set(r["clearance"]) == set(lockstep["clearance"])
     for person, c in lockstep["clearance"].items():
         assert abs(r["clearance"][person]["min_m"] - c["min_m"]) <= CLEARANCE_TOL_M, \
-            (person, r["clearance"][person], c)
+            (person, r["clearance"][person], c, r["modes"], r["deadline_misses"], run["ros"],
+             f"{run['wall_s']} s wall", f"load {os.getloadavg()[0]:.1f}")
 
 
 # ------------------------------------------------------------------ fast parts

@@ -256,5 +256,7 @@ def _outcome(family: str, s: dict, rec: OutcomeRecorder, left_arena=None) -> dic
                 "planner_exit_code": s.get("planner_exit_code"),
                 "guardian_handovers": s["guardian"]["handovers"],
                 "sim_result": s.get("sim_result"), "wall_time_s": s.get("wall_time_s"),
+                # sim time of the first planner status the recorder received
+                "first_status_sim_time_s": s.get("first_cycle_sim_time_s"),
                 "run_folder": str(Path(s["summary_json"]).parent)},
     }

@@ -20,12 +20,13 @@ rosbag2-compatible MCAP, CDR, definitions embedded), the nodes' known topics
 subscribed in advance so that each is recorded from its first message.
 Start the guardian and wait until it advertises ``/guardian/status`` (it
 watches the setpoint streams from their first message on); start the
-simulator, which holds its clock at t = 0 (``start_when_connected``) until
-it has discovered the planner's setpoint publishers, and wait until the
-recorder hears its ``/clock`` and every pose; start the planner and wait
-until it has built its OCP and advertises ``/planner/status`` (its setpoint
-publishers appear then, the simulator's clock starts, the humans start
-walking at t = 0 as the scenario says, with the planner connected).  Wait until the
+planner and wait until it has built its OCP and the recorder receives its
+topics; start the simulator, which holds its clock at t = 0
+(``start_when_connected``, ``start_subscribers`` 2) until it has discovered
+the planner's setpoint publishers and the planner and the recorder read
+every pose and ``/clock``; then the clock starts and the humans walk at
+t = 0 as the scenario says, with every node connected (no DDS matching
+during the flight: :func:`_fly`).  Wait until the
 simulator exits (exit 0 = the drones arrived) or the time limit; stop the
 guardian, then the planner, with SIGINT; write ``<out>/summary.json``,
 ``<out>/paths.png`` and ``<out>/demo.gif`` (top and side view drawn from the
@@ -283,6 +284,7 @@ class _Recorder:
         from potgame_shared.recording import McapRecorder
 
         self._rclpy = rclpy
+        self.drones = list(drones)
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx, domain_id=domain_id)
         self.node = rclpy.create_node("potgame_demo_recorder", context=self.ctx)
@@ -301,7 +303,7 @@ class _Recorder:
                   "/clock": (Clock, self._on_clock)}
         for b in bodies:
             wanted[f"/{b}/pose"] = (PoseStamped, lambda m, n=b: self._on_pose(n, m))
-        self._subs = []
+        self._subs: Dict[str, object] = {}     # without a recording: topic -> subscription
         self.mcap = self.topics = None
         if mcap_path is not None:
             self.mcap = McapRecorder(mcap_path)
@@ -316,7 +318,7 @@ class _Recorder:
             for topic, (cls, handler) in wanted.items():
                 qos = (qos_profile_sensor_data if topic.endswith("/pose")
                        else 10 if topic == "/clock" else reliable)
-                self._subs.append(self.node.create_subscription(cls, topic, handler, qos))
+                self._subs[topic] = self.node.create_subscription(cls, topic, handler, qos)
         self.executor = _executor(self.ctx)
         self.executor.add_node(self.node)
         self._spinning = True
@@ -351,6 +353,25 @@ class _Recorder:
 
     def publishers(self, topic: str) -> int:
         return self.node.count_publishers(topic)
+
+    def planner_unmatched(self) -> List[str]:
+        """The planner's topics this recorder does not receive yet: its status,
+        markers and plans, and per drone a setpoint topic (either command)."""
+        late = self.unmatched(["/planner/status", "/planner/markers"]
+                              + [f"/{d}/plan" for d in self.drones])
+        for d in self.drones:
+            cmds = [f"/{d}/cmd_full_state", f"/{d}/cmd_position"]
+            if len(self.unmatched(cmds)) == len(cmds):
+                late.append(f"/{d}/cmd_*")
+        return late
+
+    def unmatched(self, topics) -> List[str]:
+        """Those of ``topics`` this recorder subscribes that no publisher is matched to yet
+        (a matched reader receives; one in the graph alone may not yet)."""
+        subs = dict(self._subs)
+        if self.topics is not None:
+            subs.update(self.topics.subscriptions)
+        return [t for t in topics if t in subs and subs[t].get_publisher_count() == 0]
 
     @property
     def handovers(self) -> List[dict]:
@@ -548,7 +569,8 @@ def _node_commands(cmds, config: Path, scenario: str, sim_summary_path: Path,
     """The planner's and the simulator's command lines (``--ros-args`` included).
 
     ``connect_timeout_s``: wall time the simulator holds t = 0 waiting for the
-    planner's setpoint publishers (the planner starts after it);
+    planner's setpoint publishers and its two readers of every pose and
+    ``/clock`` (the planner and the recorder, :func:`_fly`);
     ``planner_params_file``: a parameter file read after ``planner.yaml``.
     """
     planner_cmd = cmds["planner_node"] + [
@@ -563,6 +585,8 @@ def _node_commands(cmds, config: Path, scenario: str, sim_summary_path: Path,
         "-p", "gui:=false", "-p", f"real_time_factor:={float(real_time_factor)}",
         "-p", f"timeout_s:={float(timeout_s)}", "-p", f"summary_path:={sim_summary_path}",
         "-p", f"scenario:={scenario}", "-p", "start_when_connected:=true",
+        # the planner and the recorder read every pose and /clock (_fly)
+        "-p", "start_subscribers:=2",
         "-p", f"connect_timeout_s:={float(connect_timeout_s)}"]
     for k, v in (sim_params or {}).items():
         sim_cmd += ["-p", f"{k}:={_param_text(v)}"]
@@ -595,16 +619,23 @@ def _wait_for(ready, proc: subprocess.Popen, name: str, what: str, timeout_s: fl
 
 def _fly(planner_cmd, sim_cmd, guardian_cmd, env, out: Path, recorder: "_Recorder",
          wall_limit_s: float, ready_timeout_s: float, sim_nice: int, log) -> dict:
-    """Start the guardian, the simulator, then the planner; wait for the flight; stop.
+    """Start the guardian, the planner, then the simulator; wait for the flight; stop.
 
-    The order makes the recording whole and the guardian watchful from the
-    first setpoint on: the guardian arms a drone at its first setpoint, so it
-    starts first; the simulator holds its clock at 0 until the planner's
-    setpoint publishers appear (after the planner built its OCP), so it
-    starts before the planner and the recorder hears it before the flight
-    starts; the recorder has subscribed the planner's topics in advance.
-    After the flight the guardian is stopped before the planner: a planner
-    stopped on purpose is no fault.
+    The order makes the recording whole, the guardian watchful from the first
+    setpoint on, and keeps DDS matching out of the flight: the guardian arms
+    a drone at its first setpoint, so it starts first; the planner starts
+    next, and the simulator only once the recorder receives every planner
+    topic (matched readers, not just the graph); the simulator holds its
+    clock at 0 until the planner's setpoint publishers appear and every pose
+    topic and ``/clock`` has two matched readers (``start_subscribers``: the
+    planner and the recorder).  Measured before this order (simulator
+    before planner, the clock started on the setpoint publishers alone): in
+    about one flight in six the recorder's readers matched the planner's
+    writers 1-2 s into the run, and a ``publish`` of the planner then took
+    0.33 s -- rclpy keeps the GIL in ``publish``, so planning and the
+    setpoint stream stopped for as long (docs/scaling.md).  After the
+    flight the guardian is stopped before the planner: a planner stopped on
+    purpose is no fault.
 
     Returns the exit codes (``sim``, ``planner``, ``guardian``) and
     ``planner_alive`` / ``guardian_alive`` (still running when the
@@ -621,7 +652,15 @@ def _fly(planner_cmd, sim_cmd, guardian_cmd, env, out: Path, recorder: "_Recorde
         _wait_for(lambda: recorder.publishers("/guardian/status") > 0, procs["guardian"],
                   "guardian_node", "/guardian/status advertised", ready_timeout_s,
                   out / "guardian.log")
-        log(f"[demo] guardian ready after {time.monotonic() - t0:.1f} s; starting sim: "
+        log(f"[demo] guardian ready after {time.monotonic() - t0:.1f} s; starting planner: "
+            f"{' '.join(planner_cmd)}")
+        procs["planner"] = subprocess.Popen(planner_cmd, env=env, stdout=logs["planner_node"],
+                                            stderr=subprocess.STDOUT)
+        # the planner advertises its topics once it has built its OCP
+        _wait_for(lambda: not recorder.planner_unmatched(), procs["planner"], "planner_node",
+                  "planner topics received by the recorder", ready_timeout_s,
+                  out / "planner.log")
+        log(f"[demo] planner ready after {time.monotonic() - t0:.1f} s; starting sim: "
             f"{' '.join(sim_cmd)}")
         procs["sim"] = sim = subprocess.Popen(
             sim_cmd, env=env, stdout=logs["sim_node"], stderr=subprocess.STDOUT,
@@ -630,15 +669,7 @@ def _fly(planner_cmd, sim_cmd, guardian_cmd, env, out: Path, recorder: "_Recorde
         _wait_for(lambda: recorder.clock and all(recorder.poses.values()), sim, "sim_node",
                   "/clock and every pose heard by the recorder", ready_timeout_s,
                   out / "sim.log")
-        log(f"[demo] sim holding t = 0, recorded after {time.monotonic() - t0:.1f} s; "
-            f"starting planner: {' '.join(planner_cmd)}")
-        procs["planner"] = subprocess.Popen(planner_cmd, env=env, stdout=logs["planner_node"],
-                                            stderr=subprocess.STDOUT)
-        # the planner advertises its status once it has built its OCP
-        _wait_for(lambda: recorder.publishers("/planner/status") > 0, procs["planner"],
-                  "planner_node", "/planner/status advertised", ready_timeout_s,
-                  out / "planner.log")
-        log(f"[demo] planner ready after {time.monotonic() - t0:.1f} s; flying")
+        log(f"[demo] sim heard after {time.monotonic() - t0:.1f} s; flying")
         try:
             sim_code = sim.wait(timeout=wall_limit_s)
         except subprocess.TimeoutExpired:

@@ -134,6 +134,11 @@ class TopicRecorder:
         """Recorded topic names, sorted."""
         return sorted(self._subs)
 
+    @property
+    def subscriptions(self) -> dict:
+        """Recorded topic name -> its rclpy subscription (a copy of the mapping)."""
+        return dict(self._subs)
+
     def stop(self) -> None:
         """Stop recording (the subscriptions stay until the node is destroyed)."""
         with self._lock:
