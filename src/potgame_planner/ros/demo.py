@@ -630,10 +630,12 @@ def _fly(planner_cmd, sim_cmd, guardian_cmd, env, out: Path, recorder: "_Recorde
     topic and ``/clock`` has two matched readers (``start_subscribers``: the
     planner and the recorder).  Measured before this order (simulator
     before planner, the clock started on the setpoint publishers alone): in
-    about one flight in six the recorder's readers matched the planner's
-    writers 1-2 s into the run, and a ``publish`` of the planner then took
-    0.33 s -- rclpy keeps the GIL in ``publish``, so planning and the
-    setpoint stream stopped for as long (docs/scaling.md).  After the
+    5 of 47 flights a ``publish`` of the planner took 0.33-0.39 s -- rclpy
+    keeps the GIL in ``publish``, so planning and the setpoint stream
+    stopped for as long -- each traced one in a flight whose recorder matched
+    the planner's writers 1-2 s into the run (docs/scaling.md).  The
+    guardian's readers are not checked (it starts first, so they match
+    while the planner starts, before the simulator exists).  After the
     flight the guardian is stopped before the planner: a planner stopped on
     purpose is no fault.
 
