@@ -223,7 +223,6 @@ def run_episode(preset: Preset, seed: int, index: int) -> tuple[dict, dict, dict
         "modes": dict(sorted(modes.items())), "statuses": dict(sorted(statuses.items())),
         "latency_s": {"p50": _pct(lat, 50), "p95": _pct(lat, 95),
                       "max": _sig(max(lat)) if lat else None},
-        "wall_clock_too_late": res.wall_clock_too_late,
     }
     w = res.wall_solve_times_s
     timing = {"seed": seed, "index": index, "wall_s": _sig(time.perf_counter() - t_wall),

@@ -38,10 +38,13 @@ adopted with its elapsed part skipped (plans are time-indexed).
 
 Fixed latency makes an episode a pure function of its inputs only if the
 solver has no wall-clock cap: the runner then sets ``max_solve_time_s = 0``
-(iteration caps only; see :func:`effective_config`).  The planner's own
-"result later than the horizon" check still uses wall time; cycles where it
-fired although the modelled latency was shorter are counted
-(``wall_clock_too_late``) so a loss of determinism is visible.
+(iteration caps only; see :func:`effective_config`), and the planner's own
+"result later than the horizon" check uses the modelled latency, not wall
+time (``RecedingPlanner.solve_latency``): before, a cycle slower than the
+0.5 s horizon in wall time (the first solve in a process, a loaded machine)
+was discarded as too late and the drones evaded, so the outcome depended on
+the machine (seen: one cycle in the 200 old-defaults episodes of seed 2029,
+and a ROS replay test whose lockstep reference evaded under load).
 """
 from __future__ import annotations
 
@@ -164,9 +167,6 @@ class LockstepResult:
         ``status``.
     wall_solve_times_s : list of float
         Wall time of every solve (s).
-    wall_clock_too_late : int
-        Cycles the planner discarded as later than the horizon by wall time
-        although the modelled latency was shorter (fixed latency only).
     planner_status : dict
         :meth:`RecedingPlanner.status` at the end.
     monitor : dict
@@ -177,7 +177,6 @@ class LockstepResult:
     sim_time_s: float
     cycles: List[dict] = field(default_factory=list)
     wall_solve_times_s: List[float] = field(default_factory=list)
-    wall_clock_too_late: int = 0
     planner_status: dict = field(default_factory=dict)
     monitor: dict = field(default_factory=dict)
 
@@ -212,6 +211,9 @@ def run_lockstep(spec, people, config, latency: Latency, time_limit_s: float,
 
     planner = adapter.make_planner(spec, config, wrap)
     solver = solver_box["s"]
+    if latency.mode == "fixed":
+        # a solve is as late as the latency says, not as this machine's wall clock
+        planner.solve_latency = lambda: solver.solved_this_cycle or 0.0
     sim = adapter.make_simulation(spec, people, disturbance)
     if sim_setup is not None:
         sim_setup(sim)
@@ -274,7 +276,6 @@ def run_lockstep(spec, people, config, latency: Latency, time_limit_s: float,
         return True
 
     cycles: List[dict] = []
-    too_late = 0
     try:
         due = period
         # a cycle starts when due, but never before the previous one ended (advance_to(finish))
@@ -295,9 +296,6 @@ def run_lockstep(spec, people, config, latency: Latency, time_limit_s: float,
                 while k * stream_dt < start + lat - _EPS:
                     pending.append((k, frozen(k * stream_dt)))
                     k += 1
-            if res.status == "too_late" and latency.mode == "fixed" \
-                    and lat < planner.horizon * planner.dt:
-                too_late += 1
             cycles.append({"t": round(start, 6), "latency_s": lat, "mode": res.mode,
                            "status": res.status})
             finish = start + lat
@@ -312,4 +310,4 @@ def run_lockstep(spec, people, config, latency: Latency, time_limit_s: float,
         planner.close()
         sim.close()
     return LockstepResult(state["end"], monitor["sim_time_s"],
-                          cycles, list(solver.wall_times), too_late, status, monitor)
+                          cycles, list(solver.wall_times), status, monitor)

@@ -17,11 +17,11 @@ def _crossing_person(base):
     return [("h1", walk([[0.5, 4.0], [0.5, -4.0]], 0.8, 3.0))]
 
 
-def _run(base, latency, time_limit=1.2):
+def _run(base, latency, time_limit=1.2, planner=None):
     people = _crossing_person(base)
     spec = adapter.episode_scenario(base, base.starts, base.goals, people)
     lat = Latency.parse(latency)
-    cfg = effective_config(adapter.planner_config({}), lat)
+    cfg = effective_config(adapter.planner_config(planner or {}), lat)
     seen = {}
 
     def setup(sim):
@@ -64,6 +64,20 @@ def test_fixed_latency_reruns_are_identical(smoke_preset):
     a = run_episode(smoke_preset, 0, 1)[0]
     b = run_episode(smoke_preset, 0, 1)[0]
     assert a == b and a["cycles"] > 10
+
+
+def test_fixed_latency_outcome_does_not_depend_on_the_machine_speed(base_scene):
+    # every solve 0.6 s of wall time (TEST HOOK solve_delay_s), longer than the
+    # 0.5 s horizon: with fixed latency the cycles are judged by the latency, so
+    # the flight is the same as on a fast machine (before: every plan "too_late",
+    # the drones evading)
+    fast, _, _ = _run(base_scene, "fixed:0.02", time_limit=0.8)
+    slow, _, _ = _run(base_scene, "fixed:0.02", time_limit=0.8,
+                      planner={"solve_delay_s": 0.6})
+    assert [c["mode"] for c in slow.cycles] == ["plan"] * len(fast.cycles)
+    key = [(c["t"], c["status"], c["mode"]) for c in fast.cycles]
+    assert [(c["t"], c["status"], c["mode"]) for c in slow.cycles] == key
+    assert slow.monitor["min_clearance_m"] == fast.monitor["min_clearance_m"]
 
 
 def _hovering_drones_and(base, people):

@@ -10,7 +10,7 @@ import itertools
 import math
 import threading
 import time
-from typing import Dict, Iterable, List, Mapping, Optional
+from typing import Callable, Dict, Iterable, List, Mapping, Optional
 
 import numpy as np
 
@@ -139,6 +139,11 @@ class RecedingPlanner(EscapeMixin):
         # why the primary backend failed in the cycles the fallback backend re-solved
         self.first_attempt_failures: Dict[str, int] = {}
         self.solve_times: List[float] = []
+        # What a solved plan's lateness is judged by (s): None = the cycle's wall
+        # time (the node); a runner that models the solve's latency (the
+        # campaign's fixed latency) sets a callable returning this cycle's, so
+        # its outcome does not depend on how fast this machine happens to be.
+        self.solve_latency: Optional[Callable[[], float]] = None
         # token -> (plan stamp, time.monotonic() at adoption), certificate not back yet
         self._certifying: Dict[int, tuple] = {}
         self.certificate: Optional[dict] = None   # the newest plan's certificate that came back
@@ -405,7 +410,9 @@ class RecedingPlanner(EscapeMixin):
             if out.status != "solved" and out.states is not None:
                 out = self._fill_failed_components(now, x0, out)
         status, reason = out.status, ""
-        if status == "solved" and time.perf_counter() - t_start >= self.horizon * self.dt:
+        elapsed = (time.perf_counter() - t_start if self.solve_latency is None
+                   else self.solve_latency())
+        if status == "solved" and elapsed >= self.horizon * self.dt:
             status = "too_late"
             self.counters["too_late"] += 1
         if status != "solved":
