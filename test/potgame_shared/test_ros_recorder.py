@@ -144,3 +144,50 @@ def test_expected_topic_is_recorded_from_its_first_message(tmp_path):
                if c.topic == "/planner/status"]
     assert got == ["first"]
     assert "best_effort" in qos["/h2/pose"] and "reliable" in qos["/planner/status"]
+
+
+def test_tapped_topics_reach_their_handler_decoded_and_are_recorded(tmp_path):
+    """``taps``: a tapped topic's messages go to the file and, decoded, to its
+    handler; a tap whose class does not match the topic's type is not called."""
+    from geometry_msgs.msg import Point
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=DOMAIN_ID)
+    tapped, wrong = [], []
+    try:
+        talker = rclpy.create_node("talker", context=ctx)
+        listener = rclpy.create_node("bag_recorder", context=ctx)
+        status_pub = talker.create_publisher(String, "/planner/status", 10)
+        monitor_pub = talker.create_publisher(String, "/sim/monitor", 10)
+        rec = McapRecorder(tmp_path / "tapped.mcap")
+        recorder = TopicRecorder(listener, rec, discover_period_s=100.0,
+                                 taps={"/planner/status": (String, tapped.append),
+                                       "/sim/monitor": (Point, wrong.append)})
+        recorder.expect("/planner/status", "std_msgs/msg/String", True, 10)
+        recorder.expect("/sim/monitor", "std_msgs/msg/String", True, 10)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(talker)
+        ex.add_node(listener)
+        spin = threading.Thread(target=ex.spin, daemon=True)
+        spin.start()
+        deadline = time.monotonic() + 10.0
+        while (status_pub.get_subscription_count() < 1 or monitor_pub.get_subscription_count() < 1) \
+                and time.monotonic() < deadline:
+            time.sleep(0.05)
+        for k in range(5):
+            status_pub.publish(String(data=f"s{k}"))
+            monitor_pub.publish(String(data=f"m{k}"))
+            time.sleep(0.01)
+        deadline = time.monotonic() + 5.0
+        while len(tapped) < 5 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        recorder.stop()
+        ex.shutdown(timeout_sec=2.0)
+        rec.close()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    assert [m.data for m in tapped] == [f"s{k}" for k in range(5)]
+    assert wrong == []
+    with open(tmp_path / "tapped.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        topics = [c.topic for _, c, _, _ in reader.iter_decoded_messages()]
+    assert topics.count("/planner/status") == 5 and topics.count("/sim/monitor") == 5

@@ -228,29 +228,6 @@ def _lower_thread_priority(nice: int) -> None:
         pass
 
 
-def _TappedTopicRecorder(node, mcap, wanted):
-    """A :class:`~potgame_shared.ros.recorder.TopicRecorder` that also hands the
-    messages of ``wanted`` (topic -> (message class, handler)) to their handler,
-    deserialised from the raw bytes it records: the summary's topics need no
-    second subscription (one DDS reader and one callback per message, not two)."""
-    from rclpy.serialization import deserialize_message
-
-    from potgame_shared.ros.recorder import TopicRecorder
-
-    class Tapped(TopicRecorder):
-        def _on_message(self, topic: str, type_name: str, data: bytes) -> None:
-            super()._on_message(topic, type_name, data)
-            tap = wanted.get(topic)
-            if tap is not None:
-                try:
-                    msg = deserialize_message(data, tap[0])
-                except Exception:       # not the type the summary expects: skip it
-                    return
-                tap[1](msg)
-
-    return Tapped(node, mcap)
-
-
 class _Recorder:
     """The demo's recorder node, in a private rclpy context.
 
@@ -263,7 +240,7 @@ class _Recorder:
 
     CPU: the recorder shares the two cores with the nodes it records.  With
     a recording, the summary's topics are read from the recording's raw
-    subscriptions (:class:`_TappedTopicRecorder`: one DDS reader per topic,
+    subscriptions (``TopicRecorder(taps=...)``: one DDS reader per topic,
     not two), and the executor is rclpy's ``EventsExecutor`` when there is
     one (measured in a ``swarm_eight`` flight, docs/scaling.md: the
     recorder with a second subscription per topic and the Python
@@ -282,6 +259,7 @@ class _Recorder:
         from std_msgs.msg import String
 
         from potgame_shared.recording import McapRecorder
+        from potgame_shared.ros.recorder import TopicRecorder
 
         self._rclpy = rclpy
         self.drones = list(drones)
@@ -308,7 +286,7 @@ class _Recorder:
         if mcap_path is not None:
             self.mcap = McapRecorder(mcap_path)
             try:
-                self.topics = _TappedTopicRecorder(self.node, self.mcap, wanted)
+                self.topics = TopicRecorder(self.node, self.mcap, taps=wanted)
                 for topic, type_name, rel, depth in _expected_topics(bodies, drones):
                     self.topics.expect(topic, type_name, rel, depth)
             except Exception:

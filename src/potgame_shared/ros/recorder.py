@@ -18,9 +18,10 @@ from __future__ import annotations
 import importlib
 import threading
 import time
-from typing import Dict, Iterable
+from typing import Callable, Dict, Iterable, Mapping, Optional, Tuple
 
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 
 from ..recording import McapRecorder, RecordingError, qos_metadata
@@ -46,6 +47,11 @@ class TopicRecorder:
         Topic names not to record.
     discover_period_s : float
         Wall period of the topic discovery timer (s).
+    taps : mapping topic -> (message class, callable), optional
+        Also hand each recorded message of these topics, deserialised from
+        the bytes recorded, to its callable: a caller that needs some topics
+        decoded (a summary) needs no second DDS reader for them.  A message
+        that is not of the class is not handed on.
 
     Attributes
     ----------
@@ -54,8 +60,10 @@ class TopicRecorder:
     """
 
     def __init__(self, node: Node, recorder: McapRecorder,
-                 exclude: Iterable[str] = DEFAULT_EXCLUDE, discover_period_s: float = 0.5):
+                 exclude: Iterable[str] = DEFAULT_EXCLUDE, discover_period_s: float = 0.5,
+                 taps: Optional[Mapping[str, Tuple[type, Callable]]] = None):
         self.node = node
+        self.taps = dict(taps or {})
         self.recorder = recorder
         self.exclude = set(exclude)
         self.skipped: Dict[str, str] = {}
@@ -128,6 +136,13 @@ class TopicRecorder:
         with self._lock:
             if self._open:
                 self.recorder.write(topic, type_name, data, time.time_ns())
+        tap = self.taps.get(topic)
+        if tap is not None:
+            try:
+                msg = deserialize_message(data, tap[0])
+            except Exception:           # not the tap's type: not handed on
+                return
+            tap[1](msg)
 
     @property
     def topics(self) -> list:
