@@ -610,14 +610,24 @@ def test_clock_rate_and_every_pose_stamp_is_a_clock(ros, tmp_path, rate, gap_s):
         PoseStamped, "/cf1/pose",
         lambda m: stamps.append(round(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, 6)),
         qos_profile_sensor_data)
+    for body in ("cf2", "h1"):
+        node.create_subscription(PoseStamped, f"/{body}/pose", lambda _m: None,
+                                 qos_profile_sensor_data)
+    qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                     depth=1)
+    for d in ("cf1", "cf2"):
+        node.create_publisher(MultiDOFJointTrajectory, f"/{d}/cmd_full_state", qos)
+    # the clock starts once these subscriptions are matched (start_subscribers): a
+    # run started before (start_when_connected false) was over before a fresh-clone
+    # CI's discovery had matched them, and nothing was heard
     proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=1.0", "timeout_s:=1.5",
-                                          "start_when_connected:=false",
+                                          "start_subscribers:=1", "connect_timeout_s:=30.0",
                                           f"clock_rate_hz:={rate}")
     try:
         _spin_until_exit(executor, proc)
     finally:
         _stop(proc)
-    running = [c for c in clocks if c > 0.2]          # the run, once we surely listen
+    running = [c for c in clocks if c > 0.2]          # the run (held t = 0 excluded)
     assert len(running) > 20, log.read_text()
     gaps = np.diff(running)
     dt = 1.0 / 240.0
