@@ -247,20 +247,28 @@ def test_without_setpoint_publishers_it_holds_t0_and_gives_up(ros, tmp_path):
     assert all(math.dist((m.pose.position.x, m.pose.position.y), (3.0, -2.0)) < 1e-9 for m in h1)
 
 
+def _connect(node, clocks, pose_bodies, drones=("cf1", "cf2")):
+    """On ``node``: a ``/clock`` reader appending sim seconds to ``clocks`` (None: none),
+    a do-nothing reader of each of ``pose_bodies``' poses, and a setpoint publisher
+    (``cmd_full_state``) per drone of ``drones``."""
+    if clocks is not None:
+        node.create_subscription(
+            Clock, "/clock", lambda m: clocks.append(m.clock.sec + m.clock.nanosec * 1e-9), 10)
+    for body in pose_bodies:
+        node.create_subscription(PoseStamped, f"/{body}/pose", lambda _m: None,
+                                 qos_profile_sensor_data)
+    qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                     depth=1)
+    for d in drones:
+        node.create_publisher(MultiDOFJointTrajectory, f"/{d}/cmd_full_state", qos)
+
+
 def test_start_subscribers_holds_t0_until_every_pose_has_its_readers(ros, tmp_path):
     """``start_subscribers`` 2: setpoint publishers are there, but every topic has one
     reader (this test's) and h1's pose none: the run never starts, the error names them."""
     node, executor = ros
     clocks = []
-    node.create_subscription(Clock, "/clock",
-                             lambda m: clocks.append(m.clock.sec + m.clock.nanosec * 1e-9), 10)
-    for body in ("cf1", "cf2"):
-        node.create_subscription(PoseStamped, f"/{body}/pose", lambda _m: None,
-                                 qos_profile_sensor_data)
-    qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                     depth=1)
-    node.create_publisher(MultiDOFJointTrajectory, "/cf1/cmd_full_state", qos)
-    node.create_publisher(MultiDOFJointTrajectory, "/cf2/cmd_full_state", qos)
+    _connect(node, clocks, ("cf1", "cf2"))
     proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=0.0", "timeout_s:=1.0",
                                           "connect_timeout_s:=4.0", "start_subscribers:=2")
     try:
@@ -282,16 +290,8 @@ def test_start_subscribers_met_starts_the_run(ros, tmp_path):
     other = rclpy.create_node("second_reader", context=node.context)
     executor.add_node(other)
     clocks = []
-    for n in (node, other):
-        n.create_subscription(Clock, "/clock",
-                              lambda m: clocks.append(m.clock.sec + m.clock.nanosec * 1e-9), 10)
-        for body in ("cf1", "cf2", "h1"):
-            n.create_subscription(PoseStamped, f"/{body}/pose", lambda _m: None,
-                                  qos_profile_sensor_data)
-    qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                     depth=1)
-    node.create_publisher(MultiDOFJointTrajectory, "/cf1/cmd_full_state", qos)
-    node.create_publisher(MultiDOFJointTrajectory, "/cf2/cmd_full_state", qos)
+    _connect(node, clocks, ("cf1", "cf2", "h1"))
+    _connect(other, clocks, ("cf1", "cf2", "h1"), drones=())
     proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=0.0", "timeout_s:=1.0",
                                           "connect_timeout_s:=30.0", "start_subscribers:=2")
     try:
@@ -610,13 +610,7 @@ def test_clock_rate_and_every_pose_stamp_is_a_clock(ros, tmp_path, rate, gap_s):
         PoseStamped, "/cf1/pose",
         lambda m: stamps.append(round(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, 6)),
         qos_profile_sensor_data)
-    for body in ("cf2", "h1"):
-        node.create_subscription(PoseStamped, f"/{body}/pose", lambda _m: None,
-                                 qos_profile_sensor_data)
-    qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                     depth=1)
-    for d in ("cf1", "cf2"):
-        node.create_publisher(MultiDOFJointTrajectory, f"/{d}/cmd_full_state", qos)
+    _connect(node, None, ("cf2", "h1"))       # its own /clock and cf1 readers are above
     # the clock starts once these subscriptions are matched (start_subscribers): a
     # run started before (start_when_connected false) was over before a fresh-clone
     # CI's discovery had matched them, and nothing was heard
