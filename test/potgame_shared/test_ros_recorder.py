@@ -17,6 +17,15 @@ from potgame_shared.ros.recorder import TopicRecorder
 DOMAIN_ID = 40 + os.getpid() % 20
 
 
+def _spin(ctx, *nodes):
+    """A SingleThreadedExecutor over ``nodes``, spinning in a daemon thread."""
+    ex = SingleThreadedExecutor(context=ctx)
+    for n in nodes:
+        ex.add_node(n)
+    threading.Thread(target=ex.spin, daemon=True).start()
+    return ex
+
+
 def test_records_every_topic_with_a_compatible_qos(tmp_path):
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=DOMAIN_ID)
@@ -27,11 +36,7 @@ def test_records_every_topic_with_a_compatible_qos(tmp_path):
         status_pub = talker.create_publisher(String, "/planner/status", 10)
         rec = McapRecorder(tmp_path / "graph.mcap")
         recorder = TopicRecorder(listener, rec, discover_period_s=0.1)
-        ex = SingleThreadedExecutor(context=ctx)
-        ex.add_node(talker)
-        ex.add_node(listener)
-        spin = threading.Thread(target=ex.spin, daemon=True)
-        spin.start()
+        ex = _spin(ctx, talker, listener)
         deadline = time.monotonic() + 10.0
         while len(recorder.topics) < 2 and time.monotonic() < deadline:
             time.sleep(0.05)
@@ -78,10 +83,7 @@ def test_topic_seen_only_through_a_subscriber_waits_for_its_publisher(tmp_path):
                                      qos_profile_sensor_data)
         rec = McapRecorder(tmp_path / "early.mcap")
         recorder = TopicRecorder(listener, rec, discover_period_s=0.1)
-        ex = SingleThreadedExecutor(context=ctx)
-        ex.add_node(listener)
-        spin = threading.Thread(target=ex.spin, daemon=True)
-        spin.start()
+        ex = _spin(ctx, listener)
         time.sleep(0.5)                           # several discovery rounds, no publisher
         assert "/h1/pose" not in recorder.topics
         talker = rclpy.create_node("late_talker", context=ctx)
@@ -117,10 +119,7 @@ def test_expected_topic_is_recorded_from_its_first_message(tmp_path):
         recorder.expect("/planner/status", "std_msgs/msg/String", reliable=True, depth=10)
         recorder.expect("/h2/pose", "geometry_msgs/msg/PoseStamped", reliable=False, depth=5)
         assert {"/planner/status", "/h2/pose"} <= set(recorder.topics)
-        ex = SingleThreadedExecutor(context=ctx)
-        ex.add_node(listener)
-        spin = threading.Thread(target=ex.spin, daemon=True)
-        spin.start()
+        ex = _spin(ctx, listener)
         talker = rclpy.create_node("late_status", context=ctx)
         pub = talker.create_publisher(String, "/planner/status", 10)
         pose_pub = talker.create_publisher(PoseStamped, "/h2/pose", qos_profile_sensor_data)
@@ -164,11 +163,7 @@ def test_tapped_topics_reach_their_handler_decoded_and_are_recorded(tmp_path):
                                        "/sim/monitor": (Point, wrong.append)})
         recorder.expect("/planner/status", "std_msgs/msg/String", True, 10)
         recorder.expect("/sim/monitor", "std_msgs/msg/String", True, 10)
-        ex = SingleThreadedExecutor(context=ctx)
-        ex.add_node(talker)
-        ex.add_node(listener)
-        spin = threading.Thread(target=ex.spin, daemon=True)
-        spin.start()
+        ex = _spin(ctx, talker, listener)
         deadline = time.monotonic() + 10.0
         while (status_pub.get_subscription_count() < 1 or monitor_pub.get_subscription_count() < 1) \
                 and time.monotonic() < deadline:
