@@ -4,6 +4,8 @@ from pathlib import Path
 import numpy as np
 
 from potgame_campaign import adapter
+from potgame_campaign.episode import run_episode
+from potgame_campaign.preset import preset_from_data
 from potgame_sim.humans import TimedPath
 from potgame_campaign.stats import rates
 
@@ -43,3 +45,20 @@ def test_the_arena_scenario_keeps_its_box_in_every_episode():
     arena = [c for c in spec.constraints if c.type == "arena"]
     assert len(arena) == 1 and arena[0].agents == ["cf1", "cf2"]
     assert arena[0].lower == [-3.5, -2.5, 0.3] and arena[0].upper == [3.5, 2.5, 2.2]
+
+
+
+def test_an_evasion_toward_a_wall_at_full_speed_stays_in_the_arena(people_preset):
+    """Seed 2029, episode 144 (a head-on walker), with ``evasion_trapped_robust``
+    and fixed latency: the trapped evasion flees west at 1.2 m/s along the
+    corridor to the arena's x = -3.5 m wall.  Its stop used to be planned
+    where the drones' positions left the evasion's box, 0.07 m before it,
+    and a drone at 1.2 m/s needs 0.24 m to stop: the body crossed the wall
+    at 10.59 s (``left_arena``).  The stop is now planned where the drones
+    would come to rest (:func:`potgame_planner.receding.safety_filter.rigid_paths`)."""
+    data = dict(people_preset.data, latency="fixed:0.02",
+                planner={"evasion_trapped_robust": True})
+    record = run_episode(preset_from_data(data), 2029, 144)[0]
+    assert record["family"] == "head_on" and record["modes"].get("evade", 0) > 20
+    assert record["left_arena"] is False, record["left_arena_time_s"]
+    assert not record["collision"] and not record["crashed"]

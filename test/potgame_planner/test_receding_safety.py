@@ -142,6 +142,25 @@ def test_evasion_stays_in_the_arena():
     assert np.all(paths >= arena[0]) and np.all(paths <= arena[1])
 
 
+def test_a_stop_at_the_wall_leaves_the_braking_distance():
+    """A drone flying at 1.2 m/s toward the box's x = 1 m face, 0.5 m ahead.
+    Flying on, the candidate stops where the drone would still come to rest
+    inside when braking at the ramp's 3 m/s^2 (0.24 m from 1.2 m/s), i.e.
+    the held position is at least that far from the face; reversing is not
+    stopped at all (its rest point moves away from the face)."""
+    accel, v = 3.0, 1.2
+    p, v0 = np.array([[0.5, 0.0, 1.0]]), np.array([[v, 0.0, 0.0]])
+    box = (np.array([-5.0, -5.0, 0.0]), np.array([1.0, 5.0, 3.0]))
+    t = np.arange(0.0, 2.0 + 1e-9, 0.1)
+    on, back = rigid_paths(p, v0, np.array([[v, 0, 0], [-v, 0, 0]]), t, accel, box)[:, 0]
+    assert np.allclose(on[-1], on[-2])                          # held
+    assert on[:, 0].max() <= box[1][0] - v * v / (2 * accel) + 1e-9
+    assert on[:, 0].max() > box[1][0] - v * v / (2 * accel) - v * 0.1   # not earlier than needed
+    # reversing: the ramp carries it 0.24 m on, back to where it started after 0.8 s
+    free = p[0] + ramp(v0[0], np.array([-v, 0, 0]), t, accel)
+    assert np.allclose(back, free)
+
+
 def test_evasion_stops_at_the_wall_instead_of_dropping_the_escape():
     """In a small arena every moving candidate reaches a wall within the window.
     Dropping them (the first version) left standing still, in the walker's

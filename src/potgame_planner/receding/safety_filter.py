@@ -156,9 +156,15 @@ def rigid_paths(positions: np.ndarray, velocities: np.ndarray, targets: np.ndarr
     arena : (ndarray (3,), ndarray (3,)), optional
         Lower and upper corner of the box (m).  From the first time any drone
         of a candidate would be outside, all of them hold the positions of
-        the step before (a rigid stop at the wall).  A drone already outside
+        the step before (a rigid stop at the wall).  "Outside" is judged by
+        where the drone would come to rest braking at ``accel`` from that
+        step (``x + v |v| / (2 accel)`` per axis), not by where it is: a
+        drone flying at 1.2 m/s needs 0.24 m (3 m/s^2) to stop, and a hold
+        planned closer to the wall than that was flown through it (two
+        campaign episodes: a body crossed the wall 0.1 m beyond the
+        evasion's stop).  A drone that would already come to rest outside
         at ``times[0]`` is not moved back, and may move anywhere that takes
-        it no further out (its box is widened to its position; else every
+        that rest point no further out (its box is widened to it; else every
         candidate would stop at once and the drone could not evade at all).
 
     Returns
@@ -172,8 +178,16 @@ def rigid_paths(positions: np.ndarray, velocities: np.ndarray, targets: np.ndarr
     pos = p[None, :, None, :] + disp
     if arena is not None:
         lo, hi = (np.asarray(b, float) for b in arena)
-        lo, hi = np.minimum(lo, p)[None, :, None, :], np.maximum(hi, p)[None, :, None, :]
-        inside = np.all((pos >= lo) & (pos <= hi), axis=(1, 3))         # (C, J)
+        # where each drone would come to rest braking at ``accel`` from each step
+        rest = pos
+        if math.isfinite(accel):
+            h = 1e-6
+            vel = (ramp(v0[None, :, :], np.broadcast_to(cand[:, None, :], (len(cand),) + v0.shape),
+                        np.asarray(times, float) + h, accel) - disp) / h
+            rest = pos + vel * np.abs(vel) / (2.0 * accel)
+        lo = np.minimum(lo, rest[:, :, :1, :])                          # (C, D, 1, 3)
+        hi = np.maximum(hi, rest[:, :, :1, :])
+        inside = np.all((rest >= lo) & (rest <= hi), axis=(1, 3))       # (C, J)
         inside[:, 0] = True
         out = ~inside
         first_out = np.where(out.any(axis=1), np.argmax(out, axis=1), len(times))
