@@ -77,7 +77,7 @@ planner_node:
     evasion_checked: true
     # Checked evasion, trapped (no candidate passes the escape check): fly the one
     # with the most clearance under every hypothesis (false: the closest to the goals).
-    evasion_trapped_robust: false
+    evasion_trapped_robust: true
     evasive_guess: false          # retry a failed solve from the evasive plan
     human_speed_tol_mps: 0.1
     human_turn_rate_max: 0.0

@@ -193,10 +193,13 @@ class PlannerConfig:
         of the check has no escape), fly the safe candidate with the largest
         worst clearance over the window under the people's predictions and
         every hypothesis of the check (at the full margin), instead of the
-        one closest to the goals.  Off by default: on tuning seed 5 it
-        delayed arrival (p90 8.5 -> 9.5 s, one episode 14.4 -> 18.5 s of the
-        20 s limit) without a collision it prevented (docs/safety.md,
-        fourth round).
+        one closest to the goals.  On by default since 2026-12-22: the
+        three grazes of seed 2029's 1000 episodes were drones hovering or
+        slowing next to a person (the closest-to-the-goals choice) who then
+        turned or walked on into them; with it none touches, and on 200
+        held-out episodes (seed 41) the smallest margin rose from 0.078 to
+        0.124 m, at a price in arrival time (p90 6.9 -> 8.6 s; one of the 200
+        ran into the 20 s limit; docs/safety.md, fifth round).
     evasion_graded_margin : bool
         When no evasion candidate stays clear of the keep-outs inflated by
         ``keepout_margin_m``, the evasion tries half that margin (the escape
@@ -372,7 +375,7 @@ class PlannerConfig:
         "double"))
     evasion_checked: bool = field(default=True, metadata=_doc(
         "evasion: prefer a safe candidate that passes the escape check itself", "bool"))
-    evasion_trapped_robust: bool = field(default=False, metadata=_doc(
+    evasion_trapped_robust: bool = field(default=True, metadata=_doc(
         "checked evasion: no candidate passes the escape check -> fly the one with the "
         "most clearance under every hypothesis", "bool"))
     evasion_graded_margin: bool = field(default=True, metadata=_doc(
