@@ -6,7 +6,7 @@
 description: rod pair among people who do not yield (issue 9)
 base_scenario: ../scenarios/rod_two_humans_arena.yaml   # the rod pair in a lab arena box
 episodes: 1000
-seed: 2030                   # never run before the reported run (tuning: seeds 0, 1, 3, 5, 9 and 2029's collisions; held out: 4, 31-41; seeds 2026-2029 held earlier 1000-episode runs)
+seed: 2031                   # never run before the reported run (tuning: seeds 0, 1, 3, 5, 9 and 2029's collisions; held out: 4, 31-41; seeds 2026-2030 held earlier 1000-episode runs)
 time_limit_s: 20.0           # sim seconds; not arrived by then = timeout
 latency: measured            # the solve's wall time (fixed:SECONDS for identical reruns)
 nominal_drone_speed_mps: 0.8 # people are timed to meet the drones flying at this speed

@@ -181,9 +181,11 @@ def rigid_paths(positions: np.ndarray, velocities: np.ndarray, targets: np.ndarr
         # where each drone would come to rest braking at ``accel`` from each step
         rest = pos
         if math.isfinite(accel):
-            h = 1e-6
-            vel = (ramp(v0[None, :, :], np.broadcast_to(cand[:, None, :], (len(cand),) + v0.shape),
-                        np.asarray(times, float) + h, accel) - disp) / h
+            dv = cand[:, None, :] - v0[None, :, :]                          # (C, D, 3)
+            t_r = np.linalg.norm(dv, axis=-1, keepdims=True) / accel        # (C, D, 1)
+            frac = np.clip(np.asarray(times, float)[None, None, :, None]
+                           / np.where(t_r > 0, t_r, 1.0)[:, :, None, :], 0.0, 1.0)
+            vel = v0[None, :, None, :] + dv[:, :, None, :] * frac           # (C, D, J, 3)
             rest = pos + vel * np.abs(vel) / (2.0 * accel)
         lo = np.minimum(lo, rest[:, :, :1, :])                          # (C, D, 1, 3)
         hi = np.maximum(hi, rest[:, :, :1, :])
@@ -320,6 +322,17 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
     -------
     Evasion
     """
+    if accept is not None:
+        # the relaxation levels ask about the same candidates again, and the
+        # answer does not depend on the radii: ask each once
+        asked: Dict[tuple, bool] = {}
+        ask = accept
+
+        def accept(v):
+            key = tuple(np.round(v, 12))
+            if key not in asked:
+                asked[key] = bool(ask(v))
+            return asked[key]
     full = _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena,
                    hypotheses, accept, tries, robust)
     for r in ([] if full.safe else relax):
