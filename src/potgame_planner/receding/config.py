@@ -196,10 +196,12 @@ class PlannerConfig:
         one closest to the goals.  On by default since 2026-12-22: the
         three grazes of seed 2029's 1000 episodes were drones hovering or
         slowing next to a person (the closest-to-the-goals choice) who then
-        turned or walked on into them; with it none touches, and on 200
-        held-out episodes (seed 41) the smallest margin rose from 0.078 to
-        0.124 m, at a price in arrival time (p90 6.9 -> 8.6 s; one of the 200
-        ran into the 20 s limit; docs/safety.md, fifth round).
+        turned or walked on into them; with it two of them keep 0.28 and
+        0.37 m (the third, a walker resuming toward the path, still
+        touches), and on 200 held-out episodes (seed 41) the smallest
+        margin rose from 0.078 to 0.124 m, at a price in arrival time (p90
+        6.9 -> 8.6 s; one of the 200 ran into the 20 s limit;
+        docs/safety.md, fifth round).
     evasion_graded_margin : bool
         When no evasion candidate stays clear of the keep-outs inflated by
         ``keepout_margin_m``, the evasion tries half that margin (the escape
