@@ -47,7 +47,6 @@ def test_the_arena_scenario_keeps_its_box_in_every_episode():
     assert arena[0].lower == [-3.5, -2.5, 0.3] and arena[0].upper == [3.5, 2.5, 2.2]
 
 
-
 def test_an_evasion_toward_a_wall_at_full_speed_stays_in_the_arena(people_preset):
     """Seed 2029, episode 144 (a head-on walker), with ``evasion_trapped_robust``
     and fixed latency: the trapped evasion flees west at 1.2 m/s along the

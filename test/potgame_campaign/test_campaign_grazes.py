@@ -3,11 +3,13 @@
 Seed 2029 was the reporting seed of 2026-12-21 (docs/safety.md); its three
 collisions -- the drones' bodies touching a person with their centres
 0.027-0.036 m outside the keep-out -- became the tuning cases of the fifth
-round.  Each test flies one of them with ``planner_node``'s defaults (no
+round.  Each case flies one of them with ``planner_node``'s defaults (no
 collision) and with the default that fixed it turned off (a collision), so
 that the test shows the mechanism at work, not a scene that no longer
 challenges the planner.  Fixed latency makes both flights a pure function
-of the code.
+of the code.  Not cases: 403 no longer touches with the trapped rule on
+or off since the evasion's wall stop changed (898d6dc), and 673 still
+touches with the defaults (docs/safety.md, fifth round).
 """
 import pytest
 
