@@ -26,6 +26,23 @@ def _spin(ctx, *nodes):
     return ex
 
 
+def _stop(recorder, ex, rec):
+    """Stop discovering, stop spinning, close the file (in that order)."""
+    recorder.stop()
+    ex.shutdown(timeout_sec=2.0)
+    rec.close()
+
+
+def _decoded(path):
+    """Every message of an MCAP file, decoded: topic -> [(log_time ns, message), ...]."""
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        got = {}
+        for _, channel, message, msg in reader.iter_decoded_messages():
+            got.setdefault(channel.topic, []).append((message.log_time, msg))
+    return got
+
+
 def test_records_every_topic_with_a_compatible_qos(tmp_path):
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=DOMAIN_ID)
@@ -52,16 +69,10 @@ def test_records_every_topic_with_a_compatible_qos(tmp_path):
             status_pub.publish(String(data=f"{k}"))
             time.sleep(0.01)
         time.sleep(0.5)
-        recorder.stop()
-        ex.shutdown(timeout_sec=2.0)
-        rec.close()
+        _stop(recorder, ex, rec)
     finally:
         rclpy.try_shutdown(context=ctx)
-    with open(tmp_path / "graph.mcap", "rb") as f:
-        reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        got = {}
-        for _, channel, message, msg in reader.iter_decoded_messages():
-            got.setdefault(channel.topic, []).append((message.log_time, msg))
+    got = _decoded(tmp_path / "graph.mcap")
     # reliable: every message; best effort on loopback: nearly all
     assert [m.data for _, m in got["/planner/status"]] == [str(k) for k in range(sent)]
     xs = [m.pose.position.x for _, m in got["/cf1/pose"]]
@@ -99,9 +110,7 @@ def test_topic_seen_only_through_a_subscriber_waits_for_its_publisher(tmp_path):
             pub.publish(msg)
             time.sleep(0.01)
         time.sleep(0.5)
-        recorder.stop()
-        ex.shutdown(timeout_sec=2.0)
-        rec.close()
+        _stop(recorder, ex, rec)
     finally:
         rclpy.try_shutdown(context=ctx)
     assert rec.counts.get("/h1/pose", 0) >= 20, rec.counts
@@ -130,9 +139,7 @@ def test_expected_topic_is_recorded_from_its_first_message(tmp_path):
         pub.publish(String(data="first"))          # at once: no discovery round in between
         pose_pub.publish(PoseStamped())
         time.sleep(0.5)
-        recorder.stop()
-        ex.shutdown(timeout_sec=2.0)
-        rec.close()
+        _stop(recorder, ex, rec)
     finally:
         rclpy.try_shutdown(context=ctx)
     with open(tmp_path / "expect.mcap", "rb") as f:
@@ -175,14 +182,10 @@ def test_tapped_topics_reach_their_handler_decoded_and_are_recorded(tmp_path):
         deadline = time.monotonic() + 5.0
         while len(tapped) < 5 and time.monotonic() < deadline:
             time.sleep(0.05)
-        recorder.stop()
-        ex.shutdown(timeout_sec=2.0)
-        rec.close()
+        _stop(recorder, ex, rec)
     finally:
         rclpy.try_shutdown(context=ctx)
     assert [m.data for m in tapped] == [f"s{k}" for k in range(5)]
     assert wrong == []
-    with open(tmp_path / "tapped.mcap", "rb") as f:
-        reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        topics = [c.topic for _, c, _, _ in reader.iter_decoded_messages()]
-    assert topics.count("/planner/status") == 5 and topics.count("/sim/monitor") == 5
+    got = _decoded(tmp_path / "tapped.mcap")
+    assert len(got["/planner/status"]) == 5 and len(got["/sim/monitor"]) == 5
