@@ -9,6 +9,7 @@ import pytest
 from potgame_planner.estimation import PoseSample, yaw_to_quaternion
 from potgame_planner.receding import PlannerConfig, RecedingPlanner, SolveOutcome
 from potgame_planner.receding.planner import WALL_OVERSHOOT_M
+from potgame_planner.receding import safety_filter
 from potgame_planner.receding.safety_filter import (Person, choose_evasion, evasive_plan,
                                                     person_hypotheses, ramp,
                                                     rigid_paths)
@@ -90,6 +91,24 @@ def test_ramp_is_exact_for_constant_velocity_and_reaches_the_target():
 
 def _pair(x=0.0):
     return {"cf1": np.array([x, -0.25, 1.0]), "cf2": np.array([x, 0.25, 1.0])}
+
+
+@pytest.mark.parametrize("block", [1, 3 * 7 * 31 * 5, 10 ** 9])   # 1, 3 (11 = 3+3+3+2), all candidates
+def test_entry_clearance_is_each_persons_distance_to_the_nearest_drone(block, monkeypatch):
+    """The clearance table, computed in blocks of candidates (the last one short),
+    is per candidate, time and person the nearest drone's distance minus the radius."""
+    rng = np.random.default_rng(4)
+    pos = rng.uniform(-3.0, 3.0, size=(11, 7, 31, 3))               # (C, D, J, 3)
+    people = [Person(rng.uniform(-3, 3, 2), rng.uniform(-1.5, 1.5, 2), r)
+              for r in (0.5, 0.8, 0.9, 0.6, 0.7)]
+    times = 0.1 * np.arange(31)
+    monkeypatch.setattr(safety_filter, "_CHUNK_ELEMENTS", block)
+    got = safety_filter._entry_clearance(pos, people, times)
+    assert got.shape == (11, 31, 5)
+    for e, q in enumerate(people):
+        where = q.position[None, :] + times[:, None] * q.velocity[None, :]     # (J, 2)
+        dist = np.linalg.norm(pos[:, :, :, :2] - where[None, None], axis=-1).min(axis=1)
+        np.testing.assert_allclose(got[:, :, e], dist - q.radius, rtol=0, atol=1e-12)
 
 
 def test_evasion_escapes_a_head_on_walker_that_hovering_would_not():

@@ -413,10 +413,30 @@ def _entry_clearance(pos: np.ndarray, people: Sequence[Person], times: np.ndarra
     hv = np.array([h.velocity for h in people], float)
     hr = np.array([h.radius for h in people], float)
     hpos = hp[None, :, :] + times[:, None, None] * hv[None, :, :]   # (J, H, 2)
-    # per coordinate: ~4x faster than a norm over a trailing axis of 2
-    dx = pos[:, :, :, None, 0] - hpos[None, None, :, :, 0]          # (C, D, J, H)
-    dy = pos[:, :, :, None, 1] - hpos[None, None, :, :, 1]
-    return (np.sqrt(dx * dx + dy * dy) - hr).min(axis=1)
+    hx, hy = hpos[None, None, :, :, 0], hpos[None, None, :, :, 1]   # (1, 1, J, H)
+    C, D, J = pos.shape[:3]
+    out = np.empty((C, J, len(people)))
+    # the nearest drone by squared distance, then one sqrt (sqrt is monotone, so
+    # this equals the smallest distance exactly); a few candidates at a time, so
+    # the (c, D, J, H) temporaries stay small: whole-table temporaries of a swarm
+    # (8 drones, 60 person entries: 4 MB each) cost more in page faults than in
+    # arithmetic
+    step = max(1, _CHUNK_ELEMENTS // max(1, D * J * len(people)))
+    for a in range(0, C, step):
+        block = pos[a:a + step]
+        dx = block[:, :, :, None, 0] - hx                              # (c, D, J, H)
+        dy = block[:, :, :, None, 1] - hy
+        dx *= dx
+        dy *= dy
+        dx += dy
+        dx.min(axis=1, out=out[a:a + step])
+    np.sqrt(out, out=out)
+    out -= hr
+    return out
+
+
+_CHUNK_ELEMENTS = 16384
+"""Elements (float64) of one block of :func:`_entry_clearance`'s temporaries (128 kB)."""
 
 
 def _first_entry(clear: np.ndarray) -> np.ndarray:
