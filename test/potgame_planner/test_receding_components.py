@@ -21,7 +21,7 @@ _U = {"u_min": [-1.2, -1.2, -1.2, -1.0, -1.0, -1.0], "u_max": [1.2, 1.2, 1.2, 1.
 ROD_A, ROD_B, FREE, PERSON = ("ra1", "ra2"), ("rb1", "rb2"), "cf5", "h1"
 
 
-def _scene(obstacle=False, all_stuck=False):
+def _scene(obstacle=False, all_stuck=False, person_y=-2.0):
     """Rod A far west, rod B far east with a person walking by, a free drone north.
 
     Reach over the horizon (0.5 s): drones 0.6 m each, the person 0.55 m at
@@ -29,7 +29,8 @@ def _scene(obstacle=False, all_stuck=False):
     0.632 + 0.15 m) can meet, nothing else can.  ``obstacle``: a sphere
     around rod A's start that it cannot leave in one step (infeasible).
     ``all_stuck``: such a sphere around every drone group, and the person
-    far away (a component of its own, which solves).
+    far away (a component of its own, which solves).  ``person_y``: the
+    person's start north of the rods' line (m; -2 = in rod B's reach).
     """
     def drone(name, x, y):
         return {"name": name, "dynamics": "integrator", "dim": 6, "x0": [x, y, 1.0, 0, 0, 0],
@@ -37,7 +38,7 @@ def _scene(obstacle=False, all_stuck=False):
     agents = [drone("ra1", -4.0, -0.25), drone("ra2", -4.0, 0.25),
               drone("rb1", 4.0, -0.25), drone("rb2", 4.0, 0.25), drone(FREE, 0.0, 3.0),
               {"name": PERSON, "dynamics": "human", "height": 1.0,
-               "x0": [4.0, -2.0, 1.0, math.pi / 2], "goal": [4.0, 3.0, 1.0, math.pi / 2],
+               "x0": [4.0, person_y, 1.0, math.pi / 2], "goal": [4.0, 3.0, 1.0, math.pi / 2],
                "Q": [0.1, 0.1, 0, 0], "R": [1, 1], "Qf": [1, 1, 0, 0],
                "u_min": [0.0, -2.0], "u_max": [1.5, 2.0]}]
     drones = [a["name"] for a in agents[:5]]
@@ -257,3 +258,34 @@ def test_a_component_skipped_for_want_of_budget_goes_first_in_the_next_cycle():
         assert solved[1] != solved[0] and solved[2] != solved[1] and (FREE,) not in solved[1]
     finally:
         planner.close()
+
+
+
+@pytest.mark.parametrize("every_guest", [True, False], ids=["every_person", "reach_only"])
+def test_a_person_walking_into_reach_builds_no_new_component_ocp(every_guest, monkeypatch):
+    """People as data (``exogenous``): a component's OCP holds rows against every
+    person, not only those in reach this horizon, so one OCP per group of drones
+    serves while a person walks into reach (each new set of people was a new
+    build during the flight: ``reach_only``, the graph's sets), and the plan is
+    still the joint plan."""
+    from potgame_planner.receding.components import _AgentKeyedOCP
+    if not every_guest:
+        monkeypatch.setattr(_AgentKeyedOCP, "with_every_guest", lambda self, comp, pinned: comp)
+    spec = _scene(person_y=-3.5)         # out of rod B's reach at first, in reach later
+    joint = RecedingPlanner(spec, _config(decompose=False, human_model="exogenous"))
+    split = RecedingPlanner(spec, _config(decompose=True, human_model="exogenous"))
+    try:
+        for rj, rs in zip(_fly(joint, spec, cycles=18), _fly(split, spec, cycles=18)):
+            assert rj.solved and rs.solved
+            for n, X in rj.plan.states.items():
+                assert np.max(np.abs(rs.plan.states[n] - X)) < 1e-5, n
+        keys = list(split.solver.components.primary._cache)
+        rod_b = [fixed for agents, fixed in keys if agents == ROD_B]
+        if every_guest:
+            assert rod_b == [(PERSON,)]
+            assert all(fixed == (PERSON,) for _, fixed in keys)
+        else:                               # the person walked into reach: a second OCP
+            assert sorted(rod_b) == [(), (PERSON,)]
+    finally:
+        joint.close()
+        split.close()

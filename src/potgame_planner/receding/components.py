@@ -83,6 +83,26 @@ class _AgentKeyedOCP(DecomposedOCP):
     fixed agents only, are never in any OCP.
     """
 
+    def with_every_guest(self, comp: Component, pinned) -> Component:
+        """``comp`` with every fixed agent (of ``pinned``) it shares a row with.
+
+        The graph gives a component only the fixed agents its drones can reach
+        this horizon, and which people those are changes from cycle to cycle
+        as people walk; each new set was a new OCP, built during the flight
+        (0.1-0.2 s for 8 drones, in the cycle that needs it).  The rows
+        against the others cannot be active (the same argument as for pruned
+        rows), so the OCP with all of them has the same solution and depends
+        on the decision agents only.
+        """
+        deciding, pinned = set(comp.agents), set(pinned)
+        guests = set(comp.fixed)
+        for c in self.game.constraints:
+            members = set(c.agents)
+            if deciding.intersection(members) and members <= deciding | pinned:
+                guests |= members - deciding
+        return Component(comp.agents, comp.constraints,
+                         tuple(sorted(guests, key=self.game.index)))
+
     def component_ocp(self, comp):
         key = (comp.agents, comp.fixed)
         if key not in self._cache:
@@ -120,8 +140,9 @@ class ComponentSolver:
         boxes).  Returns how many were built."""
         before = self.primary.built
         boxes = self.start_input_bounds if input_bounds is None else input_bounds
-        for comp in self.primary.model.graph(x0, boxes).components:
-            self.primary.component_ocp(comp)
+        graph = self.primary.model.graph(x0, boxes)
+        for comp in graph.components:
+            self.primary.component_ocp(self.primary.with_every_guest(comp, graph.fixed))
         return self.primary.built - before
 
     @property
@@ -164,7 +185,7 @@ class ComponentSolver:
         """
         dec = self.primary
         graph = dec.model.graph(x0, input_bounds, dec.margin_m)
-        comps = graph.components
+        comps = [dec.with_every_guest(c, graph.fixed) for c in graph.components]
         fixed = dec.fixed_trajectories(graph.fixed, x0, input_bounds)
         sols: List[Optional[Solution]] = [None] * len(comps)
         reports: List[Optional[ComponentReport]] = [None] * len(comps)
