@@ -2,6 +2,7 @@
 the evasive fallback and arena bounds (issue 9, part 3)."""
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,7 +14,8 @@ from potgame_planner.receding import safety_filter
 from potgame_planner.receding.safety_filter import (Person, choose_evasion, evasive_plan,
                                                     person_hypotheses, ramp,
                                                     rigid_paths)
-from potgame_planner.scenario import ConstraintSpec, ScenarioError, parse_scenario
+from potgame_planner.scenario import (ConstraintSpec, ScenarioError, load_scenario,
+                                     parse_scenario)
 from walker_scenes import FailingSolver, one_walker
 
 RADIUS = math.sqrt(0.4)
@@ -628,3 +630,37 @@ def test_a_drone_already_outside_the_box_may_move_back_but_no_further_out():
     assert back[0] < 0.6                                # back inside
     assert out[0] == pytest.approx(1.0)                 # no further out: stopped
     assert along[1] > 0.5 and along[0] == pytest.approx(1.0)    # along the wall
+
+
+def test_the_evasion_keeps_drones_flying_at_each_other_apart_during_their_ramps():
+    """Two drones 0.8 m apart flying head on at 1.2 m/s each: ramping both to the
+    velocity that makes the most progress (north) still closes 0.68 m, to contact;
+    with the drone gap (0.3 m) the evasion brakes them instead (0.48 m at 6 m/s^2
+    relative)."""
+    drones = {"a": np.array([0.0, 0.0, 1.0]), "b": np.array([0.8, 0.0, 1.0])}
+    vel = {"a": np.array([1.2, 0.0, 0.0]), "b": np.array([-1.2, 0.0, 0.0])}
+    goals = {"a": np.array([0.0, 5.0, 1.0]), "b": np.array([0.8, 5.0, 1.0])}
+    times = 0.1 * np.arange(31)
+
+    def closest(ev):
+        paths = rigid_paths(np.array(list(drones.values())), np.array(list(vel.values())),
+                            ev.velocity[None, :], times, 3.0)[0]
+        return float(np.linalg.norm(paths[0] - paths[1], axis=-1).min())
+
+    free = choose_evasion(drones, vel, goals, [], 1.2, 3.0, 3.0, 0.1)
+    kept = choose_evasion(drones, vel, goals, [], 1.2, 3.0, 3.0, 0.1, drone_gap=0.3)
+    assert closest(free) < 0.15                     # the drones' bodies touch
+    assert kept.safe and closest(kept) >= 0.3
+    assert np.linalg.norm(kept.velocity) == 0.0
+
+
+def test_the_planner_takes_the_drone_gap_from_the_swarms_min_distance_row():
+    spec = load_scenario(Path(__file__).resolve().parents[2] / "config" / "scenarios"
+                         / "swarm_eight.yaml")
+    planner = RecedingPlanner(spec, PlannerConfig(backend="ipopt", fallback_backend="",
+                                                  certify=False, decompose=True,
+                                                  human_model="exogenous"))
+    try:
+        assert planner.drone_gap_m == 0.3
+    finally:
+        planner.close()

@@ -11,7 +11,8 @@ setpoints and the arena.
 
 The mixin needs these attributes of the planner: ``config``
 (:class:`~.config.PlannerConfig`), ``drones``, ``humans`` (names),
-``keepout`` (name -> keep-out radius, m), ``estimators`` (name ->
+``keepout`` (name -> keep-out radius, m), ``drone_gap_m`` (the smallest
+distance between two drones, m; 0 = none), ``estimators`` (name ->
 :class:`~potgame_planner.estimation.HumanEstimator`), ``goals`` (name ->
 ndarray (6,), world), ``dt`` (s), ``horizon`` (steps), ``evasion_arena``
 (the arena inset by :data:`WALL_OVERSHOOT_M` and the body radius, or
@@ -138,12 +139,13 @@ class EscapeMixin:
         return people, others
 
     def _choose_evasion(self, positions, velocities, people, hypotheses=(), relax=(),
-                        accept=None, robust=False):
+                        accept=None, robust=False, drone_gap=0.0):
         cfg = self.config
         goals = {d: self.goals[d][:3] for d in positions}
         return choose_evasion(positions, velocities, goals, people, cfg.max_setpoint_speed_mps,
                               cfg.max_setpoint_accel_mps2, cfg.evasion_window_s, self.dt,
-                              self.evasion_arena, hypotheses, relax, accept, robust=robust)
+                              self.evasion_arena, hypotheses, relax, accept, robust=robust,
+                              drone_gap=drone_gap)
 
     def _evasion_relax(self) -> tuple:
         """The evasion's radius reductions (m, :func:`.safety_filter.choose_evasion`).
@@ -182,9 +184,11 @@ class EscapeMixin:
             people, hyps = self._predictions(x0, hypotheses=True)
         else:
             people = self._people(x0)
+        # the evasion (not the escape check: a plan keeps its drones apart itself)
+        # also keeps the drones apart during their ramps to the common velocity
         ev = None if stop or not drones else self._choose_evasion(
             pos, vel, people, hyps, relax=self._evasion_relax(), accept=accept,
-            robust=cfg.evasion_trapped_robust)
+            robust=cfg.evasion_trapped_robust, drone_gap=self.drone_gap_m)
         speeds = {h: self.estimators[h].speed for h in humans}
         plan = evasive_plan(now, self.dt, self.horizon, {d: x0[d] for d in drones},
                             vel, np.zeros(3) if ev is None else ev.velocity,

@@ -99,6 +99,11 @@ class RecedingPlanner(EscapeMixin):
                     if h in self.humans:
                         self.keepout[h] = max(self.keepout.get(h, 0.0), float(c.radius))
         self.human_height = {h: float(agents[h].height or agents[h].x0[2]) for h in self.humans}
+        # the evasion keeps the drones' centres this far apart (m): the closest any
+        # min_distance row between two planned drones allows
+        self.drone_gap_m = min((float(c.distance) for c in spec.constraints
+                                if c.type == "min_distance"
+                                and sum(n in self.drones for n in c.agents) >= 2), default=0.0)
 
         self.goals: Dict[str, np.ndarray] = {n: np.asarray(agents[n].goal, float)
                                              for n in self.drones + self.humans}

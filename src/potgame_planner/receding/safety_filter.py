@@ -275,7 +275,7 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
                    hypotheses: Sequence[Tuple[int, Person]] = (),
                    relax: Sequence[float] = (),
                    accept: Optional[Callable[[np.ndarray], bool]] = None,
-                   tries: int = 8, robust: bool = False) -> Evasion:
+                   tries: int = 8, robust: bool = False, drone_gap: float = 0.0) -> Evasion:
     """Choose the common evasive velocity of the drones (see the module docstring).
 
     Parameters
@@ -317,6 +317,14 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
         hypothesis wins, instead of the closest to the goals (which, near a
         person walking faster than the drones fly, leads toward where a
         turn catches them).
+    drone_gap : float
+        Smallest distance (m) between two drones' centres (0 = not checked).
+        Every drone ramps from its own velocity to the common one, so drones
+        that fly apart or toward each other keep doing so during the ramps: a
+        swarm's free drones crossing 0.6 m apart at 1.2 m/s each close 0.7 m
+        before their ramps end.  With a gap, a candidate that brings a pair
+        closer than the gap (or closer than it is now, less 2 cm, if it is
+        already closer) counts as entering a keep-out there.
 
     Returns
     -------
@@ -334,11 +342,11 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
                 asked[key] = bool(ask(v))
             return asked[key]
     full = _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena,
-                   hypotheses, accept, tries, robust)
+                   hypotheses, accept, tries, robust, drone_gap)
     for r in ([] if full.safe else relax):
         ev = _choose(drones, velocities, goals, [_shrunk(q, r) for q in people], speed, accel,
                      window_s, dt, arena, [(i, _shrunk(q, r)) for i, q in hypotheses],
-                     accept, tries, robust)
+                     accept, tries, robust, drone_gap)
         if ev.safe:
             return dataclasses.replace(ev, relaxed_m=float(r))
     return full
@@ -349,7 +357,7 @@ def _shrunk(person: Person, by: float) -> Person:
 
 
 def _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena, hypotheses,
-            accept, tries, robust=False) -> Evasion:
+            accept, tries, robust=False, drone_gap=0.0) -> Evasion:
     """:func:`choose_evasion` with the radii given (no relaxation)."""
     names = list(drones)
     p = np.array([drones[n] for n in names], float)                 # (D, 3)
@@ -363,6 +371,8 @@ def _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena
     per = _entry_clearance(pos, list(people) + [q for _, q in hypotheses], times)  # (C, J, E)
     n = len(people)
     clear = per[:, :, :n].min(axis=2) if n else np.full(per.shape[:2], np.inf)
+    if drone_gap > 0 and len(names) > 1:
+        clear = np.minimum(clear, _pair_clearance(pos, drone_gap))
     escapable = True
     if hypotheses:
         # per hypothesis: the window's worst clearance of the others (each replaced
@@ -437,6 +447,24 @@ def _entry_clearance(pos: np.ndarray, people: Sequence[Person], times: np.ndarra
 
 _CHUNK_ELEMENTS = 16384
 """Elements (float64) of one block of :func:`_entry_clearance`'s temporaries (128 kB)."""
+
+
+PAIR_SLACK_M = 0.02
+"""How much closer (m) than now a pair already inside the drone gap may come (noise)."""
+
+
+def _pair_clearance(pos: np.ndarray, gap: float) -> np.ndarray:
+    """Per candidate and time, the smallest drone-pair distance less its allowance, (C, J).
+
+    ``pos`` (C, D, J, 3).  A pair's allowance is ``gap``, or its distance now
+    less :data:`PAIR_SLACK_M` if that is smaller (a pair already closer than
+    the gap must not close further, else every candidate "enters at once").
+    """
+    i, j = np.triu_indices(pos.shape[1], 1)
+    diff = pos[:, i] - pos[:, j]                                      # (C, P, J, 3)
+    d = np.sqrt(np.einsum("cpjk,cpjk->cpj", diff, diff))            # (C, P, J)
+    allow = np.minimum(gap, d[:, :, :1] - PAIR_SLACK_M)
+    return (d - allow).min(axis=1)
 
 
 def _first_entry(clear: np.ndarray) -> np.ndarray:
