@@ -78,6 +78,9 @@ planner_node:
     # Checked evasion, trapped (no candidate passes the escape check): fly the one
     # with the most clearance under every hypothesis (false: the closest to the goals).
     evasion_trapped_robust: true
+    # Evasion: each rigid group (drones joined by rods, or a drone alone) takes its
+    # own velocity, kept apart from the others (false: one velocity for every drone).
+    evasion_per_group: true
     evasive_guess: false          # retry a failed solve from the evasive plan
     human_speed_tol_mps: 0.1
     human_turn_rate_max: 0.0

@@ -664,3 +664,55 @@ def test_the_planner_takes_the_drone_gap_from_the_swarms_min_distance_row():
         assert planner.drone_gap_m == 0.3
     finally:
         planner.close()
+
+
+def _two_drones_two_walkers():
+    """Free drones 2 m apart; a person walks at each of them, from the south
+    at the west one, from the north at the east one (1.5 m/s, 2.5 m away)."""
+    u = {"u_min": [-1.2, -1.2, -1.2, -1.0, -1.0, -1.0], "u_max": [1.2, 1.2, 1.2, 1.0, 1.0, 1.0]}
+    person = {"dynamics": "human", "height": 1.0, "Q": [0.1, 0.1, 0, 0], "R": [1, 1],
+              "Qf": [1, 1, 0, 0], "u_min": [0.0, -2.0], "u_max": [1.5, 2.0]}
+    agents = [{"name": "w", "dynamics": "integrator", "dim": 6, "x0": [-1, 0, 1, 0, 0, 0],
+               "goal": [-1, 3, 1, 0, 0, 0], **u},
+              {"name": "e", "dynamics": "integrator", "dim": 6, "x0": [1, 0, 1, 0, 0, 0],
+               "goal": [1, -3, 1, 0, 0, 0], **u},
+              {"name": "hs", "x0": [-1, -2.5, 1, math.pi / 2],
+               "goal": [-1, 8, 1, math.pi / 2], **person},
+              {"name": "hn", "x0": [1, 2.5, 1, -math.pi / 2],
+               "goal": [1, -8, 1, -math.pi / 2], **person}]
+    cons = [{"type": "min_distance", "agents": ["w", "e"], "distance": 0.3, "dims": [0, 1, 2]},
+            {"type": "cylinder_clearance", "agents": ["w", "e"], "around": ["hs", "hn"],
+             "radius": RADIUS, "height": 2.0}]
+    return parse_scenario({"name": "two_walkers", "dt": 0.1, "horizon": 5, "agents": agents,
+                           "constraints": cons, "solver": {"backend": "ipopt"}})
+
+
+@pytest.mark.parametrize("per_group", [True, False], ids=["per_group", "common"])
+def test_drones_in_two_peoples_paths_evade_each_its_own_way(per_group):
+    """One velocity for both drones has no choice clear of the full keep-outs
+    (north and south meet one person, east or west crosses the other's lane as
+    they pass); each drone alone has one, away from the other."""
+    spec = _two_drones_two_walkers()
+    planner = RecedingPlanner(spec, PlannerConfig(
+        **SAFE, backend="ipopt", fallback_backend="", certify=False, evasion_per_group=per_group),
+        solver=FailingSolver())
+    try:
+        for k in range(3):
+            t = 0.1 * k
+            drones = {a.name: PoseSample(t, np.array(a.x0[:3], float), yaw_to_quaternion(0.0))
+                      for a in spec.drones}
+            people = {a.name: PoseSample(t, np.array([a.x0[0], a.x0[1] + 1.5 * t * math.sin(
+                a.x0[3]), 1.0]), yaw_to_quaternion(a.x0[3])) for a in spec.people}
+            res = planner.update(t, drones, people)
+        assert res.mode == "evade"
+        x0 = {a.name: np.asarray(a.x0, float) for a in spec.drones}
+        x0.update({h: planner.estimators[h].state(1.0) for h in planner.humans})
+        plan, ev = planner._evasion(t, x0)
+        # one velocity is clear only of keep-outs shrunk by half the margin
+        assert ev.safe and (ev.relaxed_m == 0.0) is per_group, ev
+        if per_group:
+            vw = plan.states["w"][-1, :2] - plan.states["w"][0, :2]
+            ve = plan.states["e"][-1, :2] - plan.states["e"][0, :2]
+            assert np.dot(vw, ve) < 0          # different ways
+    finally:
+        planner.close()

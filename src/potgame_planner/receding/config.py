@@ -202,6 +202,17 @@ class PlannerConfig:
         margin rose from 0.078 to 0.124 m, at a price in arrival time (p90
         6.9 -> 8.6 s; one of the 200 ran into the 20 s limit;
         docs/safety.md, fifth round).
+    evasion_per_group : bool
+        Drones joined by rods evade as one rigid group, every other drone
+        alone: each group gets its own velocity (most endangered group
+        first), kept apart from the groups already chosen by the drones'
+        ``min_distance``.  Without it every drone takes one common velocity,
+        which among a swarm spread over the room with people in several
+        lanes has no safe choice at all (swarm_eight through the nodes: every
+        candidate predicted 0.5-0.8 m inside a keep-out, and people walked
+        into the hovering drones).  With one group (a rod pair) it is the
+        same evasion.  The escape check of ``evasion_checked`` is asked only
+        of a single group's candidates (it judges every drone's plan).
     evasion_graded_margin : bool
         When no evasion candidate stays clear of the keep-outs inflated by
         ``keepout_margin_m``, the evasion tries half that margin (the escape
@@ -380,6 +391,9 @@ class PlannerConfig:
     evasion_trapped_robust: bool = field(default=True, metadata=_doc(
         "checked evasion: no candidate passes the escape check -> fly the one with the "
         "most clearance under every hypothesis", "bool"))
+    evasion_per_group: bool = field(default=True, metadata=_doc(
+        "evasion: each rigid group (drones joined by rods, or one drone) its own velocity",
+        "bool"))
     evasion_graded_margin: bool = field(default=True, metadata=_doc(
         "evasion: no candidate clear by the full margin -> try half of it, then the "
         "drone radius", "bool"))

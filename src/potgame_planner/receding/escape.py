@@ -12,7 +12,8 @@ setpoints and the arena.
 The mixin needs these attributes of the planner: ``config``
 (:class:`~.config.PlannerConfig`), ``drones``, ``humans`` (names),
 ``keepout`` (name -> keep-out radius, m), ``drone_gap_m`` (the smallest
-distance between two drones, m; 0 = none), ``estimators`` (name ->
+distance between two drones, m; 0 = none), ``rods`` ((drones, length)
+pairs: the rigid groups of ``evasion_per_group``), ``estimators`` (name ->
 :class:`~potgame_planner.estimation.HumanEstimator`), ``goals`` (name ->
 ndarray (6,), world), ``dt`` (s), ``horizon`` (steps), ``evasion_arena``
 (the arena inset by :data:`WALL_OVERSHOOT_M` and the body radius, or
@@ -24,7 +25,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..setpoints import Plan, sample
-from .safety_filter import Evasion, Person, choose_evasion, evasive_plan, person_hypotheses
+from .safety_filter import (Evasion, Person, choose_evasion, evasion_paths, evasive_plan,
+                            person_hypotheses)
 
 WALL_OVERSHOOT_M = 0.1
 """How far (m) a drone may overshoot an evasion's stop at an arena wall (horizontal)."""
@@ -139,13 +141,13 @@ class EscapeMixin:
         return people, others
 
     def _choose_evasion(self, positions, velocities, people, hypotheses=(), relax=(),
-                        accept=None, robust=False, drone_gap=0.0):
+                        accept=None, robust=False, drone_gap=0.0, obstacles=None):
         cfg = self.config
         goals = {d: self.goals[d][:3] for d in positions}
         return choose_evasion(positions, velocities, goals, people, cfg.max_setpoint_speed_mps,
                               cfg.max_setpoint_accel_mps2, cfg.evasion_window_s, self.dt,
                               self.evasion_arena, hypotheses, relax, accept, robust=robust,
-                              drone_gap=drone_gap)
+                              drone_gap=drone_gap, obstacles=obstacles)
 
     def _evasion_relax(self) -> tuple:
         """The evasion's radius reductions (m, :func:`.safety_filter.choose_evasion`).
@@ -173,6 +175,9 @@ class EscapeMixin:
         vel = {d: (self._last_setpoints[d].velocity if d in self._last_setpoints
                    else np.zeros(3)) for d in drones}
         pos = {d: np.asarray(x0[d][:3], float) for d in drones}
+        groups = self._rigid_groups(drones) if cfg.evasion_per_group and not stop else []
+        if len(groups) > 1:
+            return self._group_evasion(now, x0, groups, humans, pos, vel)
         accept = None
         if cfg.evasion_checked and cfg.escape_check_s > 0 and set(drones) == set(self.drones):
             def accept(v):      # the evasion must leave the escape check's escape itself
@@ -195,3 +200,66 @@ class EscapeMixin:
                             cfg.max_setpoint_accel_mps2, {h: x0[h] for h in humans}, speeds,
                             self.evasion_arena)
         return plan, ev
+
+    def _rigid_groups(self, drones) -> list:
+        """``drones`` split into rigid groups: joined by rods (``rods``), else alone."""
+        group = {d: {d} for d in drones}
+        for pair, _ in self.rods:
+            a, b = pair
+            if a in group and b in group and group[a] is not group[b]:
+                merged = group[a] | group[b]
+                for d in merged:
+                    group[d] = merged
+        out, seen = [], set()
+        for d in drones:                    # in the planner's drone order
+            if d not in seen:
+                members = [n for n in drones if n in group[d]]
+                seen.update(members)
+                out.append(members)
+        return out
+
+    def _group_evasion(self, now: float, x0, groups, humans, pos, vel):
+        """:meth:`_evasion` with a velocity per rigid group (``evasion_per_group``).
+
+        The group closest to a keep-out chooses first; each later one keeps
+        ``drone_gap_m`` from the paths of those chosen before it (which in turn
+        ignored it: the later group's choice is what keeps the pair apart).
+        Returns the merged plan and an :class:`Evasion` that is safe only if
+        every group's is (velocity: the first group's).
+        """
+        cfg = self.config
+        people = self._people(x0)
+
+        def danger(g):
+            return min((float(np.linalg.norm(pos[d][:2] - q.position)) - q.radius
+                        for d in g for q in people), default=np.inf)
+
+        chosen, paths = [], []
+        for g in sorted(groups, key=danger):
+            gpos, gvel = {d: pos[d] for d in g}, {d: vel[d] for d in g}
+            ev = self._choose_evasion(gpos, gvel, people, relax=self._evasion_relax(),
+                                      drone_gap=self.drone_gap_m,
+                                      obstacles=np.concatenate(paths) if paths else None)
+            paths.append(evasion_paths(np.array(list(gpos.values())),
+                                       np.array(list(gvel.values())), ev.velocity,
+                                       cfg.max_setpoint_accel_mps2, cfg.evasion_window_s,
+                                       self.dt, self.evasion_arena))
+            chosen.append((g, ev))
+        speeds = {h: self.estimators[h].speed for h in humans}
+        states, inputs = {}, {}
+        for k, (g, ev) in enumerate(chosen):
+            part = evasive_plan(now, self.dt, self.horizon, {d: x0[d] for d in g},
+                                {d: vel[d] for d in g}, ev.velocity,
+                                cfg.max_setpoint_accel_mps2,
+                                {h: x0[h] for h in humans} if k == 0 else {},
+                                speeds if k == 0 else {}, self.evasion_arena)
+            states.update(part.states)
+            inputs.update(part.inputs)
+        evs = [ev for _, ev in chosen]
+        combined = Evasion(evs[0].velocity, min(e.clearance_m for e in evs),
+                           all(e.safe for e in evs), min(e.violation_s for e in evs),
+                           all(e.escapable for e in evs), max(e.relaxed_m for e in evs))
+        order = {n: i for i, n in enumerate(self.drones + tuple(humans))}
+        plan = Plan(now, self.dt, dict(sorted(states.items(), key=lambda kv: order[kv[0]])),
+                    dict(sorted(inputs.items(), key=lambda kv: order[kv[0]])))
+        return plan, combined

@@ -275,7 +275,8 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
                    hypotheses: Sequence[Tuple[int, Person]] = (),
                    relax: Sequence[float] = (),
                    accept: Optional[Callable[[np.ndarray], bool]] = None,
-                   tries: int = 8, robust: bool = False, drone_gap: float = 0.0) -> Evasion:
+                   tries: int = 8, robust: bool = False, drone_gap: float = 0.0,
+                   obstacles: Optional[np.ndarray] = None) -> Evasion:
     """Choose the common evasive velocity of the drones (see the module docstring).
 
     Parameters
@@ -325,6 +326,11 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
         before their ramps end.  With a gap, a candidate that brings a pair
         closer than the gap (or closer than it is now, less 2 cm, if it is
         already closer) counts as entering a keep-out there.
+    obstacles : ndarray (K, J, 3), optional
+        Paths of other drones (m, world) at the window's times
+        (:func:`evasion_times`; e.g. groups whose evasion is already chosen,
+        :func:`evasion_paths`): with ``drone_gap``, every drone keeps that
+        gap from each of them as from the others of its group.
 
     Returns
     -------
@@ -342,11 +348,11 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
                 asked[key] = bool(ask(v))
             return asked[key]
     full = _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena,
-                   hypotheses, accept, tries, robust, drone_gap)
+                   hypotheses, accept, tries, robust, drone_gap, obstacles)
     for r in ([] if full.safe else relax):
         ev = _choose(drones, velocities, goals, [_shrunk(q, r) for q in people], speed, accel,
                      window_s, dt, arena, [(i, _shrunk(q, r)) for i, q in hypotheses],
-                     accept, tries, robust, drone_gap)
+                     accept, tries, robust, drone_gap, obstacles)
         if ev.safe:
             return dataclasses.replace(ev, relaxed_m=float(r))
     return full
@@ -357,14 +363,14 @@ def _shrunk(person: Person, by: float) -> Person:
 
 
 def _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena, hypotheses,
-            accept, tries, robust=False, drone_gap=0.0) -> Evasion:
+            accept, tries, robust=False, drone_gap=0.0, obstacles=None) -> Evasion:
     """:func:`choose_evasion` with the radii given (no relaxation)."""
     names = list(drones)
     p = np.array([drones[n] for n in names], float)                 # (D, 3)
     v0 = np.array([velocities[n] for n in names], float)            # (D, 3)
     g = np.array([goals[n] for n in names], float)                  # (D, 3)
     cand = candidate_velocities(speed)                              # (C, 3)
-    times = np.arange(0.0, window_s + 1e-9, dt)                     # (J,)
+    times = evasion_times(window_s, dt)                             # (J,)
     # every drone ramps to the same candidate velocity: (C, D, J, 3)
     pos = rigid_paths(p, v0, cand, times, accel, arena)
     # one distance table for every person entry, nominal and hypothetical
@@ -373,6 +379,9 @@ def _choose(drones, velocities, goals, people, speed, accel, window_s, dt, arena
     clear = per[:, :, :n].min(axis=2) if n else np.full(per.shape[:2], np.inf)
     if drone_gap > 0 and len(names) > 1:
         clear = np.minimum(clear, _pair_clearance(pos, drone_gap))
+    if drone_gap > 0 and obstacles is not None and len(obstacles):
+        clear = np.minimum(clear, _obstacle_clearance(pos, np.asarray(obstacles, float),
+                                                      drone_gap))
     escapable = True
     if hypotheses:
         # per hypothesis: the window's worst clearance of the others (each replaced
@@ -465,6 +474,33 @@ def _pair_clearance(pos: np.ndarray, gap: float) -> np.ndarray:
     d = np.sqrt(np.einsum("cpjk,cpjk->cpj", diff, diff))            # (C, P, J)
     allow = np.minimum(gap, d[:, :, :1] - PAIR_SLACK_M)
     return (d - allow).min(axis=1)
+
+
+def _obstacle_clearance(pos: np.ndarray, others: np.ndarray, gap: float) -> np.ndarray:
+    """:func:`_pair_clearance` between every drone of ``pos`` (C, D, J, 3) and every
+    path of ``others`` (K, J, 3), shape (C, J)."""
+    diff = pos[:, :, None] - others[None, None]                       # (C, D, K, J, 3)
+    d = np.sqrt(np.einsum("cdkjx,cdkjx->cdkj", diff, diff))
+    allow = np.minimum(gap, d[..., :1] - PAIR_SLACK_M)
+    return (d - allow).min(axis=(1, 2))
+
+
+def evasion_times(window_s: float, dt: float) -> np.ndarray:
+    """The evasion's prediction times (s from now), ``0, dt, ..., window_s``, shape (J,)."""
+    return np.arange(0.0, window_s + 1e-9, dt)
+
+
+def evasion_paths(positions: np.ndarray, velocities: np.ndarray, velocity: np.ndarray,
+                  accel: float, window_s: float, dt: float,
+                  arena: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> np.ndarray:
+    """The drones' paths (m) flying the evasion ``velocity``, shape (D, J, 3).
+
+    ``positions``, ``velocities`` (D, 3); the times of :func:`evasion_times`;
+    the same ramps and wall stop as the evasion's prediction
+    (:func:`rigid_paths`), e.g. as ``obstacles`` of another group's choice.
+    """
+    return rigid_paths(positions, velocities, np.asarray(velocity, float)[None, :],
+                       evasion_times(window_s, dt), accel, arena)[0]
 
 
 def _first_entry(clear: np.ndarray) -> np.ndarray:
