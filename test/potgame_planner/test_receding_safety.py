@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from potgame_planner.estimation import PoseSample, yaw_to_quaternion
+from potgame_planner.setpoints import Setpoint
 from potgame_planner.receding import PlannerConfig, RecedingPlanner, SolveOutcome
 from potgame_planner.receding.planner import WALL_OVERSHOOT_M
 from potgame_planner.receding import safety_filter
@@ -714,5 +715,10 @@ def test_drones_in_two_peoples_paths_evade_each_its_own_way(per_group):
             vw = plan.states["w"][-1, :2] - plan.states["w"][0, :2]
             ve = plan.states["e"][-1, :2] - plan.states["e"][0, :2]
             assert np.dot(vw, ve) < 0          # different ways
+        # the escape check asks the same of the drones where a plan leaves them:
+        # per group the best escape keeps 0.30 m, one velocity 0.005 m
+        ahead = {d: Setpoint(np.asarray(x0[d][:3], float)) for d in planner.drones}
+        later = planner._escape_later(x0, 0.0, ahead)
+        assert later.safe and (later.clearance_m > 0.2) is per_group, later
     finally:
         planner.close()

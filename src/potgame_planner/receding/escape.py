@@ -98,6 +98,10 @@ class EscapeMixin:
         # and from the boundary of the full margin no escape is ever "strictly" clear
         margin = 0.5 * cfg.keepout_margin_m
         people, hypotheses = self._predictions(x0, ahead_s, margin, hypotheses=True)
+        groups = self._rigid_groups(list(pos)) if cfg.evasion_per_group else []
+        if len(groups) > 1:         # each group needs an escape, as it would evade
+            return _combined([ev for _, ev in self._choose_per_group(groups, pos, vel, people,
+                                                                     hypotheses)])
         return self._choose_evasion(pos, vel, people, hypotheses)
 
     def _people(self, x0, ahead_s: float = 0.0, margin: float | None = None) -> list:
@@ -218,17 +222,14 @@ class EscapeMixin:
                 out.append(members)
         return out
 
-    def _group_evasion(self, now: float, x0, groups, humans, pos, vel):
-        """:meth:`_evasion` with a velocity per rigid group (``evasion_per_group``).
+    def _choose_per_group(self, groups, pos, vel, people, hypotheses=(), relax=()) -> list:
+        """Each rigid group's evasion (``evasion_per_group``), as ``[(group, Evasion)]``.
 
-        The group closest to a keep-out chooses first; each later one keeps
+        The group closest to a keep-out now chooses first; each later one keeps
         ``drone_gap_m`` from the paths of those chosen before it (which in turn
         ignored it: the later group's choice is what keeps the pair apart).
-        Returns the merged plan and an :class:`Evasion` that is safe only if
-        every group's is (velocity: the first group's).
         """
         cfg = self.config
-        people = self._people(x0)
 
         def danger(g):
             return min((float(np.linalg.norm(pos[d][:2] - q.position)) - q.radius
@@ -237,7 +238,7 @@ class EscapeMixin:
         chosen, paths = [], []
         for g in sorted(groups, key=danger):
             gpos, gvel = {d: pos[d] for d in g}, {d: vel[d] for d in g}
-            ev = self._choose_evasion(gpos, gvel, people, relax=self._evasion_relax(),
+            ev = self._choose_evasion(gpos, gvel, people, hypotheses, relax=relax,
                                       drone_gap=self.drone_gap_m,
                                       obstacles=np.concatenate(paths) if paths else None)
             paths.append(evasion_paths(np.array(list(gpos.values())),
@@ -245,6 +246,16 @@ class EscapeMixin:
                                        cfg.max_setpoint_accel_mps2, cfg.evasion_window_s,
                                        self.dt, self.evasion_arena))
             chosen.append((g, ev))
+        return chosen
+
+    def _group_evasion(self, now: float, x0, groups, humans, pos, vel):
+        """:meth:`_evasion` with a velocity per rigid group (:meth:`_choose_per_group`).
+
+        Returns the merged plan and the groups' :func:`_combined` Evasion.
+        """
+        cfg = self.config
+        chosen = self._choose_per_group(groups, pos, vel, self._people(x0),
+                                        relax=self._evasion_relax())
         speeds = {h: self.estimators[h].speed for h in humans}
         states, inputs = {}, {}
         for k, (g, ev) in enumerate(chosen):
@@ -255,11 +266,16 @@ class EscapeMixin:
                                 speeds if k == 0 else {}, self.evasion_arena)
             states.update(part.states)
             inputs.update(part.inputs)
-        evs = [ev for _, ev in chosen]
-        combined = Evasion(evs[0].velocity, min(e.clearance_m for e in evs),
-                           all(e.safe for e in evs), min(e.violation_s for e in evs),
-                           all(e.escapable for e in evs), max(e.relaxed_m for e in evs))
-        order = {n: i for i, n in enumerate(self.drones + tuple(humans))}
+        order = {n: i for i, n in enumerate(tuple(self.drones) + tuple(humans))}
         plan = Plan(now, self.dt, dict(sorted(states.items(), key=lambda kv: order[kv[0]])),
                     dict(sorted(inputs.items(), key=lambda kv: order[kv[0]])))
-        return plan, combined
+        return plan, _combined([ev for _, ev in chosen])
+
+
+def _combined(evs) -> Evasion:
+    """Several groups' evasions as one: safe (escapable) only if every one is; the
+    smallest clearance, the earliest entry, the largest relaxation; the velocity
+    of the first (the most endangered group's)."""
+    return Evasion(evs[0].velocity, min(e.clearance_m for e in evs), all(e.safe for e in evs),
+                   min(e.violation_s for e in evs), all(e.escapable for e in evs),
+                   max(e.relaxed_m for e in evs))
