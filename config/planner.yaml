@@ -118,3 +118,7 @@ planner_node:
     # that cannot interact get no constraint rows.  A component whose solve
     # fails falls back alone (evades rigidly or holds).  false = one joint OCP.
     decompose: false
+    # With decompose: components of more agents than this skip backend and are
+    # solved by fallback_backend alone, with the whole max_solve_time_s
+    # (0 = no limit; for altro in swarms, config/planner_swarm.yaml).
+    decompose_primary_max_agents: 0

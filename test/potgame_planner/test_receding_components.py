@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from potgame_planner.estimation import PoseSample, yaw_to_quaternion
-from potgame_planner.receding import PlannerConfig, RecedingPlanner
+from potgame_planner.receding import PlannerConfig, PlannerConfigError, RecedingPlanner
 from potgame_planner.scenario import parse_scenario
 
 _U = {"u_min": [-1.2, -1.2, -1.2, -1.0, -1.0, -1.0], "u_max": [1.2, 1.2, 1.2, 1.0, 1.0, 1.0]}
@@ -289,3 +289,38 @@ def test_a_person_walking_into_reach_builds_no_new_component_ocp(every_guest, mo
     finally:
         joint.close()
         split.close()
+
+
+def test_components_past_the_size_limit_are_solved_by_the_fallback_backend_alone():
+    """``decompose_primary_max_agents: 2``: rod A and the free drone (1-2 drones)
+    are solved by altro, rod B with its person (3 agents) by IPOPT alone, with
+    the whole wall-time cap; the plan is still the joint one."""
+    spec = _scene()
+    cfg = dict(backend="altro", fallback_backend="ipopt", max_solve_time_s=5.0)
+    joint = RecedingPlanner(spec, _config(decompose=False, **cfg))
+    split = RecedingPlanner(spec, _config(decompose=True, decompose_primary_max_agents=2, **cfg))
+    try:
+        for rj, rs in zip(_fly(joint, spec, cycles=3), _fly(split, spec, cycles=3)):
+            assert rj.solved and rs.solved
+            for n, X in rj.plan.states.items():
+                assert np.max(np.abs(rs.plan.states[n] - X)) < 1e-4, n
+        comps = split.status()["components"]
+        used = {tuple(c["agents"]): (c["backend"], c["attempts"]) for c in comps}
+        assert used[ROD_B + (PERSON,)] == ("ipopt", 1)
+        assert used[ROD_A][0] == used[(FREE,)][0] == "altro"
+        large = split.solver.components.large
+        assert large.settings.backend == "ipopt" and large.settings.max_wall_time_s == 5.0
+        assert all(len(key[0]) > 2 for key in large._cache)
+        assert all(len(key[0]) <= 2 for key in split.solver.components.primary._cache)
+    finally:
+        joint.close()
+        split.close()
+
+
+@pytest.mark.parametrize("fields", [dict(decompose=False, fallback_backend="ipopt"),
+                                    dict(decompose=True, fallback_backend=""),
+                                    dict(decompose=True, fallback_backend="altro")],
+                         ids=["no_decompose", "no_fallback", "fallback_is_backend"])
+def test_a_size_limit_without_a_second_backend_is_an_error_naming_it(fields):
+    with pytest.raises(PlannerConfigError, match="^decompose_primary_max_agents: needs"):
+        PlannerConfig(backend="altro", decompose_primary_max_agents=4, **fields).validate()

@@ -26,7 +26,9 @@ A component whose solve fails is solved again with ``fallback_backend`` (if
 configured); if that fails too, only that component falls back and the
 others keep their solved plans: :class:`ComponentReport` says which, and
 the planner (:meth:`RecedingPlanner.update`) fills the failed component's
-part of the plan (see :mod:`potgame_planner.receding`, "Components").
+part of the plan (see :mod:`potgame_planner.receding`, "Components").  With
+``decompose_primary_max_agents``, a component larger than that is solved by
+``fallback_backend`` alone (with the whole wall-time cap).
 """
 from __future__ import annotations
 
@@ -129,26 +131,36 @@ class ComponentSolver:
         self.primary = _AgentKeyedOCP(problem.game, problem.settings)
         self.fallback = (_AgentKeyedOCP(problem.game, problem.fallback_settings)
                          if problem.fallback_settings is not None else None)
+        # components larger than ``primary_max_agents``: the fallback backend alone
+        self.large = (_AgentKeyedOCP(problem.game, problem.large_settings)
+                      if problem.large_settings is not None else None)
+        self.primary_max_agents = problem.primary_max_agents
         self.start_input_bounds = problem.start_input_bounds
         # groups of agents whose component the last cycle skipped (budget spent)
         self._skipped: set = set()
 
     def prebuild(self, x0, input_bounds=None) -> int:
-        """Build the primary backend's OCPs of the components at ``x0`` (the
-        scenario's start: what the first cycles need), with ``input_bounds``
+        """Build the OCPs of the components at ``x0`` that they are first solved
+        with (the scenario's start: what the first cycles need), with ``input_bounds``
         (default: the problem's ``start_input_bounds``, else the agents' own
         boxes).  Returns how many were built."""
-        before = self.primary.built
+        before = self.built
         boxes = self.start_input_bounds if input_bounds is None else input_bounds
         graph = self.primary.model.graph(x0, boxes)
         for comp in graph.components:
-            self.primary.component_ocp(self.primary.with_every_guest(comp, graph.fixed))
-        return self.primary.built - before
+            self._first(comp).component_ocp(self.primary.with_every_guest(comp, graph.fixed))
+        return self.built - before
+
+    def _first(self, comp) -> _AgentKeyedOCP:
+        """The OCPs a component is solved with first (``large`` past the size limit)."""
+        if self.large is not None and len(comp.agents) > self.primary_max_agents:
+            return self.large
+        return self.primary
 
     @property
     def built(self) -> int:
-        """Component OCPs built so far (both backends)."""
-        return self.primary.built + (self.fallback.built if self.fallback else 0)
+        """Component OCPs built so far (every backend)."""
+        return sum(d.built for d in (self.primary, self.fallback, self.large) if d is not None)
 
     def solve(self, x0, goals, initial, input_bounds, budget_s: float = 0.0):
         """Solve every component (a failed one again with the fallback backend).
@@ -203,9 +215,10 @@ class ComponentSolver:
             kw = dec.component_kwargs(comp, fixed, input_bounds)
             kw["initial"] = ({n: initial[0][n] for n in comp.agents},
                              {n: initial[1][n] for n in comp.agents})
-            sol = dec.component_ocp(comp).solve(x0, goals, **kw)
+            first = self._first(comp)
+            sol = first.component_ocp(comp).solve(x0, goals, **kw)
             attempts, spent = 1, sol.solve_time_s
-            if not sol.success and self.fallback is not None:
+            if not sol.success and self.fallback is not None and first is dec:
                 sol = self.fallback.component_ocp(comp).solve(x0, goals, **kw)
                 attempts, spent = 2, spent + sol.solve_time_s
             sols[i] = sol

@@ -320,6 +320,14 @@ class PlannerConfig:
         component starts after the cycle has spent it (skipped: falls back);
         a group of agents met for the first time is built inside its first
         solve.
+    decompose_primary_max_agents : int
+        With ``decompose``: a component of more decision agents than this
+        skips ``backend`` and is solved by ``fallback_backend`` alone, with
+        the whole ``max_solve_time_s`` (0 = every component tries
+        ``backend`` first).  For altro in a swarm: each component shape
+        compiles a library of its own, in the background while IPOPT plans
+        (seconds for 1-4 drones, 80 s for swarm_eight's eight, no reasonable
+        time for sixteen), and a build queued behind a huge one waits for it.
     """
 
     scenario: str = field(default="", metadata=_doc(
@@ -462,6 +470,9 @@ class PlannerConfig:
         "TEST HOOK: extra sleep before every agent's best responses (s); keep 0", "double"))
     decompose: bool = field(default=False, metadata=_doc(
         "solve the interaction components as separate OCPs (exact)", "bool"))
+    decompose_primary_max_agents: int = field(default=0, metadata=_doc(
+        "decompose: components of more agents than this are solved by fallback_backend "
+        "alone (0 = no limit)", "integer"))
 
     # ------------------------------------------------------------ loading
     @classmethod
@@ -511,6 +522,12 @@ class PlannerConfig:
             v = getattr(self, name)
             if len(set(v)) != len(v):
                 raise PlannerConfigError(f"{prefix}{name}", f"names an agent twice: {v!r}")
+        if self.decompose_primary_max_agents and not (
+                self.decompose and self.fallback_backend
+                and self.fallback_backend != self.backend):
+            raise PlannerConfigError(f"{prefix}decompose_primary_max_agents",
+                                     "needs decompose: true and a fallback_backend other "
+                                     "than backend (it solves the larger components)")
         return self
 
 
@@ -588,6 +605,7 @@ _RULES = {
                                                         error=_E),
     "max_iter": lambda n, v: check.integer(n, v, minimum=0, error=_E),
     "horizon_steps": lambda n, v: check.integer(n, v, minimum=0, error=_E),
+    "decompose_primary_max_agents": lambda n, v: check.integer(n, v, minimum=0, error=_E),
     "backend": _backend,
     "fallback_backend": _backend,
     "command": _one_of(COMMANDS),

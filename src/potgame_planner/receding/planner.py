@@ -629,7 +629,8 @@ class RecedingPlanner(EscapeMixin):
             out["component_sizes"] = [len(c.agents) for c in self.last_components]
             out["components"] = [{"agents": list(c.agents), "status": c.status,
                                   "solve_time_s": _fmt(c.solve_time_s),
-                                  "iterations": c.iterations} for c in self.last_components]
+                                  "iterations": c.iterations, "backend": c.backend,
+                                  "attempts": c.attempts} for c in self.last_components]
             out["pruned_rows"] = self.last_pruned_rows
             out["component_ocps_built"] = self.component_ocps_built
             out["component_solve_time_s"] = {

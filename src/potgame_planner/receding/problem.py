@@ -37,6 +37,11 @@ class PlanningProblem:
     arena : (ndarray (3,), ndarray (3,)) or None
         The box every planned drone must stay in (intersection of the
         scenario's ``arena`` constraints on them), for the fallbacks.
+    large_settings : SolverSettings or None
+        With ``decompose_primary_max_agents``: the fallback backend's settings
+        with the whole wall-time cap, for the components larger than it.
+    primary_max_agents : int
+        ``decompose_primary_max_agents`` (0 = no limit).
     start_input_bounds : dict name -> (lo, hi) or None
         With ``human_model: exogenous``: each person's inputs pinned as at
         the start of a flight (top speed, straight on), so that ``decompose``
@@ -53,6 +58,8 @@ class PlanningProblem:
     fallback_settings: Optional[SolverSettings] = None
     arena: Optional[tuple] = None
     start_input_bounds: Optional[dict] = None
+    large_settings: Optional[SolverSettings] = None
+    primary_max_agents: int = 0
 
 
 def drone_arena(game: Game, drones) -> Optional[tuple]:
@@ -161,6 +168,10 @@ def build_problem(spec: ScenarioSpec, config: PlannerConfig) -> PlanningProblem:
     if cfg.max_iter:
         settings.max_iter = cfg.max_iter
     settings.max_wall_time_s = cfg.max_solve_time_s
+    large = None
+    if cfg.decompose_primary_max_agents:
+        # validated: decompose with a fallback_backend other than backend
+        large = _attempt(settings, "fallback_backend", backend=cfg.fallback_backend)
     fallback = None
     if cfg.fallback_backend and cfg.fallback_backend != settings.backend:
         # the cap covers the cycle: each attempt gets half of it
@@ -175,7 +186,8 @@ def build_problem(spec: ScenarioSpec, config: PlannerConfig) -> PlanningProblem:
             u = np.array([hi[0], min(max(0.0, lo[1]), hi[1])])    # [speed, turn rate]
             start[h] = (u, u.copy())
     return PlanningProblem(drones, humans, pspec, game, settings, fallback,
-                           drone_arena(game, drones), start)
+                           drone_arena(game, drones), start, large,
+                           cfg.decompose_primary_max_agents)
 
 
 def _attempt(settings: SolverSettings, key: str, **changes) -> SolverSettings:
