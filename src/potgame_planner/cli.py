@@ -2,6 +2,9 @@
 
 - ``potgame solve SCENARIO.yaml [...]``: solve (and certify) one game;
 - ``potgame bench``: time the methods on random initial conditions;
+- ``potgame prebuild SCENARIO.yaml [--planner-params FILE ...] [--set F=V ...]``:
+  build (compile) a swarm's component OCPs before a flight
+  (:mod:`potgame_planner.receding.prebuild`);
 - ``potgame animate RECORDING.mcap -o flight.gif [--fps F] [--speed S] [--side]``:
   a GIF of a recorded flight (:func:`potgame_shared.animation.main`);
 - ``potgame campaign PRESET.yaml [...]`` / ``potgame campaign replay ...``:
@@ -20,6 +23,7 @@ import importlib
 import json
 import os
 import sys
+import time
 from pathlib import Path
 
 from . import __version__
@@ -79,6 +83,15 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--tol", type=float, help="relative Nash-gap tolerance (default 1e-4)")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     b.set_defaults(func=cmd_bench)
+    pb = sub.add_parser("prebuild", help="build (compile) a swarm's component OCPs before "
+                                         "a flight, one per group shape")
+    pb.add_argument("scenario", help="scenario YAML (e.g. config/scenarios/swarm_eight.yaml)")
+    pb.add_argument("--planner-params", metavar="FILE", action="append", default=[],
+                    help="planner_node parameter file(s), in order (e.g. config/planner.yaml "
+                         "then config/planner_swarm.yaml)")
+    pb.add_argument("--set", metavar="FIELD=VALUE", action="append", default=[],
+                    help="one more planner parameter (YAML value), after the files")
+    pb.set_defaults(func=cmd_prebuild)
     for name, (_, text) in DELEGATED.items():
         # listed for `potgame --help`; main() hands their arguments over before parsing
         sub.add_parser(name, help=text, add_help=False)
@@ -133,6 +146,46 @@ def cmd_solve(args) -> int:
         return EXIT_FAILED
     if args.certify and not sol.certificate.certified:
         return EXIT_FAILED
+    return EXIT_OK
+
+
+def cmd_prebuild(args) -> int:
+    import yaml
+    from potgame_shared.yaml_file import YamlFileError, read_yaml
+    from .receding import PlannerConfig, PlannerConfigError
+    from .receding.prebuild import prebuild
+
+    params = {}
+    for path in args.planner_params:
+        try:
+            data = read_yaml(path)
+        except YamlFileError as e:
+            return _fail(f"{path}: {e}")
+        node = (data or {}).get("planner_node") if isinstance(data, dict) else None
+        values = node.get("ros__parameters") if isinstance(node, dict) else None
+        if not isinstance(values, dict):
+            return _fail(f"{path}: expected planner_node.ros__parameters, a mapping")
+        params.update(values)
+    for item in args.set:
+        key, eq, text = item.partition("=")
+        if not eq or not key.strip():
+            return _fail(f"--set {item!r}: expected FIELD=VALUE")
+        try:
+            params[key.strip()] = yaml.safe_load(text)
+        except yaml.YAMLError as e:
+            return _fail(f"--set {key.strip()}: not a YAML value ({str(e).splitlines()[0]})")
+    params.pop("scenario", None)
+    try:
+        spec = load_scenario(args.scenario)
+        config = PlannerConfig.from_dict(params, "planner")
+        t0 = time.perf_counter()
+        shapes = prebuild(spec, config, log=lambda m: print(f"potgame prebuild: {m}",
+                                                             flush=True))
+    except (ScenarioError, PlannerConfigError) as e:
+        return _fail(str(e))
+    compiled = sum(r["compiled_now"] for r in shapes)
+    print(f"potgame prebuild: {spec.name}: {len(shapes)} group shapes, {compiled} compiled "
+          f"now, {time.perf_counter() - t0:.1f} s")
     return EXIT_OK
 
 
