@@ -3,7 +3,8 @@
 :func:`potgame_planner.ros.demo.run_demo` flies ``config/scenarios/
 swarm_eight.yaml`` floor to floor with the swarm planner settings
 (``config/planner_swarm.yaml`` over ``planner.yaml``: ``decompose``,
-``human_model: exogenous``, IPOPT, the scenario's T = 5), at real time, in a
+``human_model: exogenous``, the scenario's T = 5; IPOPT only, see
+``IPOPT_ONLY``), at real time, in a
 ROS domain of its own.  Properties of the flight: every drone arrives and
 lands, nothing crashes or touches a person, both rods hold, the planner
 really planned in components (the swarm split in most cycles, no person a
@@ -28,24 +29,24 @@ RADIUS = 0.6324555320                       # the scenario's keep-out radius sqr
 DRONES = [f"cf{i}" for i in range(1, 9)]
 
 
-# A known failure (issue 10, open): on this project's 2-core machine the
-# flight through the nodes is not reliable.  swarm_eight with
-# planner_swarm.yaml (T = 5), 2026-12-15 21:20-21:25 UTC, load 0.8-3 before
-# each run, five flights: 3 arrived (one of them with a cf8-h2 contact,
-# centre 0.678 m from the person's axis), 2 crashed (cf2 tilted 82 deg); the
-# simulator ran at 0.5-0.83x real time, solve p95 112-196 ms (the 8-drone
-# component where the free drones cross the rods: IPOPT 40-53 ms median),
-# 16-28 % of the cycles late.  In lockstep (one process, measured latency)
-# the same scene arrives without contact (docs/scaling.md).  Not strict: on
-# a quieter or faster machine it passes; the summary shows XFAIL / XPASS.
-# 2026-12-21 (after the recorder, /clock and pose-taking cuts; load 7-12, the
-# machine shared with another session's batch jobs): 6 of 6 flights crashed
-# at 7.2-8.1 s after the 8-drone component's IPOPT hit its 0.1 s cap, 51-98 %
-# of the cycles late (docs/scaling.md, "What the processes cost").
+# The period is a known failure (issue 10, open) on this project's 2-core
+# machine.  Before the evasion per rigid group (2026-12-25) the flight itself
+# was: 17 of 18 flights crashed that morning, people walking into drones that
+# one common evasion velocity could not take out of four lanes (docs/
+# scaling.md, "the evasion per rigid group"); since, 13 of 13 arrived
+# without contact.  The deadline share: IPOPT alone (this test) 3-47 % of
+# the cycles late; altro with its libraries compiled (`potgame prebuild`)
+# 0.9-2.8 %.  Not strict: the summary shows XFAIL / XPASS.
 KNOWN_SWARM_FAILURE = pytest.mark.xfail(
-    strict=False, reason="issue 10: swarm_eight through the nodes on 2 cores: 2026-12-21 "
-                         "6 of 6 flights crashed (8-drone component over its 0.1 s cap), "
-                         "51-98 % of cycles late (machine shared, load 7-12)")
+    strict=False, reason="issue 10: swarm_eight through the nodes on 2 cores keeps its period "
+                         "only with altro's libraries compiled (IPOPT alone: 3-47 % of "
+                         "cycles late, 2026-12-25)")
+
+
+# CI flies the swarm settings with IPOPT alone: with altro, a fresh machine's
+# empty code cache compiles the 14 shapes in background processes that outlive
+# the flight by minutes, on the cores the next (timed) tests need.
+IPOPT_ONLY = {"backend": "ipopt", "fallback_backend": "", "decompose_primary_max_agents": 0}
 
 
 @pytest.fixture(scope="module")
@@ -57,6 +58,7 @@ def flight(tmp_path_factory):
     summary = run_demo(prefix, out, timeout_s=60.0, real_time_factor=1.0, domain_id=DOMAIN_ID,
                        source=prefix is None, scenario=str(SCENARIO), plot=False, gif=False,
                        planner_params_file=config / "planner_swarm.yaml",
+                       planner_params=IPOPT_ONLY,
                        log=lambda m: print(m, flush=True))
     print("\n".join(f"{k}: {v}" for k, v in summary.items()))
     status = [json.loads(line) for line in open(out / "status.jsonl")]
@@ -66,7 +68,6 @@ def flight(tmp_path_factory):
     return summary, status
 
 
-@KNOWN_SWARM_FAILURE
 def test_the_swarm_arrives_and_lands_without_touching_anyone(flight):
     s, _ = flight
     assert not s["crashed"], s.get("sim_result")

@@ -722,3 +722,24 @@ def test_drones_in_two_peoples_paths_evade_each_its_own_way(per_group):
         assert later.safe and (later.clearance_m > 0.2) is per_group, later
     finally:
         planner.close()
+
+
+def test_the_evasion_keeps_the_gap_from_another_groups_chosen_path():
+    """A drone whose goal lies east, and another group's chosen path coming
+    west at it along the same line: flying to the goal meets that path, with
+    the path as an obstacle the drone keeps the gap."""
+    drones, vel = {"a": np.array([0.0, 0.0, 1.0])}, {"a": np.zeros(3)}
+    goals = {"a": np.array([4.0, 0.0, 1.0])}
+    times = 0.1 * np.arange(31)
+    other = np.stack([np.array([1.5, 0.0, 1.0]) - np.array([1.2, 0, 0]) * t for t in times])
+    args = (drones, vel, goals, [], 1.2, 3.0, 3.0, 0.1)
+
+    def closest(ev):
+        path = safety_filter.evasion_paths(np.array([drones["a"]]), np.zeros((1, 3)),
+                                           ev.velocity, 3.0, 3.0, 0.1)[0]
+        return float(np.linalg.norm(path - other, axis=-1).min())
+
+    free = choose_evasion(*args)
+    kept = choose_evasion(*args, drone_gap=0.3, obstacles=other[None])
+    assert closest(free) < 0.1
+    assert kept.safe and closest(kept) >= 0.3

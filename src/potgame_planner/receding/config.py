@@ -210,9 +210,11 @@ class PlannerConfig:
         which among a swarm spread over the room with people in several
         lanes has no safe choice at all (swarm_eight through the nodes: every
         candidate predicted 0.5-0.8 m inside a keep-out, and people walked
-        into the hovering drones).  With one group (a rod pair) it is the
-        same evasion.  The escape check of ``evasion_checked`` is asked only
-        of a single group's candidates (it judges every drone's plan).
+        into the hovering drones).  The escape check then asks the same of
+        each group where the plan leaves it (an escape per group, kept apart
+        likewise).  With one group (a rod pair) both are as without it.  The
+        escape check of ``evasion_checked`` is asked only of a single group's
+        candidates (it judges every drone's plan).
     evasion_graded_margin : bool
         When no evasion candidate stays clear of the keep-outs inflated by
         ``keepout_margin_m``, the evasion tries half that margin (the escape

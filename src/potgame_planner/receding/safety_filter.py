@@ -321,9 +321,10 @@ def choose_evasion(drones: Mapping[str, np.ndarray], velocities: Mapping[str, np
     drone_gap : float
         Smallest distance (m) between two drones' centres (0 = not checked).
         Every drone ramps from its own velocity to the common one, so drones
-        that fly apart or toward each other keep doing so during the ramps: a
-        swarm's free drones crossing 0.6 m apart at 1.2 m/s each close 0.7 m
-        before their ramps end.  With a gap, a candidate that brings a pair
+        that fly apart or toward each other keep doing so during the ramps:
+        two drones flying at each other at 1.2 m/s, ramping at 3 m/s^2 to a
+        common velocity across their line, close 0.68 m before their ramps
+        end.  With a gap, a candidate that brings a pair
         closer than the gap (or closer than it is now, less 2 cm, if it is
         already closer) counts as entering a keep-out there.
     obstacles : ndarray (K, J, 3), optional
@@ -470,19 +471,21 @@ def _pair_clearance(pos: np.ndarray, gap: float) -> np.ndarray:
     the gap must not close further, else every candidate "enters at once").
     """
     i, j = np.triu_indices(pos.shape[1], 1)
-    diff = pos[:, i] - pos[:, j]                                      # (C, P, J, 3)
-    d = np.sqrt(np.einsum("cpjk,cpjk->cpj", diff, diff))            # (C, P, J)
-    allow = np.minimum(gap, d[:, :, :1] - PAIR_SLACK_M)
-    return (d - allow).min(axis=1)
+    return _gap_deficit(pos[:, i] - pos[:, j], gap)                # pairs: (C, P, J, 3)
 
 
 def _obstacle_clearance(pos: np.ndarray, others: np.ndarray, gap: float) -> np.ndarray:
     """:func:`_pair_clearance` between every drone of ``pos`` (C, D, J, 3) and every
     path of ``others`` (K, J, 3), shape (C, J)."""
     diff = pos[:, :, None] - others[None, None]                       # (C, D, K, J, 3)
-    d = np.sqrt(np.einsum("cdkjx,cdkjx->cdkj", diff, diff))
-    allow = np.minimum(gap, d[..., :1] - PAIR_SLACK_M)
-    return (d - allow).min(axis=(1, 2))
+    return _gap_deficit(diff.reshape(len(pos), -1, *diff.shape[3:]), gap)
+
+
+def _gap_deficit(diff: np.ndarray, gap: float) -> np.ndarray:
+    """``diff`` (C, P, J, 3): per candidate and time, the smallest distance of the P
+    pairs less each one's allowance (:func:`_pair_clearance`), shape (C, J)."""
+    d = np.sqrt(np.einsum("cpjk,cpjk->cpj", diff, diff))            # (C, P, J)
+    return (d - np.minimum(gap, d[:, :, :1] - PAIR_SLACK_M)).min(axis=1)
 
 
 def evasion_times(window_s: float, dt: float) -> np.ndarray:
