@@ -3,8 +3,7 @@
 :func:`potgame_planner.ros.demo.run_demo` flies ``config/scenarios/
 swarm_eight.yaml`` floor to floor with the swarm planner settings
 (``config/planner_swarm.yaml`` over ``planner.yaml``: ``decompose``,
-``human_model: exogenous``, the scenario's T = 5; IPOPT only, see
-``IPOPT_ONLY``), at real time, in a
+``human_model: exogenous``, IPOPT, the scenario's T = 5), at real time, in a
 ROS domain of its own.  Properties of the flight: every drone arrives and
 lands, nothing crashes or touches a person, both rods hold, the planner
 really planned in components (the swarm split in most cycles, no person a
@@ -33,20 +32,14 @@ DRONES = [f"cf{i}" for i in range(1, 9)]
 # machine.  Before the evasion per rigid group (2026-12-25) the flight itself
 # was: 17 of 18 flights crashed that morning, people walking into drones that
 # one common evasion velocity could not take out of four lanes (docs/
-# scaling.md, "the evasion per rigid group"); since, 13 of 13 arrived
-# without contact.  The deadline share: IPOPT alone (this test) 3-47 % of
-# the cycles late; altro with its libraries compiled (`potgame prebuild`)
-# 0.9-2.8 %.  Not strict: the summary shows XFAIL / XPASS.
+# scaling.md, "the evasion per rigid group"); since, 22 of 22 arrived, 20
+# without contact (IPOPT, these settings: 10 of 10).  The deadline share: IPOPT (these
+# settings) 3-47 % of the cycles late; altro with its libraries compiled
+# (`potgame prebuild`) 1-33 %.  Not strict: the summary shows XFAIL / XPASS.
 KNOWN_SWARM_FAILURE = pytest.mark.xfail(
     strict=False, reason="issue 10: swarm_eight through the nodes on 2 cores keeps its period "
-                         "only with altro's libraries compiled (IPOPT alone: 3-47 % of "
-                         "cycles late, 2026-12-25)")
-
-
-# CI flies the swarm settings with IPOPT alone: with altro, a fresh machine's
-# empty code cache compiles the 14 shapes in background processes that outlive
-# the flight by minutes, on the cores the next (timed) tests need.
-IPOPT_ONLY = {"backend": "ipopt", "fallback_backend": "", "decompose_primary_max_agents": 0}
+                         "in some flights only (IPOPT: 3-47 % of the cycles late, "
+                         "2026-12-25)")
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +51,6 @@ def flight(tmp_path_factory):
     summary = run_demo(prefix, out, timeout_s=60.0, real_time_factor=1.0, domain_id=DOMAIN_ID,
                        source=prefix is None, scenario=str(SCENARIO), plot=False, gif=False,
                        planner_params_file=config / "planner_swarm.yaml",
-                       planner_params=IPOPT_ONLY,
                        log=lambda m: print(m, flush=True))
     print("\n".join(f"{k}: {v}" for k, v in summary.items()))
     status = [json.loads(line) for line in open(out / "status.jsonl")]
