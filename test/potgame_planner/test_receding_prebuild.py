@@ -65,7 +65,8 @@ def test_prebuild_needs_decompose_with_people_as_data(fields, field):
 
 @pytest.mark.parametrize("args, message", [
     (["--set", "human_model=bounded"], "human_model: prebuild needs exogenous"),
-    (["--set", "decompose=false"], "decompose_primary_max_agents: needs decompose: true"),
+    (["--set", "decompose=false"], "decompose: prebuild is for decompose: true"),
+    (["--set", "decompose_primary_max_agents=4"], "decompose_primary_max_agents: needs"),
     (["--set", "nope=1"], "planner.nope: unknown parameter"),
     (["--set", "nope"], "--set 'nope': expected FIELD=VALUE"),
     (["--planner-params", str(SWARM)], "expected planner_node.ros__parameters"),

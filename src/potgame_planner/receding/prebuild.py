@@ -63,9 +63,13 @@ def prebuild(spec: ScenarioSpec, config: PlannerConfig,
              log: Optional[Callable[[str], None]] = None) -> List[dict]:
     """Build the OCP of every group shape of ``spec`` under ``config`` (blocking).
 
-    Returns one record per shape: ``agents``, ``seconds`` (its build, 0 if
-    cached), ``path`` (how its first backend will solve, e.g.
-    ``altro-compiled``, or the backend's name).
+    What lasts beyond this process is altro's compiled libraries (in the
+    cache); other backends' OCPs are built again by the planner, so for them
+    this only shows the shapes.  Returns one record per shape: ``agents``,
+    ``rods``, ``free`` (its rod pairs and free drones), ``seconds`` (its
+    build; 0 if it shares an earlier one), ``path`` (how its first backend
+    will solve, e.g. ``altro-compiled``, or the backend's name),
+    ``compiled_now`` (its library was compiled, not found in the cache).
 
     Raises
     ------
