@@ -85,11 +85,13 @@ Fallbacks (``mode``)
     plan, the last measured position) with zero velocity, yaw held.
 ``evade``
     (``evasive_fallback``) This cycle had fresh inputs but no solved plan and
-    people are present: all drones fly one common velocity (a rigid
-    translation: a rod keeps its length) chosen by
+    people are present: each rigid group (a rod pair, or a drone alone;
+    ``evasion_per_group``, else all drones together) flies one common
+    velocity (a rigid translation: a rod keeps its length) chosen by
     :mod:`~potgame_planner.receding.safety_filter` to stay out of every
-    person's predicted keep-out the longest, inside the arena, toward the
-    goals when that is safe; it replaces ``tail``/``hover`` for such cycles.
+    person's predicted keep-out the longest, inside the arena, apart from
+    the other drones, toward the goals when that is safe; it replaces
+    ``tail``/``hover`` for such cycles.
 ``idle``
     No drone pose has been received yet; nothing is commanded.
 

@@ -4,9 +4,10 @@ When a cycle has no solved plan (infeasible, timeout, too late, a drone
 already inside a keep-out), hovering in place is the wrong answer to a
 person walking toward the drones: people do not yield, so a hovering drone
 is walked into.  :func:`choose_evasion` instead picks one horizontal
-velocity for *all* drones together (so a rod pair moves as one rigid body
-and the drones keep their spacing), among a fan of directions and speeds
-plus standing still, by predicting every person at constant velocity over
+velocity for all the drones it is given (so a rod pair moves as one rigid
+body; the planner asks once per rigid group, each later group kept apart
+from the paths chosen before, ``obstacles``), among a fan of directions
+and speeds plus standing still, by predicting every person at constant velocity over
 ``window_s`` and every drone along an acceleration-limited ramp from its
 current velocity to the candidate:
 
