@@ -28,10 +28,10 @@ planner_node:
     # IPOPT only.  altro per component (backend: altro, fallback_backend: ipopt,
     # decompose_primary_max_agents: 8, its libraries compiled first with
     # `potgame prebuild`, 400 s for swarm_eight's 14 shapes) cut the solve times
-    # through the nodes (p50 17-32 ms against 39-44; p95 33-148 against 68-92)
+    # through the nodes (p50 17-32 ms against 39-79; p95 33-148 against 62-153)
     # but was less safe on 2026-12-25: 2 of 8 flights with contacts, where
     # altro failed on the 8-drone component and IPOPT then had half of
-    # max_solve_time_s; IPOPT alone: 10 of 10 without contact
+    # max_solve_time_s; IPOPT alone: 18 of 18 without contact
     # (docs/scaling.md, "the evasion per rigid group").
     backend: ipopt
     fallback_backend: ""

@@ -32,13 +32,13 @@ DRONES = [f"cf{i}" for i in range(1, 9)]
 # machine.  Before the evasion per rigid group (2026-12-25) the flight itself
 # was: 17 of 18 flights crashed that morning, people walking into drones that
 # one common evasion velocity could not take out of four lanes (docs/
-# scaling.md, "the evasion per rigid group"); since, 22 of 22 arrived, 20
-# without contact (IPOPT, these settings: 10 of 10).  The deadline share: IPOPT (these
-# settings) 3-47 % of the cycles late; altro with its libraries compiled
+# scaling.md, "the evasion per rigid group"); since, 30 of 30 arrived, 28
+# without contact (IPOPT, these settings: 18 of 18).  The deadline share:
+# IPOPT 3-82 % of the cycles late; altro with its libraries compiled
 # (`potgame prebuild`) 1-33 %.  Not strict: the summary shows XFAIL / XPASS.
 KNOWN_SWARM_FAILURE = pytest.mark.xfail(
     strict=False, reason="issue 10: swarm_eight through the nodes on 2 cores keeps its period "
-                         "in some flights only (IPOPT: 3-47 % of the cycles late, "
+                         "in some flights only (IPOPT: 3-82 % of the cycles late, "
                          "2026-12-25)")
 
 
