@@ -31,7 +31,7 @@ planner_node:
     # through the nodes (p50 17-32 ms against 39-79; p95 33-148 against 62-153)
     # but was less safe on 2026-12-25: 2 of 8 flights with contacts, where
     # altro failed on the 8-drone component and IPOPT then had half of
-    # max_solve_time_s; IPOPT alone: 18 of 18 without contact
+    # max_solve_time_s; IPOPT alone: 20 of 21 without contact
     # (docs/scaling.md, "the evasion per rigid group").
     backend: ipopt
     fallback_backend: ""
