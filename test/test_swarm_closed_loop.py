@@ -33,9 +33,10 @@ DRONES = [f"cf{i}" for i in range(1, 9)]
 # was: 17 of 18 flights crashed that morning, people walking into drones that
 # one common evasion velocity could not take out of four lanes (docs/
 # scaling.md, "the evasion per rigid group"); since, 30 of 30 arrived, 28
-# without contact (IPOPT, these settings: 18 of 18; with CI, 20 of 21).  The deadline share:
-# IPOPT 3-82 % of the cycles late; altro with its libraries compiled
-# (`potgame prebuild`) 1-33 %.  Not strict: the summary shows XFAIL / XPASS.
+# without contact (IPOPT, these settings: 18 of 18; with CI, 20 of 21).
+# The deadline share: IPOPT 3-82 % of the cycles late; altro with its
+# libraries compiled (`potgame prebuild`) 1-33 %.  Not strict: the summary
+# shows XFAIL / XPASS.
 KNOWN_SWARM_FAILURE = pytest.mark.xfail(
     strict=False, reason="issue 10: swarm_eight through the nodes on 2 cores keeps its period "
                          "in some flights only (IPOPT: 3-82 % of the cycles late, "
