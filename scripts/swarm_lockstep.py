@@ -38,11 +38,11 @@ def planner_overrides(params_file, sets) -> dict:
     """PlannerConfig fields of a planner_node parameter file, then ``--set`` ones."""
     import yaml
     from potgame_planner.receding import PlannerConfig
+    from potgame_planner.receding.config import read_params_file
     fields = set(PlannerConfig.__dataclass_fields__)
     out = {}
     if params_file:
-        data = yaml.safe_load(Path(params_file).read_text()) or {}
-        params = (data.get("planner_node") or {}).get("ros__parameters") or {}
+        params = read_params_file(params_file)
         out.update({k: v for k, v in params.items() if k in fields})
     for item in sets:
         k, _, v = item.partition("=")

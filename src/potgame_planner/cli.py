@@ -151,21 +151,16 @@ def cmd_solve(args) -> int:
 
 def cmd_prebuild(args) -> int:
     import yaml
-    from potgame_shared.yaml_file import YamlFileError, read_yaml
     from .receding import PlannerConfig, PlannerConfigError
+    from .receding.config import read_params_file
     from .receding.prebuild import prebuild
 
     params = {}
-    for path in args.planner_params:
-        try:
-            data = read_yaml(path)
-        except YamlFileError as e:
-            return _fail(f"{path}: {e}")
-        node = (data or {}).get("planner_node") if isinstance(data, dict) else None
-        values = node.get("ros__parameters") if isinstance(node, dict) else None
-        if not isinstance(values, dict):
-            return _fail(f"{path}: expected planner_node.ros__parameters, a mapping")
-        params.update(values)
+    try:
+        for path in args.planner_params:
+            params.update(read_params_file(path))
+    except PlannerConfigError as e:
+        return _fail(str(e))
     for item in args.set:
         key, eq, text = item.partition("=")
         if not eq or not key.strip():

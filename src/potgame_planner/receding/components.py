@@ -148,10 +148,10 @@ class ComponentSolver:
         boxes = self.start_input_bounds if input_bounds is None else input_bounds
         graph = self.primary.model.graph(x0, boxes)
         for comp in graph.components:
-            self._first(comp).component_ocp(self.primary.with_every_guest(comp, graph.fixed))
+            self.first_ocps(comp).component_ocp(self.primary.with_every_guest(comp, graph.fixed))
         return self.built - before
 
-    def _first(self, comp) -> _AgentKeyedOCP:
+    def first_ocps(self, comp) -> _AgentKeyedOCP:
         """The OCPs a component is solved with first (``large`` past the size limit)."""
         if self.large is not None and len(comp.agents) > self.primary_max_agents:
             return self.large
@@ -215,7 +215,7 @@ class ComponentSolver:
             kw = dec.component_kwargs(comp, fixed, input_bounds)
             kw["initial"] = ({n: initial[0][n] for n in comp.agents},
                              {n: initial[1][n] for n in comp.agents})
-            first = self._first(comp)
+            first = self.first_ocps(comp)
             sol = first.component_ocp(comp).solve(x0, goals, **kw)
             attempts, spent = 1, sol.solve_time_s
             if not sol.success and self.fallback is not None and first is dec:

@@ -31,6 +31,29 @@ class PlannerConfigError(FieldError):
     """
 
 
+def read_params_file(path) -> dict:
+    """The ``planner_node: {ros__parameters: {...}}`` mapping of a planner
+    parameter file (e.g. ``config/planner_swarm.yaml``), not yet validated.
+
+    Raises
+    ------
+    PlannerConfigError
+        Named by ``path``: unreadable, not YAML, or without that mapping.
+    """
+    from potgame_shared.yaml_file import YamlFileError, read_yaml
+    try:
+        data = read_yaml(path)
+    except YamlFileError as e:
+        raise PlannerConfigError(str(path), str(e)) from None
+    node = data.get("planner_node") if isinstance(data, dict) else None
+    params = (node or {}).get("ros__parameters") if isinstance(node, (dict, type(None))) \
+        else None
+    if not isinstance(params, dict):
+        raise PlannerConfigError(str(path), "expected planner_node.ros__parameters, a "
+                                            "mapping of parameters")
+    return params
+
+
 def _doc(text: str, kind: str) -> dict:
     return {"doc": text, "kind": kind}
 

@@ -266,9 +266,8 @@ class EscapeMixin:
                                 speeds if k == 0 else {}, self.evasion_arena)
             states.update(part.states)
             inputs.update(part.inputs)
-        order = {n: i for i, n in enumerate(tuple(self.drones) + tuple(humans))}
-        plan = Plan(now, self.dt, dict(sorted(states.items(), key=lambda kv: order[kv[0]])),
-                    dict(sorted(inputs.items(), key=lambda kv: order[kv[0]])))
+        names = [d for d in self.drones if d in states] + list(humans)   # the planner's order
+        plan = Plan(now, self.dt, {n: states[n] for n in names}, {n: inputs[n] for n in names})
         return plan, _combined([ev for _, ev in chosen])
 
 

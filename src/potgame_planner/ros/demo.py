@@ -907,18 +907,14 @@ def planner_params_problem(path) -> str:
     """Why ``path`` is not a planner parameter file (one line), or ``""``.
 
     It must be YAML with a ``planner_node: {ros__parameters: {...}}``
-    mapping; the node itself refuses unknown parameter names and bad values.
+    mapping (:func:`~potgame_planner.receding.config.read_params_file`); the
+    node itself refuses unknown parameter names and bad values.
     """
-    from potgame_shared.yaml_file import YamlFileError, read_yaml
+    from ..receding.config import PlannerConfigError, read_params_file
     try:
-        data = read_yaml(path)
-    except YamlFileError as e:
-        return f"{path}: {e}"
-    params = (data.get("planner_node") or {}).get("ros__parameters") \
-        if isinstance(data, dict) and isinstance(data.get("planner_node"), (dict, type(None))) \
-        else None
-    if not isinstance(params, dict):
-        return f"{path}: expected planner_node.ros__parameters, a mapping of parameters"
+        read_params_file(path)
+    except PlannerConfigError as e:
+        return str(e)
     return ""
 
 
