@@ -65,6 +65,8 @@ setup(
     python_requires='>=3.10',
     package_dir={'': 'src'},
     packages=find_packages('src'),
+    # the C recursion compiled into altro's libraries (altro/riccati.py)
+    package_data={'potgame_planner.altro': ['riccati.c']},
     data_files=[
         ('share/ament_index/resource_index/packages',
             ['resource/' + PACKAGE_NAME]),

@@ -294,6 +294,10 @@ def main(argv=None) -> int:
     ap.add_argument("--sizes", default="2,4,8,16")
     ap.add_argument("--instances", type=int, default=5)
     ap.add_argument("--backends", default="altro,fatrop,ipopt")
+    ap.add_argument("--riccati", default="unrolled,loops",
+                    help="scaling: the altro_riccati variants to compare (comma-separated)")
+    ap.add_argument("--penalties", default="100,1000",
+                    help="scaling: initial penalties altro_penalty_init to compare")
     ap.add_argument("--plot", metavar="OUT.png",
                     help="scaling: write a log-log plot of median solve time against N")
     args = ap.parse_args(argv)
@@ -331,7 +335,10 @@ def main(argv=None) -> int:
     if args.part in ("scaling", "all"):
         sizes = [int(v) for v in args.sizes.split(",")]
         rows, exps, curves = [], [], {}
-        for label, extra in (("default", {}), ("mu0=1e3", {"altro_penalty_init": 1e3})):
+        configs = [(f"{r} mu0={mu:g}", {"altro_riccati": r, "altro_penalty_init": mu})
+                   for r in args.riccati.split(",")
+                   for mu in (float(v) for v in args.penalties.split(","))]
+        for label, extra in configs:
             res = scaling(sizes, args.instances, **extra)
             exps.append(f"{label}: {res['exponent']:.2f}")
             curves[f"altro {label} (exponent {res['exponent']:.2f})"] = (
@@ -344,14 +351,16 @@ def main(argv=None) -> int:
                       f"{1e3 * np.sum(res[N]['times']) / max(1, np.sum(res[N]['iterations'])):.2f}",
                       f"{res[N]['build_s']:.1f}"] for N in sizes]
         print("\nscaling: N unicycles on a circle (r = 2 m) to the antipode, T=50; times in ms")
-        print(_table(rows, ["altro", "N", "solved", "separated", "median", "max", "iters",
+        print(_table(rows, ["altro settings", "N", "solved", "separated", "median", "max", "iters",
                             "ms/iter", "build s"]))
         print(f"  growth exponent of the median (log-log fit): {'; '.join(exps)}")
         for label, (ns, med, _) in curves.items():
-            if 16 in ns:
-                m16 = med[list(ns).index(16)]
-                verdict = "met" if m16 < 500 else "NOT met"
-                print(f"  aim 16 agents < 500 ms median: {verdict} by {label} ({m16:.0f} ms)")
+            for n_aim, aim_ms in ((16, 60.0), (32, 600.0)):
+                if n_aim in ns:
+                    m = med[list(ns).index(n_aim)]
+                    verdict = "met" if m <= aim_ms else "NOT met"
+                    print(f"  aim {n_aim} agents <= {aim_ms:g} ms median: {verdict} by "
+                          f"{label} ({m:.0f} ms)")
         if args.plot:
             print(f"  wrote {plot_scaling(curves, args.plot, info)}")
     return 0

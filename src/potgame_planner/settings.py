@@ -11,6 +11,8 @@ from .backends import backend_names, backend_spec
 #: :func:`potgame_planner.backends.backend_names`, so later registrations count).
 BACKENDS = backend_names()
 ALTRO_CODEGEN = ("auto", "background", "off")
+#: Choices of ``SolverSettings.altro_riccati``.
+ALTRO_RICCATI = ("auto", "unrolled", "loops")
 #: Fields that were renamed: old name -> new name (scenario files get a hint).
 RENAMED = {"max_cpu_time": "max_wall_time_s"}
 
@@ -83,6 +85,14 @@ class SolverSettings:
     altro_cache_dir : str
         ``altro``: cache directory of compiled functions ("" = default, see
         :mod:`potgame_planner.altro.codegen`).
+    altro_riccati : str
+        ``altro``: how the compiled backward pass runs its Riccati recursion:
+        ``"unrolled"`` (all of it generated scalar code: fastest for small
+        problems), ``"loops"`` (generated stage expansions, then
+        hand-written loops over dense blocks: faster and far quicker to
+        compile for large ones, see :mod:`potgame_planner.altro.riccati`) or
+        ``"auto"`` (``loops`` from ``LOOPS_FROM_NU`` inputs per stage on).
+        The virtual machine always runs ``unrolled``.
     """
 
     backend: str = "ipopt"
@@ -101,6 +111,7 @@ class SolverSettings:
     altro_inner_tol: float = 1e-5
     altro_codegen: str = "auto"
     altro_cache_dir: str = ""
+    altro_riccati: str = "auto"
     # Old names, accepted only to say what they became (never stored).
     max_cpu_time: InitVar[object] = None
 
@@ -131,6 +142,7 @@ class SolverSettings:
         F.boolean(name("warm_start_duals"), self.warm_start_duals, error=_error)
         F.choice(name("altro_codegen"), self.altro_codegen, ALTRO_CODEGEN, error=_error)
         F.text(name("altro_cache_dir"), self.altro_cache_dir, error=_error)
+        F.choice(name("altro_riccati"), self.altro_riccati, ALTRO_RICCATI, error=_error)
         if self.max_wall_time_s > 0 and not backend_spec(self.backend).enforces_wall_time:
             raise _error(name("max_wall_time_s"),
                          f"the {self.backend} backend cannot enforce a wall-time cap "

@@ -205,7 +205,7 @@ def test_infeasible_problem_is_reported_not_solved():
 @pytest.mark.parametrize("field, value", [
     ("altro_penalty_init", 0.0), ("altro_penalty_scaling", 1.0), ("altro_penalty_max", 1e-3),
     ("altro_max_outer", 0), ("altro_constraint_tol", -1e-3), ("altro_inner_tol", 0.0),
-    ("altro_codegen", "sometimes"), ("altro_cache_dir", 3)])
+    ("altro_codegen", "sometimes"), ("altro_cache_dir", 3), ("altro_riccati", "fast")])
 def test_bad_altro_options_rejected(field, value):
     with pytest.raises(ValueError, match=field):
         SolverSettings(backend="altro", **{field: value})

@@ -41,7 +41,8 @@ from typing import Mapping
 import numpy as np
 
 from ..backends import Guess, Instance, IpoptBackend, Result
-from .codegen import compile_functions, finish, log
+from .codegen import compile_functions, find_compiler, finish, log
+from .riccati import choose as choose_riccati
 from .ilqr import Workspace, ilqr
 from .problem import AltroProblem
 from .projection import project
@@ -111,9 +112,11 @@ class AltroSolver:
         self.ocp = ocp
         self.settings = s = ocp.settings
         self.prob = prob = AltroProblem(ocp)
-        self.ws = Workspace(prob)
+        riccati = choose_riccati(s.altro_riccati, prob.nu,
+                                 s.altro_codegen != "off" and find_compiler() is not None)
+        self.ws = Workspace(prob, riccati)
         funcs, self.codegen, self._job = compile_functions(prob, s.altro_codegen,
-                                                           s.altro_cache_dir or None)
+                                                           s.altro_cache_dir or None, riccati)
         self._standin = None
         if funcs is not None:
             self._use(funcs)
@@ -135,7 +138,9 @@ class AltroSolver:
     def _use(self, funcs) -> None:
         """Run the solves on ``funcs`` (bound to the workspace arrays)."""
         self.funcs = funcs
-        self.fns = self.ws.bind(funcs)
+        if self.codegen["riccati"] != self.ws.riccati:      # a failed loops build: VM
+            self.ws = Workspace(self.prob, self.codegen["riccati"])
+        self.fns = self.ws.bind(funcs, self.codegen["path"])
         self.path = "altro-compiled" if self.codegen["compiled"] else "altro-vm"
 
     @property

@@ -10,8 +10,9 @@ runs on the other core and is niced by :data:`BUILD_NICE` so the solves keep
 priority; the parent only polls it (:meth:`BuildJob.poll`).
 
 Protocol: the parent writes ``job.json`` (the serialised stage functions,
-the horizon, the cache directory, the compiler and the ``(flags, key)``
-candidates in order) into a fresh directory under the cache and runs
+the horizon, the cache directory, the compiler, the ``(flags, key)``
+candidates in order, the Riccati variant and the C files compiled with the
+generated code) into a fresh directory under the cache and runs
 ``python -m potgame_planner.altro.build job.json`` with its output going to
 files there.  The child builds the horizon functions from the deserialised
 stage functions, tries the candidates in order
@@ -42,6 +43,12 @@ import casadi as ca
 
 #: Niceness added to the build process (the planner's solves come first).
 BUILD_NICE = 5
+
+
+def riccati_source() -> Path:
+    """The C recursion a ``loops`` library is compiled with (the one its key hashed)."""
+    from . import riccati
+    return riccati.SOURCE
 
 
 class StageProblem:
@@ -78,16 +85,20 @@ class BuildJob:
         C compiler.
     candidates : list of (flags, key)
         Tried in order; the first that compiles is kept.
+    riccati : {"unrolled", "loops"}
+        The backward pass's variant (:mod:`~.riccati`).
     """
 
-    def __init__(self, stage, horizon: int, root: Path, cc: str, candidates):
+    def __init__(self, stage, horizon: int, root: Path, cc: str, candidates,
+                 riccati: str = "unrolled"):
         root = Path(root)
         root.mkdir(parents=True, exist_ok=True)
         self.root = root
         self.started = time.perf_counter()
         self._dir = Path(tempfile.mkdtemp(prefix="build_", dir=root))
         job = {"stage": {n: f.serialize() for n, f in stage.items()}, "horizon": int(horizon),
-               "root": str(root), "cc": cc,
+               "root": str(root), "cc": cc, "riccati": riccati,
+               "sources": [str(riccati_source())] if riccati == "loops" else [],
                "candidates": [[list(flags), key] for flags, key in candidates]}
         (self._dir / "job.json").write_text(json.dumps(job))
         # the child imports this package from where the parent found it
@@ -159,19 +170,22 @@ def run(job: dict) -> dict:
 
 
 def _run(job: dict, root: Path) -> dict:
-    from .codegen import FUNCTION_NAMES, _build
-    from .ilqr import build_functions
+    from .codegen import _build
+    from .ilqr import build_functions, function_names
     t0 = time.perf_counter()
+    riccati = job.get("riccati", "unrolled")
     stage = {n: ca.Function.deserialize(s) for n, s in job["stage"].items()}
-    funcs = build_functions(StageProblem(stage, job["horizon"]))
+    funcs = build_functions(StageProblem(stage, job["horizon"]), riccati)
     names = {role: f.name() for role, f in funcs.items()}
-    if names != FUNCTION_NAMES:
+    if names != function_names(riccati):
         return {"ok": False, "reason": f"horizon functions {names} are not the names "
-                                       f"the loader expects ({FUNCTION_NAMES})"}
+                                       f"the loader expects ({function_names(riccati)})"}
+    sources = tuple(job["sources"]) if riccati == "loops" else ()
     errors = []
     for flags, key in job["candidates"]:
         try:
-            _build(funcs, key, root, job["cc"], root / f"altro_{key}.so", tuple(flags))
+            _build(funcs, key, root, job["cc"], root / f"altro_{key}.so", tuple(flags),
+                   sources)
         except (OSError, RuntimeError) as e:
             errors.append(f"{' '.join(flags)}: {str(e).strip()[:300]}")
             continue

@@ -92,7 +92,8 @@ def host_cpu() -> str:
         f"{platform.machine()} {platform.processor()}"
 
 
-#: The horizon functions of a library (:func:`~.ilqr.build_functions`), by role.
+#: The horizon functions of an ``unrolled`` library (:func:`~.ilqr.build_functions`), by
+#: role; :func:`~.ilqr.function_names` gives them for either Riccati variant.
 FUNCTION_NAMES = {"backward": "altro_backward", "forward": "altro_forward",
                   "constraints": "altro_constraints", "adjoint": "altro_adjoint"}
 #: The :class:`~.problem.AltroProblem` functions the horizon functions are built from.
@@ -106,7 +107,8 @@ def stage_functions(prob) -> Dict[str, ca.Function]:
     return {name: getattr(prob, name) for name in STAGE_FUNCTIONS}
 
 
-def structure_key(stage: Dict[str, ca.Function], horizon: int, flags=CFLAGS) -> str:
+def structure_key(stage: Dict[str, ca.Function], horizon: int, flags=CFLAGS,
+                  riccati: str = "unrolled") -> str:
     """Hash of one structure's library (hex, 20 chars); see the module docstring.
 
     Parameters
@@ -118,15 +120,21 @@ def structure_key(stage: Dict[str, ca.Function], horizon: int, flags=CFLAGS) -> 
     flags : sequence of str
         Compiler flags; with ``-march=native`` the host CPU
         (:func:`host_cpu`) is part of the key.
+    riccati : {"unrolled", "loops"}
+        The backward pass's variant (:mod:`~.riccati`); ``loops`` also hashes
+        ``riccati.c``.
     """
-    return _key(_serialized(stage, horizon), flags)
+    return _key(_serialized(stage, horizon, riccati), flags)
 
 
-def _serialized(stage: Dict[str, ca.Function], horizon: int) -> bytes:
+def _serialized(stage: Dict[str, ca.Function], horizon: int,
+                riccati: str = "unrolled") -> bytes:
     """The flag-independent part of a key."""
-    from . import ilqr
+    from . import ilqr, riccati as loops
     body = [f"T={int(horizon)};{sorted(GENERATOR_OPTIONS.items())}".encode(),
             Path(ilqr.__file__).read_bytes()]
+    if riccati != "unrolled":
+        body += [f"riccati={riccati}".encode(), loops.SOURCE.read_bytes()]
     body += [name.encode() + stage[name].serialize().encode() for name in sorted(stage)]
     return b"".join(body)
 
@@ -146,12 +154,15 @@ def library_path(root: Path, key: str) -> Path:
     return Path(root) / f"altro_{key}.so"
 
 
-def load_library(path) -> Dict[str, ca.Function]:
+def load_library(path, riccati: str = "unrolled") -> Dict[str, ca.Function]:
     """The horizon functions of a compiled library, by role."""
-    return {role: ca.external(name, str(path)) for role, name in FUNCTION_NAMES.items()}
+    from .ilqr import function_names
+    return {role: ca.external(name, str(path))
+            for role, name in function_names(riccati).items()}
 
 
-def compile_functions(prob, mode: str = "auto", cache_dir: str | os.PathLike | None = None):
+def compile_functions(prob, mode: str = "auto", cache_dir: str | os.PathLike | None = None,
+                      riccati: str = "unrolled"):
     """The horizon functions of ``prob``: compiled, cached, building, or in the VM.
 
     Parameters
@@ -164,6 +175,9 @@ def compile_functions(prob, mode: str = "auto", cache_dir: str | os.PathLike | N
         structure's build is started and not waited for; ``off``: VM.
     cache_dir : path, optional
         Cache directory (default :func:`default_cache_dir`).
+    riccati : {"unrolled", "loops"}
+        The backward pass's variant when compiled (:mod:`~.riccati`); the
+        virtual machine always runs ``unrolled``.
 
     Returns
     -------
@@ -172,14 +186,15 @@ def compile_functions(prob, mode: str = "auto", cache_dir: str | os.PathLike | N
         or when it could not even start (``job`` None, ``info["reason"]``).
     info : dict
         ``{"compiled": bool, "path": str or None, "cached": bool,
-        "compile_time_s": float, "reason": str, "flags": str}`` (``flags``
-        of the library in use, when compiled).
+        "compile_time_s": float, "reason": str, "flags": str, "riccati":
+        str}`` (``flags`` of the library in use, when compiled; ``riccati``
+        the variant of the functions returned or being built).
     job : BuildJob or None
         The running build (``background`` only); pass its result to
         :func:`finish`.
     """
     info = {"compiled": False, "path": None, "cached": False, "compile_time_s": 0.0,
-            "reason": "", "flags": ""}
+            "reason": "", "flags": "", "riccati": "unrolled"}
     if mode == "off":
         info["reason"] = "altro_codegen is off"
         return _vm(prob), info, None
@@ -193,7 +208,8 @@ def compile_functions(prob, mode: str = "auto", cache_dir: str | os.PathLike | N
         return _vm(prob), info, None
     root = Path(cache_dir) if cache_dir else default_cache_dir()
     stage = stage_functions(prob)
-    body = _serialized(stage, prob.T)              # serialise once for both keys
+    info["riccati"] = riccati
+    body = _serialized(stage, prob.T, riccati)     # serialise once for both keys
     candidates = [(flags, _key(body, flags)) for flags in (CFLAGS, PORTABLE_CFLAGS)]
     # a cached library of any candidate first (a compiler that rejects the
     # native flags would otherwise be retried on every start)
@@ -201,10 +217,10 @@ def compile_functions(prob, mode: str = "auto", cache_dir: str | os.PathLike | N
         lib = library_path(root, key)
         if lib.exists():
             info.update(compiled=True, cached=True, path=str(lib), flags=" ".join(flags))
-            return load_library(lib), info, None
+            return load_library(lib, riccati), info, None
     from . import build
     try:
-        job = build.BuildJob(stage, prob.T, root, cc, candidates)
+        job = build.BuildJob(stage, prob.T, root, cc, candidates, riccati)
     except OSError as e:                  # e.g. the cache directory cannot be made
         failed = {"ok": False, "reason": f"cannot start the build in {root}: {e}",
                   "compile_time_s": 0.0}
@@ -228,8 +244,9 @@ def finish(prob, result: dict, info: dict):
     info = dict(info, compile_time_s=result["compile_time_s"])
     if result["ok"]:
         info.update(compiled=True, path=result["path"], flags=result["flags"], reason="")
-        return load_library(result["path"]), info, None
+        return load_library(result["path"], info["riccati"]), info, None
     info["reason"] = f"compilation failed: {result['reason']}"
+    info["riccati"] = "unrolled"
     log.warning("altro: %s; using CasADi's virtual machine", info["reason"])
     return _vm(prob), info, None
 
@@ -239,8 +256,10 @@ def _vm(prob) -> Dict[str, ca.Function]:
     return build_functions(prob)
 
 
-def _build(funcs, key: str, root: Path, cc: str, lib: Path, flags=CFLAGS) -> None:
-    """Generate, compile and atomically move the library into the cache."""
+def _build(funcs, key: str, root: Path, cc: str, lib: Path, flags=CFLAGS,
+           sources=()) -> None:
+    """Generate, compile (with the C files ``sources``) and atomically move the
+    library into the cache."""
     root.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=root) as tmp:
         cname = f"altro_{key}.c"
@@ -249,7 +268,8 @@ def _build(funcs, key: str, root: Path, cc: str, lib: Path, flags=CFLAGS) -> Non
             gen.add(f)
         gen.generate(tmp + os.sep)
         tmp_lib = Path(tmp) / f"altro_{key}.so"
-        cmd = [cc, *flags, str(Path(tmp) / cname), "-o", str(tmp_lib), "-lm"]
+        cmd = [cc, *flags, str(Path(tmp) / cname), *map(str, sources), "-o", str(tmp_lib),
+               "-lm"]
         res = subprocess.run(cmd, capture_output=True, text=True)
         if res.returncode != 0:
             raise RuntimeError(res.stderr)

@@ -131,26 +131,65 @@ def _sym_update(Qxx, Qux, K, n):
     return ca.vertcat(*[ca.horzcat(*row) for row in M])
 
 
-def build_functions(prob) -> Dict[str, ca.Function]:
+#: Ways to run the Riccati recursion of the backward pass (``SolverSettings.altro_riccati``).
+RICCATI_VARIANTS = ("unrolled", "loops")
+
+
+def function_names(riccati: str = "unrolled") -> Dict[str, str]:
+    """Names of the horizon functions of a library, by role, for a Riccati variant.
+
+    ``unrolled``: ``backward`` is one generated function (expansion and
+    recursion unrolled into scalar code).  ``loops``: the library holds the
+    stage expansions (``expand``) and the recursion is the hand-written loops
+    of ``riccati.c`` (:class:`LoopBackward`), compiled into the same library.
+    """
+    first = {"unrolled": ("backward", "altro_backward"),
+             "loops": ("expand", "altro_expand")}[riccati]
+    return dict([first, ("forward", "altro_forward"), ("constraints", "altro_constraints"),
+                 ("adjoint", "altro_adjoint")])
+
+
+def build_functions(prob, riccati: str = "unrolled") -> Dict[str, ca.Function]:
     """The per-horizon CasADi functions of one problem structure.
 
     Parameters
     ----------
     prob : AltroProblem
+    riccati : {"unrolled", "loops"}
+        See :func:`function_names`.
 
     Returns
     -------
     dict name -> Function
-        ``backward``, ``forward``, ``constraints``, ``adjoint``; argument
-        order as in :meth:`Workspace.bind`.
+        the roles of :func:`function_names`; argument order as in
+        :meth:`Workspace.bind`.
     """
     sym = _stage_symbols(prob)
     stage = _stage_expansion(prob, sym)
     term = _terminal_expansion(prob, sym)
-    bstep, bterm = _riccati_step(prob, sym, stage, term)
     fstep, fterm = _forward_step(prob, sym, stage, term)
     astep, aterm = _adjoint_step(prob, sym, stage, term)
-    return _horizon_functions(prob, bstep, bterm, fstep, fterm, astep, aterm)
+    h = _horizon_symbols(prob)
+    funcs = {"forward": _forward(prob, h, fstep, fterm), "constraints": _constraints(prob, h),
+             "adjoint": _adjoint(prob, h, astep, aterm)}
+    if riccati == "loops":
+        estep, bterm = _expansion_step(prob, sym, stage, term)
+        funcs["expand"] = _expand(prob, h, estep, bterm)
+    else:
+        bstep, bterm = _riccati_step(prob, sym, stage, term)
+        funcs["backward"] = _backward(prob, h, bstep, bterm)
+    return funcs
+
+
+def jacobian_patterns(prob):
+    """Sparsity of the dynamics Jacobians ``A = df/dx`` (nx x nx), ``B = df/du`` (nx x nu).
+
+    The same expressions :func:`_stage_expansion` differentiates, so the
+    nonzeros of ``expand``'s ``Anz``/``Bnz`` rows follow these patterns.
+    """
+    x, u = ca.SX.sym("x", prob.nx), ca.SX.sym("u", prob.nu)
+    fx = prob.f(x, u)
+    return ca.jacobian(fx, x).sparsity(), ca.jacobian(fx, u).sparsity()
 
 
 def _stage_symbols(prob) -> dict:
@@ -233,6 +272,24 @@ def _riccati_step(prob, sym, stage, term):
     return bstep, bterm
 
 
+def _expansion_step(prob, sym, stage, term):
+    """The stage expansion the ``loops`` recursion reads, and the terminal value.
+
+    ``altro_estep (x, u, p, lam, mu, s, xr, ur, w) -> (gx, gu, Hxx, Huu, Hxu,
+    Anz, Bnz)``: gradient and Hessian blocks of the AL stage cost (dense) and
+    the structural nonzeros of ``A``, ``B`` (:func:`jacobian_patterns`).
+    """
+    A, B = stage["A"], stage["B"]
+    stage_args = [sym[k] for k in ("x", "u", "p", "lam", "mu", "s", "xr", "ur", "w")]
+    estep = ca.Function("altro_estep", stage_args, [
+        stage["gx"], stage["gu"], ca.densify(stage["Hxx"]), ca.densify(stage["Huu"]),
+        ca.densify(stage["Hux"].T), ca.vertcat(*A.nonzeros()), ca.vertcat(*B.nonzeros())])
+    bterm = ca.Function("altro_bterm", [sym[k] for k in ("x", "p", "lamT", "muT", "sT", "xr",
+                                                         "w")],
+                        [term["gT"], ca.densify(term["HT"])])
+    return estep, bterm
+
+
 def _forward_step(prob, sym, stage, term):
     """One closed-loop rollout step with its merit, and the terminal merit."""
     nx, nu = prob.nx, prob.nu
@@ -263,15 +320,6 @@ def _adjoint_step(prob, sym, stage, term):
     gT_lam = ca.gradient(w[0] * prob.term_cost(x, p), x) + ca.mtimes(term["JT"].T, sym["lamT"])
     aterm = ca.Function("altro_aterm", [x, p, sym["lamT"], w], [gT_lam])
     return astep, aterm
-
-
-def _horizon_functions(prob, bstep, bterm, fstep, fterm, astep, aterm):
-    """Horizon-wide MX wrappers (``mapaccum`` over the stages) of the stage functions."""
-    h = _horizon_symbols(prob)
-    return {"backward": _backward(prob, h, bstep, bterm),
-            "forward": _forward(prob, h, fstep, fterm),
-            "constraints": _constraints(prob, h),
-            "adjoint": _adjoint(prob, h, astep, aterm)}
 
 
 def _horizon_symbols(prob) -> dict:
@@ -310,6 +358,20 @@ def _backward(prob, h, bstep, bterm) -> ca.Function:
         [ca.densify(Lrev[:, lcols]), ca.densify(Yrev[:, ycols]), ca.densify(yrev[:, rev]),
          ca.densify(ca.sum2(dvrev)), ca.densify(ca.mmin(prev))],
         ["X", "U"] + h["data_names"] + ["rho"], ["L", "Y", "y", "dV", "pmin"])
+
+
+def _expand(prob, h, estep, bterm) -> ca.Function:
+    """Every stage's expansion (stages side by side, in stage order) and the terminal one."""
+    T = prob.T
+    X, U, P, PT, Lam, Mu, S = (h[k] for k in ("X", "U", "P", "PT", "Lam", "Mu", "S"))
+    LamT, MuT, ST, Xr, Ur, W = (h[k] for k in ("LamT", "MuT", "ST", "Xr", "Ur", "W"))
+    emap = estep.map("altro_emap", "serial", T, [8], [])
+    outs = emap(X[:, :T], U, P, Lam, Mu, S, Xr[:, :T], Ur, W)
+    gT_, HT_ = bterm(X[:, T], PT, LamT, MuT, ST, Xr[:, T], W)
+    names = ["gx", "gu", "Hxx", "Huu", "Hxu", "Anz", "Bnz", "gT", "HT"]
+    return ca.Function("altro_expand", [X, U] + h["data"],
+                       [ca.densify(o) for o in list(outs) + [gT_, HT_]],
+                       ["X", "U"] + h["data_names"], names)
 
 
 def _forward(prob, h, fstep, fterm) -> ca.Function:
@@ -396,9 +458,13 @@ class Workspace:
     ``dV (2,)``, ``pmin (1,)``, forward
     outputs ``Xn, Un, Jn``, constraint values ``C (nc, T)``,
     ``CT (n_st,)``, costates ``costate (nx, T+1)`` and ``Gu (nu, T)``.
+    With ``riccati="loops"`` also the stage expansions ``altro_expand``
+    writes: ``gx (nx, T)``, ``gu (nu, T)``, ``Hxx (nx, nx T)``, ``Huu (nu,
+    nu T)``, ``Hxu (nx, nu T)``, ``Anz (nnz(A), T)``, ``Bnz (nnz(B), T)``,
+    ``gT (nx,)``, ``HT (nx, nx)``.
     """
 
-    def __init__(self, prob):
+    def __init__(self, prob, riccati: str = "unrolled"):
         T, nx, nu, npar = prob.T, prob.nx, prob.nu, prob.np_stage
         nc, nst = prob.nc, prob.n_st
         z = lambda *shape: np.zeros(shape, order="F")
@@ -413,17 +479,40 @@ class Workspace:
         self.Xn, self.Un, self.Jn = z(nx, T + 1), z(nu, T), z(1)
         self.C, self.CT = z(nc, T), z(nst)
         self.costate, self.Gu = z(nx, T + 1), z(nu, T)
+        self.riccati = riccati
+        if riccati == "loops":
+            self.patterns = pa, pb = jacobian_patterns(prob)
+            self.gx, self.gu = z(nx, T), z(nu, T)
+            self.Hxx, self.Huu, self.Hxu = z(nx, nx * T), z(nu, nu * T), z(nx, nu * T)
+            self.Anz, self.Bnz = z(pa.nnz(), T), z(pb.nnz(), T)
+            self.gT, self.HT = z(nx), z(nx, nx)
 
     def data(self):
         return [self.P, self.PT, self.Lam, self.Mu, self.S, self.LamT, self.MuT, self.ST,
                 self.Xr, self.Ur, self.W]
 
-    def bind(self, funcs: Dict[str, ca.Function]) -> Dict[str, "Bound"]:
-        """Bind the solver functions to this workspace's arrays."""
+    def bind(self, funcs: Dict[str, ca.Function], library=None) -> Dict[str, "Bound"]:
+        """Bind the solver functions to this workspace's arrays.
+
+        ``funcs`` of the ``loops`` variant (an ``expand`` role) also need the
+        compiled ``library`` holding the recursion; its ``backward`` is then a
+        :class:`~.riccati.LoopBackward`.
+        """
         d = self.data()
+        if "expand" in funcs:
+            from .riccati import LoopBackward
+            if self.riccati != "loops" or library is None:
+                raise RuntimeError("ALTRO: a loops library needs a loops workspace and the "
+                                   "library path")
+            expand = Bound(funcs["expand"], [self.X, self.U] + d,
+                           [self.gx, self.gu, self.Hxx, self.Huu, self.Hxu, self.Anz,
+                            self.Bnz, self.gT, self.HT])
+            backward = LoopBackward(expand, library, self, self.patterns)
+        else:
+            backward = Bound(funcs["backward"], [self.X, self.U] + d + [self.rho],
+                             [self.L, self.Y, self.y, self.dV, self.pmin])
         return {
-            "backward": Bound(funcs["backward"], [self.X, self.U] + d + [self.rho],
-                              [self.L, self.Y, self.y, self.dV, self.pmin]),
+            "backward": backward,
             "forward": Bound(funcs["forward"],
                              [self.x0, self.X, self.U, self.L, self.Y, self.y] + d
                              + [self.alpha], [self.Xn, self.Un, self.Jn]),
