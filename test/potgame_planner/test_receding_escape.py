@@ -107,3 +107,36 @@ def test_the_default_estimate_sees_a_turn_within_one_cycle():
     est.update(PoseSample(1.1, p.copy(), yaw_to_quaternion(math.pi / 2)))
     heading = math.degrees(math.atan2(est.velocity[1], est.velocity[0]))
     assert abs(heading - 90.0) < 10.0, heading
+
+
+def _unescapable(rod_two_humans, monkeypatch, plan_entry_s, evasion_entry_s):
+    """A planner whose escape check finds no escape 0.3 s along the plan (its best
+    escape enters a keep-out ``plan_entry_s`` after that) and whose evasion now is
+    not safe either (enters after ``evasion_entry_s``)."""
+    spec = one_walker(rod_two_humans, (-0.8, -1.8), math.pi / 2)
+    pl = RecedingPlanner(spec, PlannerConfig(evasive_fallback=True, escape_check_s=0.3,
+                                             certify=False), solver=FailingSolver())
+    v = np.array([1.0, 0.0, 0.0])
+    later = escape.Evasion(v, -0.3, False, plan_entry_s)
+    monkeypatch.setattr(pl, "_escapable_along",
+                        lambda plan, now, x0, detail=False: (False, later, now + 0.3))
+    monkeypatch.setattr(pl, "_evasion", lambda now, x0: (
+        "the evasive plan", escape.Evasion(v, -0.2, False, evasion_entry_s)))
+    return pl
+
+
+def test_with_no_escape_either_way_the_later_keep_out_entry_wins(rod_two_humans, monkeypatch):
+    """Seen in a campaign episode (two people closing on the pair from both sides):
+    the solved plan flew on for 0.3 s and then had no way out that stayed clear
+    for more than 0.4 s, while evading at once stayed clear for 2.7 s; the planner
+    kept the plan (it only evaded for a fully safe evasion) and the pair was
+    caught.  Now the evasion that stays clear longer is flown; a plan that holds
+    out as long or longer is kept."""
+    pl = _unescapable(rod_two_humans, monkeypatch, plan_entry_s=0.4, evasion_entry_s=2.7)
+    assert pl._refuse_without_escape(1.0, None, {}) is True
+    assert pl._active == "the evasive plan" and pl._mode == "evade"
+    assert "keep-out entered after 2.70 s" in pl._reason
+    assert pl.status()["no_escape_refused"] == 1
+    pl = _unescapable(rod_two_humans, monkeypatch, plan_entry_s=0.4, evasion_entry_s=0.7)
+    assert pl._refuse_without_escape(1.0, None, {}) is False      # 0.3 + 0.4 s: not later
+    assert pl.status()["no_escape_kept"] == 1

@@ -50,7 +50,11 @@ class EscapeMixin:
         evasion candidate must keep them out of every keep-out of the
         people's constant-velocity predictions (from that time on, over
         ``evasion_window_s``).  If none does but evading now does, the
-        planner evades now (call with the lock held).  Returns whether it did.
+        planner evades now (call with the lock held).  If evading now is not
+        safe either, it still evades when that enters a keep-out later than
+        the plan's best escape does (time bought for the next cycles to find
+        a way out); otherwise it keeps the solved plan.  Returns whether it
+        evaded.
         """
         cfg = self.config
         if not (cfg.evasive_fallback and cfg.escape_check_s > 0 and self.humans):
@@ -59,14 +63,16 @@ class EscapeMixin:
         if ok:
             return False
         evasion, ev = self._evasion(now, x0)
-        if not ev.safe:                 # no escape either way: the solved plan is the best bet
-            self.counters["no_escape_kept"] += 1
+        if not ev.safe and not ev.violation_s > (t - now) + later.violation_s:
+            self.counters["no_escape_kept"] += 1     # the plan holds out at least as long
             return False
         self.counters["no_escape_refused"] += 1
         self._active, self._hover, self._mode = evasion, None, "evade"
         self._reason = (f"plan refused: no escape {t - now:.2f} s along it (keep-out entered "
                         f"after {later.violation_s:.2f} s at best); evading at "
-                        f"{np.linalg.norm(ev.velocity):.2f} m/s")
+                        f"{np.linalg.norm(ev.velocity):.2f} m/s"
+                        + ("" if ev.safe else f" (keep-out entered after "
+                                              f"{ev.violation_s:.2f} s)"))
         return True
 
     def _escapable_along(self, plan: Plan, now: float, x0, detail: bool = False):
