@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Measurements of the ALTRO backend beyond ``potgame bench``.
 
-``python scripts/altro_measure.py [--part rod|scaling|profile|all]`` prints the
+``python scripts/altro_measure.py [--part rod|scaling|profile|riccati|all]`` prints the
 machine (``potgame bench``'s :func:`~potgame_planner.bench.machine_info`), then
 one table per part.  The paper's four-unicycle benchmark is ``potgame bench``
 itself::
@@ -22,6 +22,10 @@ itself::
     (four_unicycles weights, bounds and 0.3 m separation, T = 50); a few
     instances per N with small perturbations; median solve time and the
     growth exponent from a least-squares fit of log(time) on log(N).
+``riccati``
+    The two backward passes (``altro_riccati: unrolled`` / ``loops``) on the
+    rod scene's perturbed starts (16 inputs per stage with its two people),
+    solved alternately start by start.
 ``profile``
     Where an ALTRO solve spends its time (per compiled function), on the
     four unicycles from ``potgame bench``'s random starts and on N = 8, 16.
@@ -221,6 +225,32 @@ def scaling(sizes: Sequence[int] = (2, 4, 8, 16), instances: int = 5, backend: s
     return out
 
 
+# ----------------------------------------------------------------- riccati
+def riccati_variants(scenario: str = "rod_two_humans.yaml", samples: int = 50,
+                     repeats: int = 3, seed: int = 0) -> Dict[str, dict]:
+    """Both backward passes (``altro_riccati``) on one scenario's perturbed starts.
+
+    The starts of the scenario's ``bench`` block; every start is solved by
+    each variant in turn (side by side under the same load), ``repeats``
+    times.  Returns per variant ``{"nu", "solved", "n", "stats"}``.
+    """
+    spec = load_scenario(SCENARIOS / scenario)
+    starts = draw_initial_states(spec, parse_bench(spec), seed, samples)
+    game = spec.game()
+    ocps = {v: PotentialOCP(game, _settings(spec.solver, "altro", altro_riccati=v))
+            for v in ("unrolled", "loops")}
+    times = {v: [] for v in ocps}
+    solved = {v: 0 for v in ocps}
+    for _ in range(repeats):
+        for x0 in starts:
+            for v, ocp in ocps.items():
+                sol = ocp.solve(x0, spec.goals)
+                times[v].append(sol.solve_time_s)
+                solved[v] += bool(sol.success)
+    return {v: {"nu": ocps[v].backend.prob.nu, "solved": solved[v], "n": len(times[v]),
+                "stats": ms_stats(times[v])} for v in ocps}
+
+
 # ----------------------------------------------------------------- profile
 def profile(ocp: PotentialOCP, cases, repeats: int = 1) -> Dict[str, dict]:
     """Where an ALTRO solve spends its time.
@@ -287,7 +317,8 @@ def _table(rows, header):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="scripts/altro_measure.py",
                                  description=__doc__.split("\n\n")[0])
-    ap.add_argument("--part", choices=("rod", "scaling", "profile", "all"), default="all")
+    ap.add_argument("--part", choices=("rod", "scaling", "profile", "riccati", "all"),
+                    default="all")
     ap.add_argument("--samples", type=int, default=50, help="profile: random starts")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--duration", type=float, default=60.0)
@@ -332,6 +363,15 @@ def main(argv=None) -> int:
               f"(one solve per 0.1 s); times in ms")
         print(_table(rows, ["backend", "humans", "solved", "mean", "median", "p99", "max",
                             "iters", "flown clearance - r (m)", "rod err (m)"]))
+    if args.part in ("riccati", "all"):
+        res = riccati_variants(samples=args.samples, seed=args.seed)
+        rows = [[v, r["nu"], f"{r['solved']}/{r['n']}", f"{r['stats']['mean']:.2f}",
+                 f"{r['stats']['median']:.2f}", f"{r['stats']['p95']:.2f}",
+                 f"{r['stats']['max']:.2f}"] for v, r in res.items()]
+        print(f"\nbackward pass variants on rod_two_humans (T=5), {args.samples} perturbed "
+              "starts x 3, alternating; times in ms")
+        print(_table(rows, ["altro_riccati", "inputs", "solved", "mean", "median", "p95",
+                            "max"]))
     if args.part in ("scaling", "all"):
         sizes = [int(v) for v in args.sizes.split(",")]
         rows, exps, curves = [], [], {}
