@@ -26,6 +26,13 @@ and compiled by :mod:`~potgame_planner.altro.codegen`):
 ``constraints``, ``adjoint``
     all stage constraint rows at once; the costates of the dynamics.
 
+That is the ``unrolled`` variant.  In the ``loops`` variant
+(``SolverSettings.altro_riccati``, :mod:`~potgame_planner.altro.riccati`)
+``backward`` is split: the generated ``expand`` evaluates every stage's
+gradient, Hessian blocks and dynamics Jacobians, and the recursion itself is
+hand-written C (``riccati.c``) compiled into the same library, with the same
+outputs.
+
 The stage cost is ``wP * L(x, u) + wx/2 |x - x_r|^2 + wu/2 |u - u_r|^2 +
 sum_i psi_i(c_i)`` with the Powell-Hestenes-Rockafellar terms
 ``psi = ((max(0, lam + mu c))^2 - lam^2) / (2 mu)`` for an inequality and
@@ -41,6 +48,8 @@ from typing import Dict
 
 import casadi as ca
 import numpy as np
+
+from .riccati import LoopBackward
 
 #: Step sizes the line search tries, in order, after a full step is rejected.
 LS_ALPHAS = (0.5, 0.25, 0.1, 0.03, 0.01, 0.002)
@@ -141,7 +150,8 @@ def function_names(riccati: str = "unrolled") -> Dict[str, str]:
     ``unrolled``: ``backward`` is one generated function (expansion and
     recursion unrolled into scalar code).  ``loops``: the library holds the
     stage expansions (``expand``) and the recursion is the hand-written loops
-    of ``riccati.c`` (:class:`LoopBackward`), compiled into the same library.
+    of ``riccati.c`` (:class:`~.riccati.LoopBackward`), compiled into the same
+    library.
     """
     first = {"unrolled": ("backward", "altro_backward"),
              "loops": ("expand", "altro_expand")}[riccati]
@@ -500,7 +510,6 @@ class Workspace:
         """
         d = self.data()
         if "expand" in funcs:
-            from .riccati import LoopBackward
             if self.riccati != "loops" or library is None:
                 raise RuntimeError("ALTRO: a loops library needs a loops workspace and the "
                                    "library path")
