@@ -27,10 +27,11 @@ test:
 	bash scripts/test.sh
 
 # SCENARIO=config/scenarios/swarm_eight.yaml flies another scenario (default rod_two_humans);
-# PLANNER_PARAMS=config/planner_swarm.yaml is read after config/planner.yaml (swarm settings)
+# PLANNER_PARAMS=config/planner_swarm.yaml is read after config/planner.yaml (swarm settings);
+# several files ("config/planner_swarm.yaml config/planner_swarm_altro.yaml") are read in order
 demo:
 	bash scripts/demo.sh $(if $(SCENARIO),--scenario $(abspath $(SCENARIO))) \
-	    $(if $(PLANNER_PARAMS),--planner-params $(abspath $(PLANNER_PARAMS)))
+	    $(foreach f,$(PLANNER_PARAMS),--planner-params $(abspath $(f)))
 
 # Not part of CI (minutes per module, see docs/testing.md).
 mutate:

@@ -25,13 +25,10 @@ planner_node:
     # closest two drones 0.16 m at T = 3 against 0.28 m at T = 5 (0.3 m asked).
     # At T = 5 the eight drones of swarm_eight meet in one component where the
     # free drones cross the rods in the middle (docs/scaling.md).
-    # IPOPT only.  altro per component (backend: altro, fallback_backend: ipopt,
-    # decompose_primary_max_agents: 8, its libraries compiled first with
-    # `potgame prebuild`, 400 s for swarm_eight's 14 shapes) cut the solve times
-    # through the nodes (p50 17-32 ms against 39-79; p95 33-148 against 62-153)
-    # but was less safe on 2026-12-25: 2 of 8 flights with contacts, where
-    # altro failed on the 8-drone component and IPOPT then had half of
-    # max_solve_time_s; IPOPT alone: 20 of 21 without contact
-    # (docs/scaling.md, "the evasion per rigid group").
+    # IPOPT only: nothing to compile before a first flight.  altro per
+    # component is config/planner_swarm_altro.yaml (read after this file;
+    # its libraries compiled first with `potgame prebuild`): 2-3x faster
+    # through the nodes (docs/scaling.md, "altro with the backward pass in C
+    # loops").
     backend: ipopt
     fallback_backend: ""

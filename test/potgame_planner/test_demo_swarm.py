@@ -110,3 +110,36 @@ def test_the_swarm_planner_file_is_accepted_and_names_only_planner_fields():
     assert set(params) <= set(PlannerConfig.__dataclass_fields__)
     PlannerConfig.from_dict(params).validate()      # every value is valid
     assert params["decompose"] is True and params["human_model"] == "exogenous"
+
+
+def test_several_planner_params_files_are_read_in_order(tmp_path, monkeypatch):
+    """``--planner-params`` is repeatable, as the node's ``--params-file``: the
+    swarm file, then its altro variant, each after planner.yaml, in order."""
+    cmds = {e: [e] for e in demo.EXE}
+    a, b = tmp_path / "a.yaml", tmp_path / "b.yaml"
+    planner, _ = demo._node_commands(cmds, tmp_path, "s.yaml", tmp_path / "sum.json", 10.0, 1.0,
+                                     {}, {}, planner_params_file=[a, b])
+    files = [planner[i + 1] for i, x in enumerate(planner) if x == "--params-file"]
+    assert files == [str(tmp_path / "planner.yaml"), str(a), str(b)]
+    seen = {}
+    monkeypatch.setattr(demo, "run_demo", lambda *args, **kw: seen.update(kw) or
+                        (_ for _ in ()).throw(demo.DemoError("stop here")))
+    root = SCENARIOS.parent
+    assert demo.main(["--planner-params", str(root / "planner_swarm.yaml"),
+                      "--planner-params", str(root / "planner_swarm_altro.yaml")]) == 1
+    assert seen["planner_params_file"] == [str(root / "planner_swarm.yaml"),
+                                           str(root / "planner_swarm_altro.yaml")]
+
+
+def test_the_swarm_altro_file_names_only_planner_fields_and_layers_validly():
+    from potgame_planner.receding import PlannerConfig
+    import yaml
+    root = SCENARIOS.parent
+    layered = {}
+    for name in ("planner_swarm.yaml", "planner_swarm_altro.yaml"):
+        assert demo.planner_params_problem(root / name) == ""
+        params = yaml.safe_load((root / name).read_text())["planner_node"]["ros__parameters"]
+        assert set(params) <= set(PlannerConfig.__dataclass_fields__)
+        layered.update(params)
+    PlannerConfig.from_dict(layered).validate()
+    assert layered["backend"] == "altro" and layered["decompose"] is True

@@ -36,10 +36,12 @@ Any scenario: ``--scenario FILE`` (``make demo SCENARIO=FILE``) gives every
 node that scenario; the summary, the plot (a colour and a label per drone,
 every rod) and the planner's markers cover all of its drones and rods.
 Planner settings: ``--planner-params FILE`` (``make demo PLANNER_PARAMS=FILE``)
-adds a second ROS parameter file after ``planner.yaml`` (its fields override
+adds a ROS parameter file after ``planner.yaml`` (its fields override
 those, e.g. ``config/planner_swarm.yaml`` for a swarm: ``decompose``,
-``human_model: exogenous``), ``--planner-param NAME=VALUE`` (repeatable) one
-parameter; the command line the log prints shows both.
+``human_model: exogenous``; repeatable, read in order, as the node's
+``--params-file``: ``config/planner_swarm_altro.yaml`` after it),
+``--planner-param NAME=VALUE`` (repeatable) one parameter; the command line
+the log prints shows both.
 
 Output folder: the files of :data:`OUTPUT_FILES` that a previous run left
 there are removed before the run starts, and the log names them ("replacing
@@ -549,12 +551,13 @@ def _node_commands(cmds, config: Path, scenario: str, sim_summary_path: Path,
     ``connect_timeout_s``: wall time the simulator holds t = 0 waiting for the
     planner's setpoint publishers and its two readers of every pose and
     ``/clock`` (the planner and the recorder, :func:`_fly`);
-    ``planner_params_file``: a parameter file read after ``planner.yaml``.
+    ``planner_params_file``: a parameter file, or a list of them, read after
+    ``planner.yaml`` in order (a later file's fields win).
     """
     planner_cmd = cmds["planner_node"] + [
         "--ros-args", "--params-file", str(config / "planner.yaml")]
-    if planner_params_file:
-        planner_cmd += ["--params-file", str(planner_params_file)]
+    for path in _param_files(planner_params_file):
+        planner_cmd += ["--params-file", str(path)]
     planner_cmd += ["-p", "use_sim_time:=true", "-p", f"scenario:={scenario}"]
     for k, v in (planner_params or {}).items():
         planner_cmd += ["-p", f"{k}:={_param_text(v)}"]
@@ -806,10 +809,11 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
         use the install when one is found.
     sim_params, planner_params, guardian_params : dict, optional
         Extra ``-p name:=value`` overrides per node.
-    planner_params_file : path, optional
-        A ROS parameter file for the planner read after ``planner.yaml``
-        (its fields win; ``planner_params`` win over both), e.g.
-        ``config/planner_swarm.yaml``.
+    planner_params_file : path or list of paths, optional
+        ROS parameter files for the planner read after ``planner.yaml``, in
+        order (a later file's fields win; ``planner_params`` win over all),
+        e.g. ``config/planner_swarm.yaml`` then
+        ``config/planner_swarm_altro.yaml``.
     scenario : str, optional
         Scenario file for the nodes (default: their default scenario).
     sim_nice : int
@@ -901,6 +905,15 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
     })
     _write_outputs(summary, world, recorder, out, plot, gif and record, log)
     return summary
+
+
+def _param_files(files) -> list:
+    """``planner_params_file`` as a list: None, one path, or a sequence of paths."""
+    if not files:
+        return []
+    if isinstance(files, (str, os.PathLike)):
+        return [files]
+    return list(files)
 
 
 def planner_params_problem(path) -> str:
@@ -1027,9 +1040,10 @@ def main(argv=None) -> int:
     p.add_argument("--scenario", metavar="FILE",
                    help="scenario YAML every node uses (default: the nodes' default, "
                         "config/scenarios/rod_two_humans.yaml)")
-    p.add_argument("--planner-params", metavar="FILE",
+    p.add_argument("--planner-params", metavar="FILE", action="append",
                    help="ROS parameter file for planner_node read after planner.yaml (e.g. "
-                        "config/planner_swarm.yaml: decompose + exogenous people for swarms)")
+                        "config/planner_swarm.yaml: decompose + exogenous people for swarms); "
+                        "repeatable, read in order, a later file's fields win")
     p.add_argument("--planner-param", metavar="NAME=VALUE", action="append", default=[],
                    help="one planner_node parameter (repeatable; wins over the files)")
     p.add_argument("--hover-start", action="store_true",
@@ -1056,8 +1070,8 @@ def main(argv=None) -> int:
                   file=sys.stderr)
             return 2
         overrides[name.strip()] = value.strip()
-    if args.planner_params is not None:
-        problem = planner_params_problem(args.planner_params)
+    for path in args.planner_params or []:
+        problem = planner_params_problem(path)
         if problem:
             print(f"demo: error: --planner-params: {problem}", file=sys.stderr)
             return 2
@@ -1066,8 +1080,8 @@ def main(argv=None) -> int:
                      real_time_factor=args.rtf, domain_id=args.domain_id,
                      source=True if args.source else None, from_floor=not args.hover_start,
                      scenario=args.scenario, planner_params=overrides or None,
-                     planner_params_file=None if args.planner_params is None
-                     else str(Path(args.planner_params).resolve()))
+                     planner_params_file=[str(Path(f).resolve())
+                                          for f in args.planner_params or []])
     except DemoError as e:
         print(f"demo: error: {e}", file=sys.stderr)
         return 1
