@@ -173,7 +173,7 @@ def _run(job: dict, root: Path) -> dict:
     from .codegen import _build
     from .ilqr import build_functions, function_names
     t0 = time.perf_counter()
-    riccati = job.get("riccati", "unrolled")
+    riccati = job["riccati"]
     stage = {n: ca.Function.deserialize(s) for n, s in job["stage"].items()}
     funcs = build_functions(StageProblem(stage, job["horizon"]), riccati)
     names = {role: f.name() for role, f in funcs.items()}

@@ -7,10 +7,12 @@ The library is cached on disk under a key that hashes the *stage* functions
 of :class:`~potgame_planner.altro.problem.AltroProblem` (dynamics, costs,
 constraint rows: everything the structure puts into the code), the horizon,
 the source of :mod:`~potgame_planner.altro.ilqr` (which turns the stage
-functions into the horizon functions), the CasADi version and the compiler
+functions into the horizon functions), the backward pass's variant (with
+``loops``, the source of ``riccati.c``, compiled into the same library; see
+:mod:`~potgame_planner.altro.riccati`), the CasADi version and the compiler
 flags.  The stage functions are cheap to build; the horizon functions are not
 (16 drones: minutes of symbolic work), so a cached structure is loaded
-without building them, by name (:data:`FUNCTION_NAMES`).
+without building them, by name (:func:`~.ilqr.function_names`).
 
 Building happens in a child process (:mod:`~potgame_planner.altro.build`):
 ``mode="auto"`` waits for it, ``mode="background"`` returns at once with the
@@ -92,10 +94,6 @@ def host_cpu() -> str:
         f"{platform.machine()} {platform.processor()}"
 
 
-#: The horizon functions of an ``unrolled`` library (:func:`~.ilqr.build_functions`), by
-#: role; :func:`~.ilqr.function_names` gives them for either Riccati variant.
-FUNCTION_NAMES = {"backward": "altro_backward", "forward": "altro_forward",
-                  "constraints": "altro_constraints", "adjoint": "altro_adjoint"}
 #: The :class:`~.problem.AltroProblem` functions the horizon functions are built from.
 STAGE_FUNCTIONS = ("f", "stage_cost", "term_cost", "stage_con", "term_con")
 #: Options of :class:`casadi.CodeGenerator` (part of every key).

@@ -29,7 +29,9 @@ SOURCE = Path(__file__).with_name("riccati.c")
 #: Measured on the circle swap (unicycles, T = 50; docs/benchmarks.md): unrolled
 #: is faster at 2 unicycles (4 inputs), the two tie at 4-6 (8-12 inputs), loops
 #: wins from 8 (16 inputs: 0.45 against 0.53 ms per iteration; 16 unicycles 2.2
-#: against 5.6 ms).
+#: against 5.6 ms); checked on other problems: the rod pair with two people (16
+#: inputs, T = 5: mean 0.57 against 0.62 ms per solve) and swarm_eight's
+#: 8-drone component (48 inputs: p50 2.6 against 7.1 ms).
 LOOPS_FROM_NU = 16
 
 
