@@ -122,3 +122,7 @@ planner_node:
     # solved by fallback_backend alone, with the whole max_solve_time_s
     # (0 = no limit; for altro in swarms, config/planner_swarm.yaml).
     decompose_primary_max_agents: 0
+    # With decompose: build every group shape's OCPs (both backends) before the
+    # first plan, not in the first cycle that meets the shape (that cycle is
+    # late); costs start-up time (config/planner_swarm_altro.yaml turns it on).
+    decompose_build_shapes: false

@@ -22,3 +22,6 @@ planner_node:
     fallback_backend: ipopt
     # components of more drones than this go to IPOPT alone with the whole cap
     decompose_primary_max_agents: 8
+    # every group shape's OCPs (altro's and IPOPT's) before the first plan:
+    # a shape met for the first time in flight made its cycle 0.1-0.5 s late
+    decompose_build_shapes: true

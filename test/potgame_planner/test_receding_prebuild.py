@@ -78,3 +78,28 @@ def test_bad_prebuild_input_is_one_line_naming_it(args, message):
     assert out.returncode == 2, out.stderr
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], out.stderr
+
+
+def test_the_planner_builds_every_shape_with_its_fallback_before_the_first_plan():
+    """``decompose_build_shapes``: the solver is ready with every shape's OCP of
+    both backends (IPOPT first, altro in the VM as fallback: no compiler
+    needed), so no cycle builds one; without it only the start's groups are
+    built. Needs ``decompose``."""
+    from potgame_planner.receding.solver import LocalSolver
+    spec = load_scenario(SWARM)
+    base = dict(backend="ipopt", fallback_backend="altro", decompose=True,
+                human_model="exogenous", certify=False, decompose_primary_max_agents=4)
+    counts = {}
+    for on in (False, True):
+        cfg = PlannerConfig(**base, decompose_build_shapes=on)
+        problem = build_problem(spec, cfg)
+        for s in (problem.settings, problem.fallback_settings, problem.large_settings):
+            s.altro_codegen = "off"
+        solver = LocalSolver(problem, cfg)
+        c = solver.components
+        counts[on] = (c.primary.built, c.fallback.built, c.large.built)
+    small = group_shapes(DRONES, RODS, limit=4)
+    assert counts[True] == (len(small), len(small), 14 - len(small))   # >4 drones: IPOPT
+    assert sum(counts[False]) < 14 and counts[False][1] == 0
+    with pytest.raises(PlannerConfigError, match="decompose_build_shapes"):
+        PlannerConfig(decompose_build_shapes=True).validate()

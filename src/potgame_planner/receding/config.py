@@ -353,6 +353,17 @@ class PlannerConfig:
         compiles a library of its own, in the background while IPOPT plans
         (seconds for 1-4 drones, 80 s for swarm_eight's eight, no reasonable
         time for sixteen), and a build queued behind a huge one waits for it.
+    decompose_build_shapes : bool
+        With ``decompose``: at start, build the component OCPs of every group
+        shape (``potgame prebuild``'s shapes, of any size: the larger ones
+        than ``decompose_primary_max_agents`` with the fallback backend
+        they are solved with; the others with both backends) before the
+        first plan.  Otherwise a shape's OCP is built in the
+        first cycle that meets it: with altro's libraries cached that is
+        still 0.1-0.5 s (the symbolic problem, the IPOPT stand-in and
+        fallback), so that cycle is late.  Costs start-up time (measured
+        in docs/scaling.md); the libraries themselves come from the cache
+        (``potgame prebuild``) or compile in the background as usual.
     """
 
     scenario: str = field(default="", metadata=_doc(
@@ -498,6 +509,9 @@ class PlannerConfig:
     decompose_primary_max_agents: int = field(default=0, metadata=_doc(
         "decompose: components of more agents than this are solved by fallback_backend "
         "alone (0 = no limit)", "integer"))
+    decompose_build_shapes: bool = field(default=False, metadata=_doc(
+        "decompose: build every group shape's component OCPs (both backends) before "
+        "the first plan, not in the cycle a shape first appears", "bool"))
 
     # ------------------------------------------------------------ loading
     @classmethod
@@ -547,6 +561,10 @@ class PlannerConfig:
             v = getattr(self, name)
             if len(set(v)) != len(v):
                 raise PlannerConfigError(f"{prefix}{name}", f"names an agent twice: {v!r}")
+        if self.decompose_build_shapes and not self.decompose:
+            raise PlannerConfigError(f"{prefix}decompose_build_shapes",
+                                     "needs decompose: true (shapes are the components' "
+                                     "groups)")
         if self.decompose_primary_max_agents and not (
                 self.decompose and self.fallback_backend
                 and self.fallback_backend != self.backend):
@@ -557,6 +575,8 @@ class PlannerConfig:
 
 
 _E = PlannerConfigError
+#: A ROS 2 integer parameter is int64: the largest value one can hold.
+INT64_MAX = 2 ** 63 - 1
 
 
 def _names(name: str, value, error=_E) -> list:
@@ -570,7 +590,8 @@ def _names(name: str, value, error=_E) -> list:
 _KINDS = {
     "string": lambda n, v: check.text(n, v, error=_E),
     "bool": lambda n, v: check.boolean(n, v, error=_E),
-    "integer": lambda n, v: check.integer(n, v, error=_E),
+    "integer": lambda n, v: check.integer(n, v, minimum=-INT64_MAX - 1, maximum=INT64_MAX,
+                                          error=_E),
     "double": lambda n, v: check.number(n, v, error=_E),
     "string_array": _names,
     "double_array": lambda n, v: check.vector(n, v, error=_E),
@@ -628,9 +649,11 @@ _RULES = {
     # each disc is a constraint row per drone, person and step
     "human_lookahead_points": lambda n, v: check.integer(n, v, minimum=1, maximum=100,
                                                         error=_E),
-    "max_iter": lambda n, v: check.integer(n, v, minimum=0, error=_E),
-    "horizon_steps": lambda n, v: check.integer(n, v, minimum=0, error=_E),
-    "decompose_primary_max_agents": lambda n, v: check.integer(n, v, minimum=0, error=_E),
+    "max_iter": lambda n, v: check.integer(n, v, minimum=0, maximum=INT64_MAX, error=_E),
+    # 1000 steps: a 100-s horizon at the 0.1-s step, far past any use
+    "horizon_steps": lambda n, v: check.integer(n, v, minimum=0, maximum=1000, error=_E),
+    "decompose_primary_max_agents": lambda n, v: check.integer(n, v, minimum=0,
+                                                              maximum=INT64_MAX, error=_E),
     "backend": _backend,
     "fallback_backend": _backend,
     "command": _one_of(COMMANDS),

@@ -93,9 +93,13 @@ def prebuild(spec: ScenarioSpec, config: PlannerConfig,
 
 
 def build_shapes(solver: ComponentSolver, problem, limit: int = 0,
-                 log: Optional[Callable[[str], None]] = None) -> List[dict]:
+                 log: Optional[Callable[[str], None]] = None,
+                 with_fallback: bool = False) -> List[dict]:
     """:func:`prebuild` into ``solver`` (a :class:`ComponentSolver` of ``problem``):
-    the OCP of one group per shape of :func:`group_shapes` (``limit`` drones at most)."""
+    the OCP of one group per shape of :func:`group_shapes` (``limit`` drones at most);
+    ``with_fallback``: also each shape's fallback-backend OCP (what a failed
+    first attempt is solved again with; the planner's
+    ``decompose_build_shapes``)."""
     rods = [r.drones for r in problem.spec.rods]
     shapes = group_shapes(problem.drones, rods, limit)
     out = []
@@ -103,7 +107,10 @@ def build_shapes(solver: ComponentSolver, problem, limit: int = 0,
         comp = solver.primary.with_every_guest(Component(agents, (), ()), problem.humans)
         t0 = time.perf_counter()
         built = solver.built
-        view = solver.first_ocps(comp).component_ocp(comp)
+        first = solver.first_ocps(comp)
+        view = first.component_ocp(comp)
+        if with_fallback and solver.fallback is not None and first is solver.primary:
+            solver.fallback.component_ocp(comp)
         seconds = time.perf_counter() - t0
         backend = view.ocp.backend
         path = getattr(backend, "path", view.settings.backend)

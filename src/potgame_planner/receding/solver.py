@@ -347,6 +347,9 @@ class LocalSolver:
         if self.components is not None:
             # the start's groups now, not inside the first (time-limited) solves
             self.components.prebuild(problem.spec.x0)
+            if config.decompose_build_shapes:       # and every other group shape
+                from .prebuild import build_shapes
+                build_shapes(self.components, problem, with_fallback=True)
         self.ocp = None if config.decompose else PotentialOCP(problem.game, problem.settings)
         self.fallback_ocp = (PotentialOCP(problem.game, problem.fallback_settings)
                              if problem.fallback_settings is not None and not config.decompose
