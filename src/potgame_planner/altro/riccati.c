@@ -40,6 +40,32 @@ long potgame_riccati_work(int nx, int nu) {
   return 4L * nx * nx + 3L * nx * nu + 2L * nx + 2L * nu * nu + 4L * nu;
 }
 
+/* out = g + S' v: S (n x ncol) as sparse columns (nz, colind, row), v (n), out (ncol) */
+static void add_sparse_transpose_times(const double *g, const double *nz, const int *colind,
+                                       const int *row, int ncol, const double *v,
+                                       double *out) {
+  int j, p;
+  for (j = 0; j < ncol; ++j) {
+    double s = g[j];
+    for (p = colind[j]; p < colind[j + 1]; ++p) s += nz[p] * v[row[p]];
+    out[j] = s;
+  }
+}
+
+/* out += D S: D (m x n) dense, S (n x ncol) as sparse columns, out (m x ncol); each
+ * output column is a sum of D's columns (contiguous axpys) */
+static void add_dense_times_sparse(const double *D, int m, const double *nz,
+                                   const int *colind, const int *row, int ncol, double *out) {
+  int i, j, p;
+  for (j = 0; j < ncol; ++j) {
+    double *o = out + (long)j * m;
+    for (p = colind[j]; p < colind[j + 1]; ++p) {
+      const double a = nz[p], *c = D + (long)row[p] * m;
+      for (i = 0; i < m; ++i) o[i] += a * c[i];
+    }
+  }
+}
+
 /* Inputs: anz (nnzA, T), bnz (nnzB, T), gx (nx, T), gu (nu, T), hxx (nx, nx T),
  * huu (nu, nu T), hxu (nx, nu T) = Hux', gT (nx), hT (nx, nx), rho.
  * Outputs: L (nu, nu T), Y (nu, nx T), y (nu, T), dV (2), pmin (1).
@@ -69,33 +95,15 @@ int potgame_riccati(const potgame_riccati_dims *dm, const double *anz, const dou
     double *L = Lout + (long)k * nu * nu, *Y = Yout + (long)k * nu * nx, *y = yout + k * nu;
 
     /* Qx = gx + A' v, Qu = gu + B' v */
-    for (j = 0; j < nx; ++j) {
-      double s = gx[(long)k * nx + j];
-      for (p = dm->a_colind[j]; p < dm->a_colind[j + 1]; ++p) s += A[p] * v[dm->a_row[p]];
-      Qx[j] = s;
-    }
-    for (j = 0; j < nu; ++j) {
-      double s = gu[(long)k * nu + j];
-      for (p = dm->b_colind[j]; p < dm->b_colind[j + 1]; ++p) s += B[p] * v[dm->b_row[p]];
-      Qu[j] = s;
-    }
-    /* VA = V A, VB = V B: columns as sums of V's columns (contiguous axpys) */
+    add_sparse_transpose_times(gx + (long)k * nx, A, dm->a_colind, dm->a_row, nx, v, Qx);
+    add_sparse_transpose_times(gu + (long)k * nu, B, dm->b_colind, dm->b_row, nu, v, Qu);
+    /* VA = V A, VB = V B */
     memset(VA, 0, sizeof(double) * nx * nx);
-    for (j = 0; j < nx; ++j)
-      for (p = dm->a_colind[j]; p < dm->a_colind[j + 1]; ++p) {
-        const double a = A[p], *Vc = V + (long)dm->a_row[p] * nx;
-        double *o = VA + (long)j * nx;
-        for (i = 0; i < nx; ++i) o[i] += a * Vc[i];
-      }
+    add_dense_times_sparse(V, nx, A, dm->a_colind, dm->a_row, nx, VA);
     memset(VB, 0, sizeof(double) * nx * nu);
-    for (j = 0; j < nu; ++j)
-      for (p = dm->b_colind[j]; p < dm->b_colind[j + 1]; ++p) {
-        const double b = B[p], *Vc = V + (long)dm->b_row[p] * nx;
-        double *o = VB + (long)j * nx;
-        for (i = 0; i < nx; ++i) o[i] += b * Vc[i];
-      }
+    add_dense_times_sparse(V, nx, B, dm->b_colind, dm->b_row, nu, VB);
     /* Qxx = Hxx + A' V A = Hxx + (VA)' A and Qux' = Hxu + (VA)' B (V symmetric), as
-     * axpys of the columns of (VA)'; Quu = Huu + (VB)' B likewise.  Qux is kept as
+     * sums of the columns of (VA)'; Quu = Huu + (VB)' B likewise.  Qux is kept as
      * Yt = Qux' (nx x nu): the triangular solve and V's update then run along its
      * contiguous columns. */
     for (j = 0; j < nx; ++j)
@@ -103,24 +111,11 @@ int potgame_riccati(const potgame_riccati_dims *dm, const double *anz, const dou
     for (j = 0; j < nu; ++j)
       for (i = 0; i < nx; ++i) VBt[(long)i * nu + j] = VB[(long)j * nx + i];
     memcpy(Qxx, Hxx, sizeof(double) * nx * nx);
-    for (j = 0; j < nx; ++j) {
-      double *o = Qxx + (long)j * nx;
-      for (p = dm->a_colind[j]; p < dm->a_colind[j + 1]; ++p) {
-        const double a = A[p], *c = VAt + (long)dm->a_row[p] * nx;
-        for (i = 0; i < nx; ++i) o[i] += a * c[i];
-      }
-    }
+    add_dense_times_sparse(VAt, nx, A, dm->a_colind, dm->a_row, nx, Qxx);
     memcpy(Yt, Hxu, sizeof(double) * nx * nu);
+    add_dense_times_sparse(VAt, nx, B, dm->b_colind, dm->b_row, nu, Yt);
     memcpy(Quu, Huu, sizeof(double) * nu * nu);
-    for (j = 0; j < nu; ++j) {
-      double *o = Yt + (long)j * nx, *q = Quu + (long)j * nu;
-      for (p = dm->b_colind[j]; p < dm->b_colind[j + 1]; ++p) {
-        const double b = B[p], *c = VAt + (long)dm->b_row[p] * nx;
-        const double *cb = VBt + (long)dm->b_row[p] * nu;
-        for (i = 0; i < nx; ++i) o[i] += b * c[i];
-        for (i = 0; i < nu; ++i) q[i] += b * cb[i];
-      }
-    }
+    add_dense_times_sparse(VBt, nu, B, dm->b_colind, dm->b_row, nu, Quu);
     for (j = 0; j < nu; ++j)
       for (i = 0; i < j; ++i) {
         const double s = 0.5 * (Quu[(long)j * nu + i] + Quu[(long)i * nu + j]);
