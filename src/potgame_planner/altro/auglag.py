@@ -41,8 +41,7 @@ from typing import Mapping
 import numpy as np
 
 from ..backends import Guess, Instance, IpoptBackend, Result
-from .codegen import compile_functions, find_compiler, finish, log
-from .riccati import choose as choose_riccati
+from .codegen import compile_functions, finish, log
 from .ilqr import Workspace, ilqr
 from .problem import AltroProblem
 from .projection import project
@@ -112,11 +111,10 @@ class AltroSolver:
         self.ocp = ocp
         self.settings = s = ocp.settings
         self.prob = prob = AltroProblem(ocp)
-        riccati = choose_riccati(s.altro_riccati, prob.nu,
-                                 s.altro_codegen != "off" and find_compiler() is not None)
-        self.ws = Workspace(prob, riccati)
         funcs, self.codegen, self._job = compile_functions(prob, s.altro_codegen,
-                                                           s.altro_cache_dir or None, riccati)
+                                                           s.altro_cache_dir or None,
+                                                           s.altro_riccati)
+        self.ws = Workspace(prob, self.codegen["riccati"])
         self._standin = None
         if funcs is not None:
             self._use(funcs)

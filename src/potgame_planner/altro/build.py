@@ -41,14 +41,10 @@ from typing import Dict, Optional
 
 import casadi as ca
 
+from . import riccati as loops
+
 #: Niceness added to the build process (the planner's solves come first).
 BUILD_NICE = 5
-
-
-def riccati_source() -> Path:
-    """The C recursion a ``loops`` library is compiled with (the one its key hashed)."""
-    from . import riccati
-    return riccati.SOURCE
 
 
 class StageProblem:
@@ -98,7 +94,8 @@ class BuildJob:
         self._dir = Path(tempfile.mkdtemp(prefix="build_", dir=root))
         job = {"stage": {n: f.serialize() for n, f in stage.items()}, "horizon": int(horizon),
                "root": str(root), "cc": cc, "riccati": riccati,
-               "sources": [str(riccati_source())] if riccati == "loops" else [],
+               # the C file the key hashed (read when the job is made)
+               "sources": [str(loops.SOURCE)] if riccati == "loops" else [],
                "candidates": [[list(flags), key] for flags, key in candidates]}
         (self._dir / "job.json").write_text(json.dumps(job))
         # the child imports this package from where the parent found it

@@ -173,9 +173,10 @@ def compile_functions(prob, mode: str = "auto", cache_dir: str | os.PathLike | N
         structure's build is started and not waited for; ``off``: VM.
     cache_dir : path, optional
         Cache directory (default :func:`default_cache_dir`).
-    riccati : {"unrolled", "loops"}
-        The backward pass's variant when compiled (:mod:`~.riccati`); the
-        virtual machine always runs ``unrolled``.
+    riccati : {"auto", "unrolled", "loops"}
+        ``SolverSettings.altro_riccati``: the backward pass's variant when
+        compiled, chosen here (:func:`~.riccati.choose`); the virtual
+        machine always runs ``unrolled``.
 
     Returns
     -------
@@ -191,12 +192,14 @@ def compile_functions(prob, mode: str = "auto", cache_dir: str | os.PathLike | N
         The running build (``background`` only); pass its result to
         :func:`finish`.
     """
+    from .riccati import choose
+    cc = None if mode == "off" else find_compiler()
+    riccati = choose(riccati, prob.nu, compiled=cc is not None)
     info = {"compiled": False, "path": None, "cached": False, "compile_time_s": 0.0,
-            "reason": "", "flags": "", "riccati": "unrolled"}
+            "reason": "", "flags": "", "riccati": riccati}
     if mode == "off":
         info["reason"] = "altro_codegen is off"
         return _vm(prob), info, None
-    cc = find_compiler()
     if cc is None:
         info["reason"] = "no C compiler found (gcc/cc)"
         if not _warned["no_compiler"]:
@@ -206,7 +209,6 @@ def compile_functions(prob, mode: str = "auto", cache_dir: str | os.PathLike | N
         return _vm(prob), info, None
     root = Path(cache_dir) if cache_dir else default_cache_dir()
     stage = stage_functions(prob)
-    info["riccati"] = riccati
     body = _serialized(stage, prob.T, riccati)     # serialise once for both keys
     candidates = [(flags, _key(body, flags)) for flags in (CFLAGS, PORTABLE_CFLAGS)]
     # a cached library of any candidate first (a compiler that rejects the

@@ -516,7 +516,7 @@ class Workspace:
             expand = Bound(funcs["expand"], [self.X, self.U] + d,
                            [self.gx, self.gu, self.Hxx, self.Huu, self.Hxu, self.Anz,
                             self.Bnz, self.gT, self.HT])
-            backward = LoopBackward(expand, library, self, self.patterns)
+            backward = LoopBackward(expand, library, self)
         else:
             backward = Bound(funcs["backward"], [self.X, self.U] + d + [self.rho],
                              [self.L, self.Y, self.y, self.dV, self.pmin])

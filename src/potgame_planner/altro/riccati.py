@@ -79,12 +79,11 @@ class LoopBackward:
     library : str or Path
         The compiled library holding ``potgame_riccati``.
     ws : Workspace
-        With the expansion arrays (``Workspace(prob, riccati="loops")``).
-    patterns : (Sparsity, Sparsity)
-        ``A`` and ``B``'s patterns (:func:`~.ilqr.jacobian_patterns`).
+        With the expansion arrays and ``A``'s and ``B``'s patterns
+        (``Workspace(prob, riccati="loops")``).
     """
 
-    def __init__(self, expand, library, ws, patterns):
+    def __init__(self, expand, library, ws):
         lib = ctypes.CDLL(str(library))
         if not hasattr(lib, "potgame_riccati"):
             raise RuntimeError(f"ALTRO: {library} has no potgame_riccati (not a loops "
@@ -96,7 +95,7 @@ class LoopBackward:
         self._lib = lib
         self.expand = expand
         nx, nu = ws.X.shape[0], ws.U.shape[0]
-        pa, pb = patterns
+        pa, pb = ws.patterns
         self._ints = [np.ascontiguousarray(a, dtype=np.intc) for a in
                       (pa.colind(), pa.row(), pb.colind(), pb.row())]
         if ws.Anz.shape[0] != pa.nnz() or ws.Bnz.shape[0] != pb.nnz():
