@@ -46,8 +46,7 @@ def read_params_file(path) -> dict:
     except YamlFileError as e:
         raise PlannerConfigError(str(path), str(e)) from None
     node = data.get("planner_node") if isinstance(data, dict) else None
-    params = (node or {}).get("ros__parameters") if isinstance(node, (dict, type(None))) \
-        else None
+    params = node.get("ros__parameters") if isinstance(node, dict) else None
     if not isinstance(params, dict):
         raise PlannerConfigError(str(path), "expected planner_node.ros__parameters, a "
                                             "mapping of parameters")
