@@ -32,22 +32,23 @@ DRONES = [f"cf{i}" for i in range(1, 9)]
 # machine.  Before the evasion per rigid group (2026-12-25) the flight itself
 # was: 17 of 18 flights crashed that morning, people walking into drones that
 # one common evasion velocity could not take out of four lanes (docs/
-# scaling.md, "the evasion per rigid group"); since, 30 of 30 arrived, 28
-# without contact (IPOPT, these settings: 18 of 18; with CI, 20 of 21).
+# scaling.md, "the evasion per rigid group"); since, every measured flight
+# arrived (IPOPT, these settings: 27 of 28 without contact, CI runs included).
 # The deadline share: IPOPT 3-82 % of the cycles late; altro with its
-# libraries compiled (`potgame prebuild`) 1-33 %.  Not strict: the summary
-# shows XFAIL / XPASS.
+# libraries compiled (`potgame prebuild`, config/planner_swarm_altro.yaml)
+# 0-9 % with its backward pass in C loops (1-33 % before).  Not strict: the
+# summary shows XFAIL / XPASS.
 KNOWN_SWARM_FAILURE = pytest.mark.xfail(
     strict=False, reason="issue 10: swarm_eight through the nodes on 2 cores keeps its period "
                          "in some flights only (IPOPT: 3-82 % of the cycles late, "
                          "2026-12-25)")
 
 
-# Contact is rarer since the evasion per group, not gone: of 21 IPOPT flights
-# of 2026-12-25 (18 measured, 3 in fresh-clone CI runs) all arrived and one
+# Contact is rarer since the evasion per group, not gone: of 28 IPOPT flights
+# of 2026-12-25 (21 measured, 7 in fresh-clone CI runs) all arrived and one
 # touched a person (CI at 526ab71: cf8-h2 at 9.2 s, 57 % of the cycles late).
 KNOWN_SWARM_CONTACT = pytest.mark.xfail(
-    strict=False, reason="issue 10: swarm_eight through the nodes on 2 cores: 1 of 21 flights "
+    strict=False, reason="issue 10: swarm_eight through the nodes on 2 cores: 1 of 28 flights "
                          "touched a person (2026-12-25, IPOPT, evasion per group)")
 
 
