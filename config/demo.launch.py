@@ -16,8 +16,10 @@ drone's setpoint stream from its first message on); the simulator starts
 later (usually enough for the planner to build its OCP; the very first start
 on a machine also compiles the altro backend, ~12 s) and then holds its
 clock at 0 until every drone's setpoint topic has a publisher
-(``start_when_connected`` in sim.yaml), so neither the build nor DDS
-discovery time is simulated.  ``human_start_delay``
+(``start_when_connected`` in sim.yaml) and every drone's high-level
+services have their two clients, the planner's and the guardian's
+(``start_service_clients``), so neither the build nor DDS discovery time is
+simulated.  ``human_start_delay``
 lets the humans stand still for that many seconds of sim time (default 0:
 they walk from t = 0, as the scenario says).  When the simulator exits (the drones arrived, a crash, or its
 timeout) the whole launch shuts down.
@@ -73,7 +75,10 @@ def generate_launch_description():
                      'real_time_factor': ParameterValue(LaunchConfiguration('real_time_factor'),
                                                         value_type=float),
                      'human_start_delay_s': ParameterValue(
-                         LaunchConfiguration('human_start_delay'), value_type=float)}])
+                         LaunchConfiguration('human_start_delay'), value_type=float),
+                     # the planner's and the guardian's high-level clients matched
+                     # before the clock starts (sim_node's start_service_clients)
+                     'start_service_clients': 2}])
 
     guardian = Node(
         package=PACKAGE, executable='guardian_node', name='guardian_node', output='screen',

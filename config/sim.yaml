@@ -36,6 +36,9 @@ sim_node:
     # ... and until every pose topic and /clock has this many matched
     # subscriptions (0 = do not wait; the demo runner sets 2: planner + recorder).
     start_subscribers: 0
+    # ... and until every drone's high-level services have this many clients
+    # (0 = do not wait; the demo runner sets 2: planner + guardian).
+    start_service_clients: 0
     connect_timeout_s: 30.0
     human_speed_mps: 1.0        # all humans (<= 1.5); per human: humans.<name>.speed_mps
     human_start_delay_s: 0.0    # humans wait this long before walking

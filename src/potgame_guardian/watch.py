@@ -2,13 +2,19 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
-from typing import Dict, List, Optional
+from typing import Dict, List, Optional, Tuple
 
 from potgame_shared import fields as F
 
 ACTIONS = ("hold", "land")
 FIRMWARE_CUTOFF_S = 2.0
 """Crazyflie firmware: motors stop 2 s after the last streamed setpoint."""
+STALL_PERIODS = 3
+"""A check more than this many check periods after the previous one follows a stall
+of the guardian itself (:class:`SilenceWatch`)."""
+SETTLE_S = 0.1
+"""After such a stall, nothing is decided for this long (s): the messages queued
+meanwhile arrive first (measured within 5 ms; 0.1 s is two setpoint periods at 20 Hz)."""
 
 
 class GuardianConfigError(F.FieldError):
@@ -100,21 +106,46 @@ class SilenceWatch:
     so each silence is acted on once.  A new setpoint re-arms the drone (a
     restarted planner takes over again).
 
+    The caller's own stalls: the times given to :meth:`saw_setpoint` are
+    when the caller *processed* a message, not when it arrived.  After the
+    caller itself stood still, every stream looks silent although setpoints
+    are on their way.  Measured in ``guardian_node`` (2-core machine, the
+    ROS replay flights): while the simulator's service endpoints matched its
+    clients, the executor blocked in DDS's wait for 0.30-0.35 s, and so did
+    the delivery of the setpoints that came meanwhile; the first checks
+    after it ran before they arrived (one 2.5 ms later still saw a 0.325 s
+    silence) and handed a streaming drone over.  So with ``check_period_s``
+    a check that comes more than :data:`STALL_PERIODS` periods after the
+    previous one starts a settling time of :data:`SETTLE_S` in which
+    nothing is decided (the stall is recorded in :attr:`stalls`).  A
+    stream that really stopped is handed over at most ``SETTLE_S`` later;
+    a caller that is late at every check still decides at every other one.
+
     Parameters
     ----------
     drones : list of str
     silence_timeout_s, heartbeat_timeout_s : float
         See :class:`GuardianConfig` (``heartbeat_timeout_s = 0``: not watched).
+    check_period_s : float, optional
+        The period (s) at which :meth:`due` is called; None = every call
+        decides (no stall detection).
     """
 
-    def __init__(self, drones, silence_timeout_s: float, heartbeat_timeout_s: float = 0.0):
+    def __init__(self, drones, silence_timeout_s: float, heartbeat_timeout_s: float = 0.0,
+                 check_period_s: Optional[float] = None):
         self.drones = list(drones)
         self.silence_timeout_s = float(silence_timeout_s)
         self.heartbeat_timeout_s = float(heartbeat_timeout_s)
+        self.check_period_s = None if check_period_s is None else float(check_period_s)
         self.last_setpoint: Dict[str, Optional[float]] = {d: None for d in self.drones}
         self.armed: Dict[str, bool] = {d: False for d in self.drones}
         self.last_heartbeat: Optional[float] = None
+        self.stalls: List[Tuple[float, float]] = []
+        """``(t, gap_s)`` of each skipped check: its time and the gap before it (s)."""
         self._heartbeat_acted = False
+        self._last_check: Optional[float] = None
+        self._settle_until = float("-inf")
+        self._skipped_last = False
 
     def saw_setpoint(self, drone: str, t: float) -> None:
         """A setpoint for ``drone`` was seen at time ``t`` (s)."""
@@ -138,7 +169,13 @@ class SilenceWatch:
             self.armed[drone] = False
 
     def due(self, t: float) -> Dict[str, str]:
-        """Drones to hand over at time ``t``, each with the reason; disarms them."""
+        """Drones to hand over at time ``t``, each with the reason; disarms them.
+
+        Empty within :data:`SETTLE_S` after a stall of the caller (recorded
+        in :attr:`stalls`; see the class docstring).
+        """
+        if self._stalled_before(t):
+            return {}
         out = {}
         # one hand-over per heartbeat silence, even if setpoints keep re-arming drones
         heart_silent = (self.heartbeat_timeout_s > 0 and self.last_heartbeat is not None
@@ -157,3 +194,14 @@ class SilenceWatch:
         if heart_silent:
             self._heartbeat_acted = True
         return out
+
+    def _stalled_before(self, t: float) -> bool:
+        """This check lies within :data:`SETTLE_S` after a stall of the caller."""
+        gap = None if self._last_check is None else t - self._last_check
+        self._last_check = t
+        if (self.check_period_s is not None and gap is not None
+                and gap > STALL_PERIODS * self.check_period_s and not self._skipped_last):
+            self.stalls.append((t, gap))
+            self._settle_until = t + SETTLE_S
+        self._skipped_last = t < self._settle_until
+        return self._skipped_last

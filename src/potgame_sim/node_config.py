@@ -76,6 +76,14 @@ class SimNodeConfig:
         clock starts: a DDS reader that matches later can block a publisher
         for a moment (measured in the planner: one ``publish`` of 0.33 s,
         docs/scaling.md).
+    start_service_clients : int
+        ``start_when_connected``: also hold until every high-level service of
+        every drone has at least this many clients (e.g. 2: the planner and
+        the guardian); 0 = do not wait.  A client that matches a service in
+        flight can stall: measured in ``guardian_node``, the delivery of
+        setpoints stopped for 0.3 s while the simulator's service endpoints
+        matched its clients (it handed streaming drones over), and before
+        that match it could not hand a drone over at all.
     connect_timeout_s : float
         ``start_when_connected``: wall seconds to wait for them; then exit 1.
     human_speed_mps : float
@@ -145,9 +153,12 @@ class SimNodeConfig:
     start_subscribers: int = _param(
         0, "start_when_connected: also hold until every pose topic and /clock has at least "
            "this many matched subscriptions (0 = do not wait for subscribers)", minimum=0)
+    start_service_clients: int = _param(
+        0, "start_when_connected: also hold until every drone's high-level services have "
+           "at least this many clients (0 = do not wait for clients)", minimum=0)
     connect_timeout_s: float = _param(
         30.0, "start_when_connected: wall seconds to wait for the setpoint publishers "
-              "(and start_subscribers); then exit 1", above=0)
+              "(and start_subscribers, start_service_clients); then exit 1", above=0)
     human_speed_mps: float = _param(
         HumanConfig.speed_mps,
         "walking speed of every human (<= 1.5); humans.<name>.speed_mps overrides",

@@ -1,7 +1,7 @@
 """The guardian's decision: hand a drone over once per silence, never before it streamed."""
 import pytest
 
-from potgame_guardian import GuardianConfig, SilenceWatch
+from potgame_guardian import GuardianConfig, SilenceWatch, watch
 from potgame_guardian.watch import GuardianConfigError
 
 
@@ -43,6 +43,56 @@ def test_heartbeat_silence_hands_over_streaming_drones_once():
     w.saw_heartbeat(t + 0.1)
     w.saw_setpoint("cf1", t + 0.1)
     assert w.due(t + 0.15) == {}
+
+
+def _stalled_guardian(check_period_s):
+    """A setpoint every 0.1 s, checks at 50 Hz; the guardian stands still 0.34 s (no check, no
+    message taken) while the planner streams on; the message queued meanwhile is taken
+    just after the first check that follows (rclpy runs timers first).  Returns the
+    hand-overs of every check."""
+    w = SilenceWatch(["cf1"], silence_timeout_s=0.3, heartbeat_timeout_s=1.0,
+                     check_period_s=check_period_s)
+    due, t = [], 0.0
+    while t < 1.0 - 1e-9:                           # running normally
+        if round(t / 0.02) % 5 == 0:
+            w.saw_setpoint("cf1", t)
+            w.saw_heartbeat(t)
+        due.append(w.due(t))
+        t = round(t + 0.02, 4)
+    # the first checks after the stall, before the setpoint sent meanwhile arrives
+    due += [w.due(1.34), w.due(1.3425)]           # (measured: 2.5 ms apart)
+    w.saw_setpoint("cf1", 1.345)
+    w.saw_heartbeat(1.345)
+    for t in (1.36, 1.38, 1.40, 1.42, 1.44, 1.46):
+        due.append(w.due(t))
+    return w, due
+
+
+def test_a_stall_of_the_guardian_itself_is_no_silence_of_the_stream(monkeypatch):
+    w, due = _stalled_guardian(check_period_s=0.02)
+    assert all(d == {} for d in due), due
+    assert w.stalls == [(1.34, pytest.approx(0.36))]
+    # without stall detection the same sequence hands the streaming drone over
+    _, blind = _stalled_guardian(check_period_s=None)
+    assert [d for d in blind if d] == [{"cf1": "no setpoint for 0.440 s"}]
+    # settling one check only is not enough: the second check still sees the silence
+    monkeypatch.setattr(watch, "SETTLE_S", 0.001)
+    _, one_check = _stalled_guardian(check_period_s=0.02)
+    assert [d for d in one_check if d] == [{"cf1": "no setpoint for 0.443 s"}]
+
+
+def test_a_real_silence_is_handed_over_one_check_after_a_stall():
+    w = SilenceWatch(["cf1"], silence_timeout_s=0.3, check_period_s=0.02)
+    w.saw_setpoint("cf1", 0.0)
+    assert w.due(0.0) == {}
+    assert w.due(0.5) == {}                       # after a stall: decides nothing ...
+    assert w.due(0.52) == {}                      # ... while the queued messages arrive
+    assert set(w.due(0.6)) == {"cf1"}             # none came: handed over
+    # a guardian that is late at every check decides at every other one
+    w.saw_setpoint("cf1", 1.0)
+    assert w.due(1.0) == {}                       # 0.4 s after the last check: settles
+    assert set(w.due(1.4)) == {"cf1"}             # late again: decides
+    assert [t for t, _ in w.stalls] == [0.5, 1.0]
 
 
 def test_heartbeat_watch_can_be_off():

@@ -100,6 +100,10 @@ def test_guardian_hand_overs_in_flight_paused_and_after_the_end():
     assert guardian_summary(records, [], True, 0)["handovers"] == 4
     assert guardian_summary([{"drone": "cf1", "reason": "x"}], clock, True, 0)["handovers"] == 1
     assert guardian_summary([], clock, False, 1)["alive_at_end"] is False
+    # the guardian's own stalls (it settled before judging) are reported, not counted
+    own = guardian_summary([], clock, True, 0, {"stall_count": 2, "longest_stall_s": 0.33})
+    assert (own["own_stalls"], own["longest_own_stall_s"], own["handovers"]) == (2, 0.33, 0)
+    assert g["own_stalls"] == 0 and g["longest_own_stall_s"] is None
 
 
 def _summary(certification, handovers=0):
@@ -117,6 +121,7 @@ def _summary(certification, handovers=0):
 def test_printed_summary_says_what_was_certified():
     text = format_summary(_summary(certification_summary([])))
     assert f"n/a ({NOT_REPORTED})" in text and "0 hand-overs in flight" in text
+    assert "0 stalls of its own (longest n/a s)" in text
     status = [_status(1, 2, 1, 1, 0, _cert(0.2, False, 0.08, "gap too large", 1e-2))]
     text = format_summary(_summary(certification_summary(status), handovers=1))
     assert "50.0 % (1 of 2 adopted plans" in text and "1 x gap too large" in text

@@ -85,6 +85,8 @@ def test_launch_logic_with_recording_stubs(monkeypatch):
     sim_file, sim_overrides = sim.kwargs["parameters"]
     assert Path(sim_file) == REPO / "config" / "sim.yaml" and Path(sim_file).is_file()
     assert {"scenario", "gui", "real_time_factor", "human_start_delay_s"} <= set(sim_overrides)
+    # the clock waits for the high-level clients of both nodes launched before it
+    assert sim_overrides["start_service_clients"] == len(nodes) == 2
     on_exit = next(h for h in handlers if type(h).__name__ == "OnProcessExit")
     assert on_exit.kwargs["target_action"] is sim
     assert any(type(a).__name__ == "EmitEvent" and type(a.kwargs["event"]).__name__ ==

@@ -306,6 +306,53 @@ def test_start_subscribers_met_starts_the_run(ros, tmp_path):
     assert "every pose topic its subscribers" in text and max(clocks) > 0.5
 
 
+def test_start_service_clients_holds_t0_until_every_service_has_its_clients(ros, tmp_path):
+    """``start_service_clients`` 1: setpoint publishers are there, and this test's node
+    is a client of cf1's high-level services but not of cf2's: the run never starts,
+    the error names cf2's services."""
+    from potgame_shared.ros import highlevel as hl
+    node, executor = ros
+    clocks = []
+    _connect(node, clocks, ())
+    hl.HighLevelClient(node, "cf1", "standard")         # the node keeps its clients
+    proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=0.0", "timeout_s:=1.0",
+                                          "connect_timeout_s:=4.0",
+                                          "start_service_clients:=1")
+    try:
+        _spin_until_exit(executor, proc)
+    finally:
+        _stop(proc)
+    text = log.read_text()
+    assert proc.returncode == 1, text
+    summary = json.loads(summary_path.read_text())
+    assert summary["sim_time_s"] == 0.0 and "run started" not in text
+    unserved = ", ".join(hl.service_name("cf2", k) for k in hl.SERVICES)
+    assert summary["result"] == (f"fewer than start_service_clients 1 clients of {unserved} "
+                                 f"within connect_timeout_s 4 s"), summary
+    assert clocks and max(clocks) == 0.0
+
+
+def test_start_service_clients_met_starts_the_run(ros, tmp_path):
+    """The same with clients of both drones' services: it runs."""
+    from potgame_shared.ros import highlevel as hl
+    node, executor = ros
+    clocks = []
+    _connect(node, clocks, ())
+    for d in ("cf1", "cf2"):
+        hl.HighLevelClient(node, d, "standard")
+    proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=0.0", "timeout_s:=1.0",
+                                          "connect_timeout_s:=30.0",
+                                          "start_service_clients:=1")
+    try:
+        _spin_until_exit(executor, proc)
+    finally:
+        _stop(proc)
+    text = log.read_text()
+    assert proc.returncode == 1, text          # no setpoints sent: the sim-time limit
+    assert json.loads(summary_path.read_text())["result"] == "timeout"
+    assert "every high-level service its clients" in text and max(clocks) > 0.5
+
+
 def test_with_setpoint_publishers_the_run_starts_and_time_advances(ros, tmp_path):
     node, executor = ros
     clocks = []

@@ -77,6 +77,7 @@ def _values(**changes):
     ("disturbance.seed", 1.5, "disturbance.seed: expected an integer, got 1.5"),
     ("start_subscribers", -1, "start_subscribers: must be >= 0, got -1"),
     ("start_subscribers", 2.0, "start_subscribers: expected an integer, got 2.0"),
+    ("start_service_clients", -2, "start_service_clients: must be >= 0, got -2"),
     ("disturbance.wind_force_n", [0.0, 1.0], "disturbance.wind_force_n: expected 3 numbers"),
 ])
 def test_bad_parameter_names_itself(name, value, message):

@@ -16,7 +16,14 @@ went silent; for each it calls ``/<cf>/notify_setpoints_stop``
 and holds position) and, with ``action: land``, ``/<cf>/land``.  Each
 hand-over is logged with the silence that caused it and published on
 ``/guardian/status`` (``std_msgs/String`` JSON: ``handovers`` list with
-drone, reason, wall time ``t``, ``silence_s``, service outcomes).
+drone, reason, wall time ``t``, ``silence_s``, service outcomes;
+``stall_count``, ``longest_stall_s`` and ``recent_stalls`` (the last ten,
+each with ``t`` and ``gap_s``): the times this node itself stood still, after
+which it settles before it judges a silence
+(:class:`~potgame_guardian.SilenceWatch`); and
+``services_ready``, per drone, whether the services its hand-over needs
+answer -- logged once when they do).  It is published whenever one of them
+changes.
 
 Transport: like ``planner_node``, the guardian uses Fast DDS's UDPv4 transport
 only (``FASTDDS_BUILTIN_TRANSPORTS=UDPv4`` unless set): a participant killed
@@ -47,6 +54,7 @@ from potgame_shared.ros import highlevel as hl
 from ..watch import GuardianConfig, GuardianConfigError, SilenceWatch
 
 EXIT_OK, EXIT_CONFIG = 0, 2
+_RECENT_STALLS = 10
 _OWN_HANDOVER = ("stopping", "landing", "landed")
 """planner_node lifecycle phases in which it hands the drones over itself."""
 _RELIABLE_1 = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
@@ -71,8 +79,14 @@ class GuardianNode(Node):
         self.config = self._read_config()
         drones = self.config.drones or self._scenario_drones()
         self.watch = SilenceWatch(drones, self.config.silence_timeout_s,
-                                  self.config.heartbeat_timeout_s)
+                                  self.config.heartbeat_timeout_s,
+                                  check_period_s=1.0 / self.config.check_rate_hz)
         self.handovers = []
+        # the commander's services each hand-over needs, per drone: reported once they
+        # answer (the guardian cannot hand a drone over before)
+        self._needed = ["notify_setpoints_stop"] + (["land"] if self.config.action == "land"
+                                                    else [])
+        self.services_ready = {d: False for d in drones}
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         try:
             types = _setpoint_types(self.config.command_interface)
@@ -136,8 +150,23 @@ class GuardianNode(Node):
 
     def _check(self) -> None:
         t = self._t()
+        stalls = len(self.watch.stalls)
         for drone, reason in self.watch.due(t).items():
             self._hand_over(drone, reason, t)
+        if len(self.watch.stalls) > stalls:
+            self.get_logger().warning(
+                f"this node stood still for {self.watch.stalls[-1][1]:.3f} s; the streams' "
+                f"silence is judged at the next check, after the setpoints queued meanwhile",
+                throttle_duration_sec=1.0)
+            self._publish()
+        waiting = [d for d, ok in self.services_ready.items() if not ok]
+        ready = [d for d in waiting
+                 if all(self._hl_clients[d].ready(k) for k in self._needed)]
+        if ready:
+            self.services_ready.update({d: True for d in ready})
+            self.get_logger().info(f"hand-over services ({', '.join(self._needed)}) answer "
+                                   f"for {', '.join(ready)}")
+            self._publish()
 
     def _hand_over(self, drone: str, reason: str, t: float) -> None:
         last = self.watch.last_setpoint[drone]
@@ -170,7 +199,13 @@ class GuardianNode(Node):
         self._publish()
 
     def _publish(self) -> None:
-        self._status_pub.publish(String(data=json.dumps({"handovers": self.handovers})))
+        self._status_pub.publish(String(data=json.dumps({
+            "handovers": self.handovers,
+            "stall_count": len(self.watch.stalls),
+            "longest_stall_s": round(max((g for _, g in self.watch.stalls), default=0.0), 4),
+            "recent_stalls": [{"t": round(t, 4), "gap_s": round(g, 4)}
+                              for t, g in self.watch.stalls[-_RECENT_STALLS:]],
+            "services_ready": self.services_ready})))
 
 
 def main(args=None) -> int:

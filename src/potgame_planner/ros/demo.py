@@ -360,6 +360,15 @@ class _Recorder:
             lists = [g.get("handovers", []) for g in self.guardian if isinstance(g, dict)]
         return max(lists, key=len, default=[])
 
+    @property
+    def guardian_stalls(self) -> dict:
+        """``stall_count`` and ``longest_stall_s`` of the guardian's own stalls (the
+        largest each of its messages reported)."""
+        with self._lock:
+            msgs = [g for g in self.guardian if isinstance(g, dict)]
+        return {k: max((g.get(k) or 0 for g in msgs), default=0)
+                for k in ("stall_count", "longest_stall_s")}
+
     def close(self) -> Optional[dict]:
         """Stop; finish the MCAP file.  Returns what was recorded (None without a file)."""
         if self.topics is not None:
@@ -566,8 +575,9 @@ def _node_commands(cmds, config: Path, scenario: str, sim_summary_path: Path,
         "-p", "gui:=false", "-p", f"real_time_factor:={float(real_time_factor)}",
         "-p", f"timeout_s:={float(timeout_s)}", "-p", f"summary_path:={sim_summary_path}",
         "-p", f"scenario:={scenario}", "-p", "start_when_connected:=true",
-        # the planner and the recorder read every pose and /clock (_fly)
-        "-p", "start_subscribers:=2",
+        # the planner and the recorder read every pose and /clock, the planner and
+        # the guardian call the high-level services (_fly)
+        "-p", "start_subscribers:=2", "-p", "start_service_clients:=2",
         "-p", f"connect_timeout_s:={float(connect_timeout_s)}"]
     for k, v in (sim_params or {}).items():
         sim_cmd += ["-p", f"{k}:={_param_text(v)}"]
@@ -616,7 +626,11 @@ def _fly(planner_cmd, sim_cmd, guardian_cmd, env, out: Path, recorder: "_Recorde
     stopped for as long -- each traced one in a flight whose recorder matched
     the planner's writers 1-2 s into the run (docs/scaling.md).  The
     guardian's readers are not checked (it starts first, so they match
-    while the planner starts, before the simulator exists).  After the
+    while the planner starts, before the simulator exists); its and the
+    planner's high-level service clients match the simulator's services
+    before its clock starts (``start_service_clients``): matched in flight
+    (0.7-0.8 s into it, in 3 of 14 ROS replay flights), the guardian got no
+    setpoint for 0.3 s and handed streaming drones over.  After the
     flight the guardian is stopped before the planner: a planner stopped on
     purpose is no fault.
 
@@ -674,7 +688,7 @@ def _fly(planner_cmd, sim_cmd, guardian_cmd, env, out: Path, recorder: "_Recorde
 
 
 def _summarise(world: _World, status: List[dict], poses, sim_summary: dict, codes: dict,
-               handovers: List[dict], clock: List[tuple]) -> dict:
+               handovers: List[dict], clock: List[tuple], stalls: dict) -> dict:
     """The summary's measures (see the module docstring) from what was recorded."""
     last = status[-1] if status else {}
     cycles = last.get("cycles", 0)
@@ -713,7 +727,7 @@ def _summarise(world: _World, status: List[dict], poses, sim_summary: dict, code
         "certified_fraction": certification["certified_fraction"],
         "certification": certification,
         "guardian": guardian_summary(handovers, clock, codes["guardian_alive"],
-                                     codes["guardian"]),
+                                     codes["guardian"], stalls),
         "planner_alive_at_end": codes["planner_alive"],
         "planner_exit_code": codes["planner"],
         "sim_exit_code": codes["sim"],
@@ -893,7 +907,7 @@ def run_demo(install_prefix=None, out_dir="out/demo", timeout_s: float = 60.0,
     except (OSError, ValueError):
         sim_summary = {}
     summary = _summarise(world, recorder.status, recorder.poses, sim_summary, codes,
-                         recorder.handovers, recorder.clock)
+                         recorder.handovers, recorder.clock, recorder.guardian_stalls)
     summary["lifecycle"] = lifecycle_summary(sim_summary.get("phase_log"), from_floor)
     summary.update({
         "wall_time_s": round(time.monotonic() - t_wall0, 2),
@@ -1009,6 +1023,8 @@ def format_summary(s: dict) -> str:
         f"guardian:          {g['handovers']} hand-overs in flight{_handover_text(g)}, "
         f"{g['handovers_sim_paused']} while the simulator paused, "
         f"{g['handovers_after_sim_end']} after the simulation ended; "
+        f"{g['own_stalls']} stalls of its own (longest "
+        f"{_fmt(g['longest_own_stall_s'], 3)} s); "
         f"{'running' if g['alive_at_end'] else 'NOT running'} at the end",
         "recording:         " + (f"{rec['messages']} messages on {len(rec['topics'])} topics"
                                   if rec else "off"),

@@ -97,6 +97,7 @@ def _sim_time_at(clock, t: float) -> Optional[float]:
 
 def guardian_summary(handovers: List[dict], clock: List[Tuple[float, float]],
                      alive_at_end: bool, exit_code: Optional[int],
+                     stalls: Optional[dict] = None,
                      pause_below_s: float = PAUSE_BELOW_S) -> dict:
     """The guardian's hand-overs: in flight, while the simulator paused, after its end.
 
@@ -120,6 +121,8 @@ def guardian_summary(handovers: List[dict], clock: List[Tuple[float, float]],
     alive_at_end : bool
         The guardian was still running when the simulator exited.
     exit_code : int or None
+    stalls : dict, optional
+        The guardian's own stalls: ``stall_count`` and ``longest_stall_s`` (s).
     pause_below_s : float
         A hand-over whose silence saw less sim time pass than this (s) was
         caused by the simulator's pause.
@@ -132,7 +135,9 @@ def guardian_summary(handovers: List[dict], clock: List[Tuple[float, float]],
         ``details``: those records, each with ``sim_advance_s`` (sim time
         passed during its silence); ``handovers_sim_paused`` (count) and
         ``paused_details``; ``handovers_after_sim_end`` (after the last
-        ``/clock``: the run's wind-down); ``alive_at_end``, ``exit_code``.
+        ``/clock``: the run's wind-down); ``own_stalls`` (count) and
+        ``longest_own_stall_s`` (None without one); ``alive_at_end``,
+        ``exit_code``.
         A record without a time, or any record when no ``/clock`` arrived,
         counts as in flight (nothing is hidden).
     """
@@ -155,6 +160,8 @@ def guardian_summary(handovers: List[dict], clock: List[Tuple[float, float]],
     return {"handovers": len(flight), "details": flight,
             "handovers_sim_paused": len(paused), "paused_details": paused,
             "handovers_after_sim_end": len(after),
+            "own_stalls": int((stalls or {}).get("stall_count") or 0),
+            "longest_own_stall_s": (stalls or {}).get("longest_stall_s") or None,
             "alive_at_end": bool(alive_at_end), "exit_code": exit_code}
 
 

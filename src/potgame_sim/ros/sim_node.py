@@ -68,8 +68,13 @@ With ``start_subscribers`` N > 0 it also holds until every pose topic and
 ``/clock`` has N matched subscriptions: an orchestrator that starts the
 observers first (the demo runner: planner + recorder) then starts the clock
 only when all of them are connected (a reader matched later can block a
-writer for a while; docs/scaling.md).  If the publishers (or subscribers) are
-not all there within ``connect_timeout_s`` of wall time, the node exits 1.
+writer for a while; docs/scaling.md).  With ``start_service_clients`` M > 0
+it holds until every drone's high-level services have M clients (the demo
+runner: planner + guardian), so that their hand-over path is connected
+before anything moves (a client matched in flight stalled the guardian's
+setpoint delivery, :class:`~potgame_sim.node_config.SimNodeConfig`).  If the
+publishers (or subscribers, or clients) are not all there within
+``connect_timeout_s`` of wall time, the node exits 1.
 One line is logged when the run starts.
 
 Parameters: one per field of :class:`potgame_sim.node_config.SimNodeConfig`
@@ -218,6 +223,7 @@ class SimNode(Node):
         self._start_when_connected = cfg.start_when_connected
         self._connect_timeout_s = cfg.connect_timeout_s
         self._start_subscribers = cfg.start_subscribers
+        self._start_service_clients = cfg.start_service_clients
         self._make_interfaces()
 
         dt = self.sim.control_dt
@@ -235,6 +241,9 @@ class SimNode(Node):
         if self._start_when_connected:
             subscribers = (f" and every pose topic and /clock has {self._start_subscribers} "
                            f"matched subscriptions" if self._start_subscribers else "")
+            if self._start_service_clients:
+                subscribers += (f" and every drone's high-level services have "
+                                f"{self._start_service_clients} clients")
             self.get_logger().info(
                 f"holding sim time at 0 until every drone's setpoint topic "
                 f"(/<cf>/cmd_full_state or /<cf>/cmd_position) has a publisher"
@@ -374,6 +383,14 @@ class SimNode(Node):
         pubs.append(("/clock", self._clock_pub))
         return [t for t, p in pubs if p.get_subscription_count() < self._start_subscribers]
 
+    def _unserved_services(self) -> list:
+        """High-level services of the drones with fewer than ``start_service_clients``
+        clients."""
+        if not self._start_service_clients:
+            return []
+        names = [hl.service_name(n, k) for n in self.sim.drone_names for k in hl.SERVICES]
+        return [s for s in names if self.count_clients(s) < self._start_service_clients]
+
     def _wait_tick(self) -> None:
         """``start_when_connected``: hold t = 0 until every drone has a setpoint publisher
         (and, with ``start_subscribers``, every pose topic and ``/clock`` its readers)."""
@@ -382,12 +399,14 @@ class SimNode(Node):
         waited = time.monotonic() - self._wall_start
         missing = self._missing_setpoint_publishers()
         unobserved = self._unobserved_topics()
-        if not missing and not unobserved:
+        unserved = [] if missing or unobserved else self._unserved_services()
+        if not missing and not unobserved and not unserved:
             self._connect_wait_s = round(waited, 3)
             self._timer.cancel()
             self.destroy_timer(self._timer)
             self._start_run(f"every drone's setpoint topic has a publisher"
                             f"{' and every pose topic its subscribers' if self._start_subscribers else ''}"
+                            f"{' and every high-level service its clients' if self._start_service_clients else ''}"
                             f" after {waited:.2f} s wall")
             return
         if waited >= self._connect_timeout_s:
@@ -396,9 +415,14 @@ class SimNode(Node):
                           f"connect_timeout_s {self._connect_timeout_s:g} s")
                 detail = (": nobody publishes " + ", ".join(
                     f"/{n}/cmd_full_state or /{n}/cmd_position" for n in missing))
-            else:
+            elif unobserved:
                 reason = (f"fewer than start_subscribers {self._start_subscribers} matched "
                           f"subscriptions on {', '.join(unobserved)} within connect_timeout_s "
+                          f"{self._connect_timeout_s:g} s")
+                detail = ""
+            else:
+                reason = (f"fewer than start_service_clients {self._start_service_clients} "
+                          f"clients of {', '.join(unserved)} within connect_timeout_s "
                           f"{self._connect_timeout_s:g} s")
                 detail = ""
             self.get_logger().error(
