@@ -19,6 +19,12 @@
 # the paper's for people.  As a ROS world: sim_node spawns everyone at x0,
 # planner_node plans every drone toward its goal (every fixed_distance pair
 # is a rod).
+#
+# NOT SAFE with today's settings on a 2-core machine (measured through the
+# nodes, docs/scaling.md): drone-person contacts in 5 of 8 flights.  Where
+# the drones cross, all 16 fall into one interaction component, its solve
+# times out at the 0.1 s period and the planner evades as rigid groups, into
+# people walking through a crowded room.  A test bench, not a lab scene.
 name: swarm_sixteen
 dt: 0.1
 horizon: 5
