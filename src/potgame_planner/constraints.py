@@ -33,6 +33,14 @@ def _diff(x: Mapping[str, ca.SX], a: str, b: str, dims_a, dims_b):
     return ca.vertcat(*[x[a][i] for i in dims_a]) - ca.vertcat(*[x[b][j] for j in dims_b])
 
 
+def _separation(x: Mapping[str, np.ndarray], a: str, b: str, dims_a, dims_b):
+    """``|p_a - p_b|`` (m) over the given components: a float for states ``(n,)``,
+    an array ``(K,)`` for trajectories ``(K, n)`` (one array operation)."""
+    d = np.asarray(x[a], float)[..., list(dims_a)] - np.asarray(x[b], float)[..., list(dims_b)]
+    r = np.linalg.norm(d, axis=-1)
+    return float(r) if r.ndim == 0 else r
+
+
 def _as_tuple(dims) -> Tuple[int, ...]:
     return tuple(int(d) for d in dims)
 
@@ -61,8 +69,13 @@ class Constraint:
     def label(self) -> str:
         return f"{type(self).__name__}({', '.join(self.agents)})"
 
-    def distance(self, x: Mapping[str, np.ndarray]) -> float | None:
-        """The physical distance (m) this constraint bounds, for reports; else None."""
+    def distance(self, x: Mapping[str, np.ndarray]) -> float | np.ndarray | None:
+        """The physical distance (m) this constraint bounds, for reports; else None.
+
+        ``x`` maps each agent to its state ``(n_i,)`` (a float is returned)
+        or, for the pairwise distances, to a trajectory ``(K, n_i)`` (an
+        array ``(K,)``).
+        """
         return None
 
 
@@ -86,7 +99,7 @@ class MinDistance(Constraint):
         return (self.min_distance ** 2 - ca.sumsqr(d)) / (2 * self.min_distance)
 
     def distance(self, x):
-        return float(np.linalg.norm(x[self.a][list(self.dims)] - x[self.b][list(self.dims)]))
+        return _separation(x, self.a, self.b, self.dims, self.dims)
 
     def label(self):
         return f"min_distance({self.a}, {self.b}) >= {self.min_distance:g} m"
@@ -112,7 +125,7 @@ class FixedDistance(Constraint):
         return (ca.sumsqr(d) - self.length ** 2) / (2 * self.length)
 
     def distance(self, x):
-        return float(np.linalg.norm(x[self.a][list(self.dims)] - x[self.b][list(self.dims)]))
+        return _separation(x, self.a, self.b, self.dims, self.dims)
 
     def label(self):
         return f"fixed_distance({self.a}, {self.b}) = {self.length:g} m"
@@ -145,8 +158,7 @@ class CylinderClearance(Constraint):
         return (self.radius ** 2 - ca.sumsqr(d)) / (2 * self.radius)
 
     def distance(self, x):
-        return float(np.linalg.norm(x[self.a][list(self.dims_a)]
-                                    - x[self.around][list(self.dims_around)]))
+        return _separation(x, self.a, self.around, self.dims_a, self.dims_around)
 
     def label(self):
         return f"cylinder_clearance({self.a} around {self.around}) >= {self.radius:g} m"

@@ -160,7 +160,9 @@ class DecomposedOCP:
         self.margin_m = float(margin_m)
         self.potential = build_potential(game, check=True)  # Theorem 2 premise, named error
         self.model = InteractionModel(game, _goal_couplings(game, self.potential))
-        self._steps = {a.name: a.dynamics.discrete(game.dt) for a in game.agents}
+        # each agent's rollout over the horizon, one call: X_1..T from (x_0, U)
+        self._rollouts = {a.name: a.dynamics.discrete(game.dt).mapaccum(game.horizon)
+                          for a in game.agents}
         self._labels = tuple(c.label() for c in game.constraints)
         self._cache: Dict[tuple, "ComponentOCP"] = {}     # per component structure
         self._shared: Dict[tuple, TrajectoryOCP] = {}     # per shape (see component_ocp)
@@ -256,11 +258,9 @@ class DecomposedOCP:
             box = (input_bounds or {}).get(n) or self.game.agent(n).input_bounds()
             u = np.asarray(box[0], float).reshape(-1)
             x = np.asarray(x0[n], float).reshape(-1)
-            X = np.zeros((T + 1, x.size))
-            X[0] = x
-            for k in range(T):
-                X[k + 1] = np.asarray(self._steps[n](X[k], u)).reshape(-1)
-            states[n], inputs[n] = X, np.tile(u, (T, 1))
+            U = np.tile(u, (T, 1))
+            X = np.asarray(self._rollouts[n](x, U.T)).T          # (T, n_i): steps 1..T
+            states[n], inputs[n] = np.vstack([x, X]), U
         return states, inputs
 
     def component_kwargs(self, comp: Component, fixed, input_bounds=None) -> dict:
@@ -358,7 +358,7 @@ class DecomposedOCP:
                solve_time_s: float, fixed, goals) -> Solution:
         """The joint Solution of the components' ``sols`` (see :meth:`solve`);
         ``fixed``: the fixed agents' trajectories."""
-        game, T = self.game, self.game.horizon
+        game = self.game
         states, inputs = dict(fixed[0]), dict(fixed[1])
         costs = _costs(game, self.potential, fixed[0], fixed[1], goals, graph.fixed)
         dists = {}
@@ -373,9 +373,8 @@ class DecomposedOCP:
         for i in graph.constant:                 # reported, not checked: fixed data
             c = game.constraints[i]
             if isinstance(c, (MinDistance, CylinderClearance)):
-                dists[c.label()] = min(float(c.distance({n: np.asarray(states[n])[k]
-                                                         for n in c.agents}))
-                                       for k in range(1, T + 1))
+                dists[c.label()] = float(np.min(c.distance(
+                    {n: np.asarray(states[n], float)[1:] for n in c.agents})))
         viol = max([s.max_violation for s in sols] + [pruned_viol])
         bad = [s for s in sols if s.status != "solved"]
         if bad:
@@ -411,9 +410,8 @@ def _costs(game: Game, potential, states, inputs, goals, names) -> Dict[str, flo
     for n in names:
         X[sl[n]] = np.asarray(states[n], float).reshape(T + 1, -1).T
         U[usl[n]] = np.asarray(inputs[n], float).reshape(T, -1).T
-    G = np.repeat(game.stack(goals)[:, None], T, axis=1)
-    return {n: float(np.sum(np.asarray(potential.agent_running[n].map(T)(X[:, :T], U, G)))
-                     + float(potential.agent_terminal[n](X[:, T], G[:, 0]))) for n in names}
+    costs = dict(zip(game.names, potential.agent_costs(X, U, game.stack(goals))))
+    return {n: float(costs[n]) for n in names}
 
 
 def _joint_w(game: Game, states, inputs) -> np.ndarray:

@@ -10,10 +10,11 @@ never assumes it.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Dict
 
 import casadi as ca
+import numpy as np
 
 from .game import Game
 
@@ -40,6 +41,45 @@ class Potential:
     terminal: ca.Function
     agent_running: Dict[str, ca.Function]
     agent_terminal: Dict[str, ca.Function]
+    _trajectory_costs: Dict[int, ca.Function] = field(default_factory=dict, repr=False,
+                                                      compare=False)
+
+    def agent_costs(self, X, U, goal) -> np.ndarray:
+        """Every agent's own cost ``J_i`` on joint trajectories, in one call.
+
+        Parameters
+        ----------
+        X : array (n, T+1)
+            Joint states, column k = step k.
+        U : array (m, T)
+            Joint inputs.
+        goal : array (n,)
+            Joint goal.
+
+        Returns
+        -------
+        ndarray (number of agents,)
+            ``sum_k L_i(x_k, u_k) + S_i(x_T)`` per agent, in the game's order.
+            The CasADi function of each horizon ``T`` is built once: a new
+            ``map`` per agent and call cost 1.4 ms per component solve in a
+            ``swarm_eight`` flight.
+        """
+        U = np.asarray(U, float)
+        T = U.shape[1]
+        f = self._trajectory_costs.get(T)
+        if f is None:
+            f = self._trajectory_costs[T] = self._costs_function(T)
+        return np.asarray(f(np.asarray(X, float), U, np.asarray(goal, float))).reshape(-1)
+
+    def _costs_function(self, T: int) -> ca.Function:
+        x = ca.MX.sym("X", self.running.size1_in(0), T + 1)
+        u = ca.MX.sym("U", self.running.size1_in(1), T)
+        g = ca.MX.sym("goal", self.running.size1_in(2))
+        G = ca.repmat(g, 1, T)
+        J = [ca.sum2(self.agent_running[n].map(T)(x[:, :T], u, G))
+             + self.agent_terminal[n](x[:, T], g) for n in self.agent_running]
+        return ca.Function(f"agent_costs_T{T}", [x, u, g], [ca.vertcat(*J)],
+                           ["X", "U", "goal"], ["J"])
 
 
 def build_potential(game: Game, check: bool = True) -> Potential:

@@ -109,24 +109,17 @@ def evaluate_costs(game: Game, potential, states: Mapping[str, np.ndarray],
     T = game.horizon
     X = np.vstack([np.asarray(states[a.name], float).reshape(T + 1, -1).T for a in game.agents])
     U = np.vstack([np.asarray(inputs[a.name], float).reshape(T, -1).T for a in game.agents])
-    G = np.repeat(game.stack(goals)[:, None], T, axis=1)
-    out = {}
-    for a in game.agents:
-        run = potential.agent_running[a.name].map(T)(X[:, :T], U, G)
-        term = potential.agent_terminal[a.name](X[:, T], G[:, 0])
-        out[a.name] = float(np.sum(np.asarray(run)) + float(term))
-    return out
+    costs = potential.agent_costs(X, U, game.stack(goals))
+    return {a.name: float(c) for a, c in zip(game.agents, costs)}
 
 
 def min_distances(game: Game, states: Mapping[str, np.ndarray]) -> Dict[str, float]:
     """Per distance-type constraint: the worst value over steps 1..T (m)."""
     out = {}
-    T = game.horizon
     for c in game.constraints:
         if not isinstance(c, (MinDistance, CylinderClearance, FixedDistance)):
             continue
-        d = np.array([c.distance({n: np.asarray(states[n])[k] for n in c.agents})
-                      for k in range(1, T + 1)])
+        d = c.distance({n: np.asarray(states[n], float)[1:] for n in c.agents})
         if isinstance(c, FixedDistance):
             out[c.label()] = float(d[np.argmax(np.abs(d - c.length))])
         else:

@@ -96,6 +96,20 @@ def test_cylinder_clearance_reads_each_agents_own_components(seed):
 
 
 @pytest.mark.parametrize("seed", RNG_SEEDS)
+def test_distance_of_trajectories_is_the_distance_at_every_step(seed):
+    # one array operation over (K, n) trajectories = the per-state distance, step by step
+    rng = np.random.default_rng(seed)
+    traj = {"a": rng.uniform(-5, 5, (7, 6)), "b": rng.uniform(-5, 5, (7, 4))}
+    for c in (MinDistance("a", "b", 0.3, dims=(0, 1)), FixedDistance("a", "b", 0.5, (0, 1, 2)),
+              CylinderClearance("a", "b", 0.7, 1.8, dims_a=(0, 1), dims_around=(1, 2))):
+        d = c.distance(traj)
+        assert d.shape == (7,)
+        per_step = [c.distance({n: v[k] for n, v in traj.items()}) for k in range(7)]
+        assert all(isinstance(v, float) for v in per_step)
+        assert np.allclose(d, per_step, rtol=1e-14, atol=0.0)
+
+
+@pytest.mark.parametrize("seed", RNG_SEEDS)
 def test_fixed_distance_is_zero_at_the_rod_length_and_signed_by_stretch(seed):
     rng = np.random.default_rng(seed)
     x = _pair(rng, 6)

@@ -51,6 +51,24 @@ def test_potential_is_the_sum_of_costs():
     assert float(pot.running(x, u, g)) == pytest.approx(total, rel=1e-12)
 
 
+def test_agent_costs_of_trajectories_are_each_agents_sum_over_the_horizon():
+    game = _mixed_game()
+    pot = build_potential(game)
+    rng = np.random.default_rng(2)
+    T = game.horizon
+    X, U = rng.normal(size=(game.state_dim, T + 1)), rng.normal(size=(game.input_dim, T))
+    g = rng.normal(size=game.state_dim)
+    by_hand = [sum(float(pot.agent_running[n](X[:, k], U[:, k], g)) for k in range(T))
+               + float(pot.agent_terminal[n](X[:, T], g)) for n in game.names]
+    assert np.allclose(pot.agent_costs(X, U, g), by_hand, rtol=1e-12, atol=0.0)
+    assert len(set(by_hand)) == len(game.names)         # distinct: the order is checked
+    # another horizon length gets its own function (built on first use)
+    assert np.allclose(pot.agent_costs(X[:, :3], U[:, :2], g),
+                       [sum(float(pot.agent_running[n](X[:, k], U[:, k], g)) for k in range(2))
+                        + float(pot.agent_terminal[n](X[:, 2], g)) for n in game.names],
+                       rtol=1e-12, atol=0.0)
+
+
 def _coupled_game():
     def coupled(view):
         # Agent a wants to stay close to agent b's x position: not own-only.
