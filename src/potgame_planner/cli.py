@@ -87,8 +87,9 @@ def _parser() -> argparse.ArgumentParser:
                                          "a flight, one per group shape")
     pb.add_argument("scenario", help="scenario YAML (e.g. config/scenarios/swarm_eight.yaml)")
     pb.add_argument("--planner-params", metavar="FILE", action="append", default=[],
-                    help="planner_node parameter file(s), in order (e.g. config/planner.yaml "
-                         "then config/planner_swarm.yaml)")
+                    help="a planner_node parameter file; repeat the option for several, "
+                         "read in order (e.g. --planner-params config/planner.yaml "
+                         "--planner-params config/planner_swarm.yaml)")
     pb.add_argument("--set", metavar="FIELD=VALUE", action="append", default=[],
                     help="one more planner parameter (YAML value), after the files")
     pb.set_defaults(func=cmd_prebuild)
