@@ -21,7 +21,8 @@
 # is a rod).
 #
 # NOT SAFE with today's settings on a 2-core machine (measured through the
-# nodes, docs/scaling.md): drone-person contacts in 5 of 8 flights.  Where
+# nodes, docs/scaling.md): contacts in 6 of 11 flights (drone-person, once
+# drone-drone).  Where
 # the drones cross, all 16 fall into one interaction component, its solve
 # times out at the 0.1 s period and the planner evades as rigid groups, into
 # people walking through a crowded room.  A test bench, not a lab scene.
