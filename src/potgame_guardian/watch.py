@@ -141,7 +141,8 @@ class SilenceWatch:
         self.armed: Dict[str, bool] = {d: False for d in self.drones}
         self.last_heartbeat: Optional[float] = None
         self.stalls: List[Tuple[float, float]] = []
-        """``(t, gap_s)`` of each skipped check: its time and the gap before it (s)."""
+        """``(t, gap_s)`` of each stall of the caller: the time of the first check after
+        it and the gap before that check (s)."""
         self._heartbeat_acted = False
         self._last_check: Optional[float] = None
         self._settle_until = float("-inf")

@@ -51,7 +51,7 @@ from std_msgs.msg import String
 from potgame_planner.scenario import ScenarioError, load_scenario
 from potgame_shared.ros import highlevel as hl
 
-from ..watch import GuardianConfig, GuardianConfigError, SilenceWatch
+from ..watch import SETTLE_S, GuardianConfig, GuardianConfigError, SilenceWatch
 
 EXIT_OK, EXIT_CONFIG = 0, 2
 _RECENT_STALLS = 10
@@ -155,8 +155,8 @@ class GuardianNode(Node):
             self._hand_over(drone, reason, t)
         if len(self.watch.stalls) > stalls:
             self.get_logger().warning(
-                f"this node stood still for {self.watch.stalls[-1][1]:.3f} s; the streams' "
-                f"silence is judged at the next check, after the setpoints queued meanwhile",
+                f"this node stood still for {self.watch.stalls[-1][1]:.3f} s; silences are "
+                f"judged again after {SETTLE_S:g} s, once the setpoints sent meanwhile arrived",
                 throttle_duration_sec=1.0)
             self._publish()
         waiting = [d for d, ok in self.services_ready.items() if not ok]

@@ -393,7 +393,8 @@ class SimNode(Node):
 
     def _wait_tick(self) -> None:
         """``start_when_connected``: hold t = 0 until every drone has a setpoint publisher
-        (and, with ``start_subscribers``, every pose topic and ``/clock`` its readers)."""
+        (and, with ``start_subscribers``, every pose topic and ``/clock`` its readers;
+        with ``start_service_clients``, every drone's high-level service its clients)."""
         if self.exit_code is not None:
             return
         waited = time.monotonic() - self._wall_start
