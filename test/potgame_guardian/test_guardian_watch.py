@@ -47,9 +47,10 @@ def test_heartbeat_silence_hands_over_streaming_drones_once():
 
 def _stalled_guardian(check_period_s):
     """A setpoint every 0.1 s, checks at 50 Hz; the guardian stands still 0.34 s (no check, no
-    message taken) while the planner streams on; the message queued meanwhile is taken
-    just after the first check that follows (rclpy runs timers first).  Returns the
-    hand-overs of every check."""
+    message taken) while the planner streams on; the setpoint sent meanwhile is taken
+    5 ms after the first check that follows, after a second check (rclpy runs timers
+    first, and DDS delivered it late: both measured).  Returns the hand-overs of every
+    check."""
     w = SilenceWatch(["cf1"], silence_timeout_s=0.3, heartbeat_timeout_s=1.0,
                      check_period_s=check_period_s)
     due, t = [], 0.0
@@ -81,7 +82,7 @@ def test_a_stall_of_the_guardian_itself_is_no_silence_of_the_stream(monkeypatch)
     assert [d for d in one_check if d] == [{"cf1": "no setpoint for 0.443 s"}]
 
 
-def test_a_real_silence_is_handed_over_one_check_after_a_stall():
+def test_a_real_silence_is_handed_over_once_a_stall_has_settled():
     w = SilenceWatch(["cf1"], silence_timeout_s=0.3, check_period_s=0.02)
     w.saw_setpoint("cf1", 0.0)
     assert w.due(0.0) == {}
