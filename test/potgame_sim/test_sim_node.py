@@ -87,6 +87,19 @@ def _spin_until_exit(executor, proc, limit_s: float = 60.0) -> None:
         executor.spin_once(timeout_sec=0.01)
 
 
+def _run_node(executor, tmp_path, *params):
+    """Start the node with ``params``, spin until it exits, stop it (whatever happens).
+
+    Returns ``(proc, summary_path, log_path)``, as :func:`_start_node`.
+    """
+    proc, summary_path, log = _start_node(tmp_path, *params)
+    try:
+        _spin_until_exit(executor, proc)
+    finally:
+        _stop(proc)
+    return proc, summary_path, log
+
+
 def _full_state(position, frame="world"):
     msg = MultiDOFJointTrajectory()
     msg.header.frame_id = frame
@@ -269,12 +282,9 @@ def test_start_subscribers_holds_t0_until_every_pose_has_its_readers(ros, tmp_pa
     node, executor = ros
     clocks = []
     _connect(node, clocks, ("cf1", "cf2"))
-    proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=0.0", "timeout_s:=1.0",
-                                          "connect_timeout_s:=4.0", "start_subscribers:=2")
-    try:
-        _spin_until_exit(executor, proc)
-    finally:
-        _stop(proc)
+    proc, summary_path, log = _run_node(executor, tmp_path, "real_time_factor:=0.0",
+                                        "timeout_s:=1.0", "connect_timeout_s:=4.0",
+                                        "start_subscribers:=2")
     text = log.read_text()
     assert proc.returncode == 1, text
     summary = json.loads(summary_path.read_text())
@@ -292,12 +302,11 @@ def test_start_subscribers_met_starts_the_run(ros, tmp_path):
     clocks = []
     _connect(node, clocks, ("cf1", "cf2", "h1"))
     _connect(other, clocks, ("cf1", "cf2", "h1"), drones=())
-    proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=0.0", "timeout_s:=1.0",
-                                          "connect_timeout_s:=30.0", "start_subscribers:=2")
     try:
-        _spin_until_exit(executor, proc)
+        proc, summary_path, log = _run_node(executor, tmp_path, "real_time_factor:=0.0",
+                                            "timeout_s:=1.0", "connect_timeout_s:=30.0",
+                                            "start_subscribers:=2")
     finally:
-        _stop(proc)
         executor.remove_node(other)
         other.destroy_node()
     text = log.read_text()
@@ -315,13 +324,9 @@ def test_start_service_clients_holds_t0_until_every_service_has_its_clients(ros,
     clocks = []
     _connect(node, clocks, ())
     hl.HighLevelClient(node, "cf1", "standard")         # the node keeps its clients
-    proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=0.0", "timeout_s:=1.0",
-                                          "connect_timeout_s:=4.0",
-                                          "start_service_clients:=1")
-    try:
-        _spin_until_exit(executor, proc)
-    finally:
-        _stop(proc)
+    proc, summary_path, log = _run_node(executor, tmp_path, "real_time_factor:=0.0",
+                                        "timeout_s:=1.0", "connect_timeout_s:=4.0",
+                                        "start_service_clients:=1")
     text = log.read_text()
     assert proc.returncode == 1, text
     summary = json.loads(summary_path.read_text())
@@ -340,13 +345,9 @@ def test_start_service_clients_met_starts_the_run(ros, tmp_path):
     _connect(node, clocks, ())
     for d in ("cf1", "cf2"):
         hl.HighLevelClient(node, d, "standard")
-    proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=0.0", "timeout_s:=1.0",
-                                          "connect_timeout_s:=30.0",
-                                          "start_service_clients:=1")
-    try:
-        _spin_until_exit(executor, proc)
-    finally:
-        _stop(proc)
+    proc, summary_path, log = _run_node(executor, tmp_path, "real_time_factor:=0.0",
+                                        "timeout_s:=1.0", "connect_timeout_s:=30.0",
+                                        "start_service_clients:=1")
     text = log.read_text()
     assert proc.returncode == 1, text          # no setpoints sent: the sim-time limit
     assert json.loads(summary_path.read_text())["result"] == "timeout"
@@ -445,14 +446,10 @@ def test_monitor_carries_the_rod_force_and_poses_are_measured(ros, tmp_path):
     # publishers only: the run starts once they are discovered, the drones hold their start
     node.create_publisher(MultiDOFJointTrajectory, "/cf1/cmd_full_state", qos)
     node.create_publisher(MultiDOFJointTrajectory, "/cf2/cmd_full_state", qos)
-    proc, summary_path, log = _start_node(
-        tmp_path, "real_time_factor:=0.0", "timeout_s:=4.0",
+    proc, summary_path, log = _run_node(
+        executor, tmp_path, "real_time_factor:=0.0", "timeout_s:=4.0",
         "disturbance.pose_noise_std_m:=0.01", "disturbance.seed:=5",
         "disturbance.wind_force_n:=[0.0,0.0,0.0]")
-    try:
-        _spin_until_exit(executor, proc)
-    finally:
-        _stop(proc)
     text = log.read_text()
     assert proc.returncode == 1, text           # no setpoints: ends at the sim-time limit
     assert "disturbances on" in text
@@ -661,13 +658,9 @@ def test_clock_rate_and_every_pose_stamp_is_a_clock(ros, tmp_path, rate, gap_s):
     # the clock starts once these subscriptions are matched (start_subscribers): a
     # run started before (start_when_connected false) was over before a fresh-clone
     # CI's discovery had matched them, and nothing was heard
-    proc, summary_path, log = _start_node(tmp_path, "real_time_factor:=1.0", "timeout_s:=1.5",
-                                          "start_subscribers:=1", "connect_timeout_s:=30.0",
-                                          f"clock_rate_hz:={rate}")
-    try:
-        _spin_until_exit(executor, proc)
-    finally:
-        _stop(proc)
+    proc, summary_path, log = _run_node(executor, tmp_path, "real_time_factor:=1.0",
+                                        "timeout_s:=1.5", "start_subscribers:=1",
+                                        "connect_timeout_s:=30.0", f"clock_rate_hz:={rate}")
     running = [c for c in clocks if c > 0.2]          # the run (held t = 0 excluded)
     assert len(running) > 20, log.read_text()
     gaps = np.diff(running)
