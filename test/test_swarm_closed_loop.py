@@ -33,7 +33,7 @@ DRONES = [f"cf{i}" for i in range(1, 9)]
 # was: 17 of 18 flights crashed that morning, people walking into drones that
 # one common evasion velocity could not take out of four lanes (docs/
 # scaling.md, "the evasion per rigid group"); since, every measured flight
-# arrived (IPOPT, these settings: 27 of 28 without contact, CI runs included).
+# arrived (IPOPT, these settings: 33 of 35 without contact, CI runs included).
 # The deadline share: IPOPT 3-82 % of the cycles late; altro with its
 # libraries compiled (`potgame prebuild`, config/planner_swarm_altro.yaml)
 # 0-9 % with its backward pass in C loops (1-33 % before).  Not strict: the
@@ -44,12 +44,15 @@ KNOWN_SWARM_FAILURE = pytest.mark.xfail(
                          "2026-12-25)")
 
 
-# Contact is rarer since the evasion per group, not gone: of 28 IPOPT flights
-# of 2026-12-25 (21 measured, 7 in fresh-clone CI runs) all arrived and one
-# touched a person (CI at 526ab71: cf8-h2 at 9.2 s, 57 % of the cycles late).
+# Contact is rarer since the evasion per group, not gone: of 35 IPOPT flights
+# of 2026-12-25 (23 measured, 12 in fresh-clone CI runs) all arrived and two
+# had a contact: a person (CI at 526ab71: cf8-h2 at 9.2 s, 57 % of the cycles
+# late) and two free drones (CI at bf929ff: cf6-cf7 at 6.2 s, 0.091 m apart,
+# 46 of 99 cycles late); one more measured flight passed two drones 0.121 m apart.
 KNOWN_SWARM_CONTACT = pytest.mark.xfail(
-    strict=False, reason="issue 10: swarm_eight through the nodes on 2 cores: 1 of 28 flights "
-                         "touched a person (2026-12-25, IPOPT, evasion per group)")
+    strict=False, reason="issue 10: swarm_eight through the nodes on 2 cores: 2 of 35 flights "
+                         "had a contact (a person once, two drones once; 2026-12-25, IPOPT, "
+                         "evasion per group)")
 
 
 @pytest.fixture(scope="module")
